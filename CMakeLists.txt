@@ -1,0 +1,27 @@
+cmake_minimum_required(VERSION 3.20)
+project(vdb_nuoffset VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NUOFFSET_BUILD_TESTS "Build the test suite" ON)
+option(NUOFFSET_BUILD_BENCH "Build the benchmark program" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(NuoffsetDependencies)
+
+add_compile_options(-Wall -Wextra)
+
+add_subdirectory(src)
+add_subdirectory(tools/vdb_nuoffset)
+if(NUOFFSET_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(NUOFFSET_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

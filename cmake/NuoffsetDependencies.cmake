@@ -1,0 +1,10 @@
+# Every dependency comes from a Debian package (see tools/scripts/setup.sh).
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+# Debian ships FindOpenVDB.cmake (and FindBlosc etc.) in the OpenVDB cmake folder.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/x86_64-linux-gnu/cmake/OpenVDB" "/usr/lib/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+find_package(OpenMesh REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(PNG REQUIRED)

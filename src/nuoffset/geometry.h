@@ -1,0 +1,74 @@
+/// @file geometry.h
+/// @brief Small, dependency-free vector types used by the public API.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+namespace nuoffset {
+
+/// A 3-vector of doubles (a point or a direction; units as documented by the user of it).
+struct Vec3 {
+  double x = 0, y = 0, z = 0;
+
+  constexpr Vec3() = default;
+  constexpr Vec3(double x_, double y_, double z_) : x(x_), y(y_), z(z_) {}
+
+  constexpr double operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+  double& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+  constexpr Vec3 operator+(const Vec3& o) const { return {x + o.x, y + o.y, z + o.z}; }
+  constexpr Vec3 operator-(const Vec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
+  constexpr Vec3 operator-() const { return {-x, -y, -z}; }
+  constexpr Vec3 operator*(double s) const { return {x * s, y * s, z * s}; }
+  constexpr Vec3 operator/(double s) const { return {x / s, y / s, z / s}; }
+  Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  Vec3& operator*=(double s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
+};
+
+inline constexpr Vec3 operator*(double s, const Vec3& v) { return v * s; }
+inline constexpr double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline constexpr Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double length(const Vec3& a) { return std::sqrt(dot(a, a)); }
+inline Vec3 normalize(const Vec3& a) {
+  const double l = length(a);
+  return l > 0 ? a / l : Vec3{};
+}
+inline bool isFinite(const Vec3& a) {
+  return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+}
+
+/// An axis-aligned box; empty when min > max.
+struct Box3 {
+  Vec3 min{HUGE_VAL, HUGE_VAL, HUGE_VAL};
+  Vec3 max{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+
+  void expand(const Vec3& p) {
+    for (int i = 0; i < 3; ++i) {
+      min[i] = std::fmin(min[i], p[i]);
+      max[i] = std::fmax(max[i], p[i]);
+    }
+  }
+  bool empty() const { return min.x > max.x || min.y > max.y || min.z > max.z; }
+  Vec3 size() const { return max - min; }
+  Vec3 center() const { return (min + max) * 0.5; }
+};
+
+}  // namespace nuoffset

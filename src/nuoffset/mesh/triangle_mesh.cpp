@@ -1,0 +1,137 @@
+#include "nuoffset/mesh/triangle_mesh.h"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+
+namespace nuoffset {
+
+Box3 TriangleMesh::bounds() const {
+  Box3 b;
+  for (const auto& v : vertices) b.expand(v);
+  return b;
+}
+
+double TriangleMesh::signedVolume() const {
+  // Sum of tetrahedra against a reference point near the mesh (reduces cancellation).
+  const Vec3 o = vertices.empty() ? Vec3{} : bounds().center();
+  double v6 = 0;
+  for (const auto& t : triangles) {
+    const Vec3 a = vertices[t[0]] - o, b = vertices[t[1]] - o, c = vertices[t[2]] - o;
+    v6 += dot(a, cross(b, c));
+  }
+  return v6 / 6.0;
+}
+
+double TriangleMesh::area() const {
+  double a2 = 0;
+  for (const auto& t : triangles)
+    a2 += length(cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]));
+  return 0.5 * a2;
+}
+
+void TriangleMesh::scale(double s) {
+  for (auto& v : vertices) v *= s;
+}
+
+void TriangleMesh::flip() {
+  for (auto& t : triangles) std::swap(t[1], t[2]);
+}
+
+namespace {
+struct UnionFind {
+  std::vector<uint32_t> p;
+  explicit UnionFind(size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (p[x] != x) x = p[x] = p[p[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) { p[find(a)] = find(b); }
+};
+}  // namespace
+
+MeshTopology analyzeTopology(const TriangleMesh& mesh) {
+  MeshTopology topo;
+  // Directed half-edges keyed by (min, max) vertex; value: count and orientation balance.
+  struct EdgeUse {
+    uint32_t count = 0;
+    int32_t forward = 0;  // uses as (min -> max) minus uses as (max -> min)
+    uint32_t firstTri = 0;
+  };
+  std::unordered_map<uint64_t, EdgeUse> edges;
+  edges.reserve(mesh.triangles.size() * 2);
+  UnionFind shells(mesh.triangles.size());
+  for (uint32_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+    const auto& t = mesh.triangles[ti];
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t a = t[e], b = t[(e + 1) % 3];
+      if (a == b) continue;  // collapsed edge of a degenerate triangle
+      const uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      auto [it, inserted] = edges.try_emplace(key);
+      if (inserted) it->second.firstTri = ti;
+      else shells.unite(ti, it->second.firstTri);
+      it->second.count++;
+      it->second.forward += a < b ? 1 : -1;
+    }
+  }
+  UnionFind loops(mesh.vertices.size());
+  std::vector<uint32_t> boundaryVerts;
+  for (const auto& [key, use] : edges) {
+    if (use.count == 1) {
+      ++topo.boundaryEdges;
+      const uint32_t a = uint32_t(key >> 32), b = uint32_t(key & 0xffffffffu);
+      loops.unite(a, b);
+      boundaryVerts.push_back(a);
+    } else if (use.count > 2) {
+      ++topo.nonManifoldEdges;
+    } else if (use.forward != 0) {
+      ++topo.misorientedEdges;
+    }
+  }
+  std::vector<uint32_t> roots;
+  for (uint32_t v : boundaryVerts) roots.push_back(loops.find(v));
+  std::sort(roots.begin(), roots.end());
+  topo.holes = size_t(std::unique(roots.begin(), roots.end()) - roots.begin());
+  std::vector<uint32_t> shellRoots;
+  for (uint32_t ti = 0; ti < mesh.triangles.size(); ++ti) shellRoots.push_back(shells.find(ti));
+  std::sort(shellRoots.begin(), shellRoots.end());
+  topo.components = size_t(std::unique(shellRoots.begin(), shellRoots.end()) - shellRoots.begin());
+  return topo;
+}
+
+size_t weldExactDuplicates(TriangleMesh& mesh) {
+  struct Key {
+    uint64_t x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct Hash {
+    size_t operator()(const Key& k) const {
+      return size_t(k.x * 0x9E3779B97F4A7C15ull ^ (k.y + 0x632BE59BD9B4E019ull) * 31 ^ k.z * 1315423911ull);
+    }
+  };
+  auto bits = [](double d) {
+    if (d == 0.0) d = 0.0;  // fold -0 into +0
+    uint64_t u;
+    std::memcpy(&u, &d, sizeof u);
+    return u;
+  };
+  std::unordered_map<Key, uint32_t, Hash> index;
+  index.reserve(mesh.vertices.size());
+  std::vector<uint32_t> remap(mesh.vertices.size());
+  std::vector<Vec3> unique;
+  unique.reserve(mesh.vertices.size());
+  for (uint32_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Vec3& v = mesh.vertices[i];
+    auto [it, inserted] = index.try_emplace(Key{bits(v.x), bits(v.y), bits(v.z)}, uint32_t(unique.size()));
+    if (inserted) unique.push_back(v);
+    remap[i] = it->second;
+  }
+  const size_t removed = mesh.vertices.size() - unique.size();
+  for (auto& t : mesh.triangles)
+    for (auto& i : t) i = remap[i];
+  mesh.vertices = std::move(unique);
+  return removed;
+}
+
+}  // namespace nuoffset

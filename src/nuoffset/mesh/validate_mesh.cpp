@@ -1,0 +1,226 @@
+#include "nuoffset/mesh/validate_mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <unordered_map>
+
+#include "nuoffset/errors.h"
+
+namespace nuoffset {
+
+namespace {
+
+// ---- Triangle-triangle intersection (Moller 1997, with coplanar handling by edge tests) ----
+
+bool edgeEdge2d(const double* a0, const double* a1, const double* b0, const double* b1) {
+  auto orient = [](const double* p, const double* q, const double* r) {
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+  };
+  const double d1 = orient(a0, a1, b0), d2 = orient(a0, a1, b1);
+  const double d3 = orient(b0, b1, a0), d4 = orient(b0, b1, a1);
+  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+bool pointInTri2d(const double* p, const double* a, const double* b, const double* c) {
+  auto orient = [](const double* u, const double* v, const double* w) {
+    return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]);
+  };
+  const double d1 = orient(a, b, p), d2 = orient(b, c, p), d3 = orient(c, a, p);
+  return (d1 > 0 && d2 > 0 && d3 > 0) || (d1 < 0 && d2 < 0 && d3 < 0);
+}
+
+bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+  // Project onto the plane most perpendicular to n. Overlaps of coplanar faces are not
+  // counted as self-intersections (they are common in CAD exports and harmless here), only
+  // proper crossings of their edges.
+  int i0 = 0, i1 = 1;
+  const double ax = std::fabs(n.x), ay = std::fabs(n.y), az = std::fabs(n.z);
+  if (ax >= ay && ax >= az) i0 = 1, i1 = 2;
+  else if (ay >= az) i0 = 0, i1 = 2;
+  double p[3][2], q[3][2];
+  for (int i = 0; i < 3; ++i) {
+    p[i][0] = t1[i][i0], p[i][1] = t1[i][i1];
+    q[i][0] = t2[i][i0], q[i][1] = t2[i][i1];
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (edgeEdge2d(p[i], p[(i + 1) % 3], q[j], q[(j + 1) % 3])) return true;
+  (void)pointInTri2d;
+  return false;
+}
+
+/// True when the two triangles' interiors cross (shared vertices excluded by the caller).
+bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+  const Vec3 n2 = cross(t2[1] - t2[0], t2[2] - t2[0]);
+  const double d2 = -dot(n2, t2[0]);
+  double du[3];
+  for (int i = 0; i < 3; ++i) du[i] = dot(n2, t1[i]) + d2;
+  const double eps2 = 1e-12 * dot(n2, n2);
+  for (double& d : du)
+    if (d * d < eps2 * 1e-6) d = 0;
+  if ((du[0] > 0 && du[1] > 0 && du[2] > 0) || (du[0] < 0 && du[1] < 0 && du[2] < 0)) return false;
+  const Vec3 n1 = cross(t1[1] - t1[0], t1[2] - t1[0]);
+  const double d1 = -dot(n1, t1[0]);
+  double dv[3];
+  for (int i = 0; i < 3; ++i) dv[i] = dot(n1, t2[i]) + d1;
+  const double eps1 = 1e-12 * dot(n1, n1);
+  for (double& d : dv)
+    if (d * d < eps1 * 1e-6) d = 0;
+  if ((dv[0] > 0 && dv[1] > 0 && dv[2] > 0) || (dv[0] < 0 && dv[1] < 0 && dv[2] < 0)) return false;
+  if (du[0] == 0 && du[1] == 0 && du[2] == 0) return coplanarOverlap(n1, t1, t2);
+  const Vec3 D = cross(n1, n2);
+  int idx = 0;
+  double mx = std::fabs(D.x);
+  if (std::fabs(D.y) > mx) mx = std::fabs(D.y), idx = 1;
+  if (std::fabs(D.z) > mx) idx = 2;
+  auto interval = [&](const Vec3 (&t)[3], const double (&d)[3], double& lo, double& hi) -> bool {
+    double p[3];
+    for (int i = 0; i < 3; ++i) p[i] = t[i][idx];
+    // Find the vertex alone on its side.
+    int a = -1;
+    if ((d[0] > 0) != (d[1] > 0) && (d[0] > 0) != (d[2] > 0) && d[0] != 0) a = 0;
+    else if ((d[1] > 0) != (d[0] > 0) && (d[1] > 0) != (d[2] > 0) && d[1] != 0) a = 1;
+    else if ((d[2] > 0) != (d[0] > 0) && (d[2] > 0) != (d[1] > 0) && d[2] != 0) a = 2;
+    if (a < 0) {
+      // Touching configurations (a vertex on the plane): pick the vertex with nonzero
+      // distance whose sign differs from the others, else treat as touching only.
+      for (int i = 0; i < 3; ++i)
+        if (d[i] != 0 && ((d[(i + 1) % 3] == 0) || (d[(i + 2) % 3] == 0))) a = i;
+      if (a < 0) return false;
+    }
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const double tb = d[a] != d[b] ? p[a] + (p[b] - p[a]) * d[a] / (d[a] - d[b]) : p[b];
+    const double tc = d[a] != d[c] ? p[a] + (p[c] - p[a]) * d[a] / (d[a] - d[c]) : p[c];
+    lo = std::min(tb, tc);
+    hi = std::max(tb, tc);
+    return true;
+  };
+  double a0, a1, b0, b1;
+  if (!interval(t1, du, a0, a1) || !interval(t2, dv, b0, b1)) return false;
+  const double tol = 1e-12 * (std::fabs(a0) + std::fabs(a1) + std::fabs(b0) + std::fabs(b1) + 1e-300);
+  return a1 > b0 + tol && b1 > a0 + tol;
+}
+
+}  // namespace
+
+size_t countSelfIntersections(const TriangleMesh& mesh) {
+  const size_t nt = mesh.triangles.size();
+  if (nt < 2) return 0;
+  const Box3 box = mesh.bounds();
+  const Vec3 ext = box.size();
+  // A uniform grid with about one triangle per cell.
+  const double vol = std::max(ext.x, 1e-30) * std::max(ext.y, 1e-30) * std::max(ext.z, 1e-30);
+  double cell = std::cbrt(vol / double(nt)) * 2.0;
+  double avgEdge = 0;
+  for (const auto& t : mesh.triangles)
+    avgEdge += length(mesh.vertices[t[1]] - mesh.vertices[t[0]]);
+  avgEdge /= double(nt);
+  cell = std::max(cell, avgEdge);
+  if (!(cell > 0)) return 0;
+  auto cellOf = [&](double v, double lo) { return int64_t(std::floor((v - lo) / cell)); };
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  grid.reserve(nt * 2);
+  auto key = [](int64_t i, int64_t j, int64_t k) {
+    return (uint64_t(i & 0x1fffff) << 42) | (uint64_t(j & 0x1fffff) << 21) | uint64_t(k & 0x1fffff);
+  };
+  for (uint32_t ti = 0; ti < nt; ++ti) {
+    Box3 b;
+    for (auto vi : mesh.triangles[ti]) b.expand(mesh.vertices[vi]);
+    for (int64_t i = cellOf(b.min.x, box.min.x); i <= cellOf(b.max.x, box.min.x); ++i)
+      for (int64_t j = cellOf(b.min.y, box.min.y); j <= cellOf(b.max.y, box.min.y); ++j)
+        for (int64_t k = cellOf(b.min.z, box.min.z); k <= cellOf(b.max.z, box.min.z); ++k)
+          grid[key(i, j, k)].push_back(ti);
+  }
+  std::vector<uint64_t> pairs;
+  for (const auto& [k, tris] : grid) {
+    for (size_t a = 0; a < tris.size(); ++a) {
+      for (size_t b = a + 1; b < tris.size(); ++b) {
+        const auto& A = mesh.triangles[tris[a]];
+        const auto& B = mesh.triangles[tris[b]];
+        bool shares = false;
+        for (auto x : A)
+          for (auto y : B) shares |= (x == y);
+        if (shares) continue;
+        const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
+        const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
+        Box3 ba, bb;
+        for (const auto& p : t1) ba.expand(p);
+        for (const auto& p : t2) bb.expand(p);
+        if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
+            bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
+          continue;
+        if (trianglesIntersect(t1, t2)) {
+          const uint32_t lo = std::min(tris[a], tris[b]), hi = std::max(tris[a], tris[b]);
+          pairs.push_back((uint64_t(lo) << 32) | hi);
+        }
+      }
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return size_t(std::unique(pairs.begin(), pairs.end()) - pairs.begin());
+}
+
+MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
+                            const ValidateOptions& options) {
+  MeshValidation r;
+  if (mesh.triangles.empty()) throw BadInput(origin + ": the mesh has no triangles");
+  size_t nonFinite = 0;
+  for (const auto& v : mesh.vertices)
+    if (!isFinite(v)) ++nonFinite;
+  if (nonFinite) {
+    throw BadInput(origin + ": " + std::to_string(nonFinite) +
+                   " vertices have NaN or infinite coordinates");
+  }
+  r.topology = analyzeTopology(mesh);
+  const auto& t = r.topology;
+  if (!t.closedManifold()) {
+    std::ostringstream os;
+    os << origin << ": the mesh is not a closed 2-manifold surface:";
+    if (t.boundaryEdges)
+      os << " " << t.boundaryEdges << " boundary edges in " << t.holes
+         << (t.holes == 1 ? " hole" : " holes");
+    if (t.boundaryEdges && t.nonManifoldEdges) os << ",";
+    if (t.nonManifoldEdges)
+      os << " " << t.nonManifoldEdges << " non-manifold edges (shared by more than two triangles)";
+    os << ". Close or repair it first (for example with admesh or MeshLab); an open surface has "
+          "no inside, so it cannot be compensated.";
+    throw BadInput(os.str());
+  }
+  const Box3 box = mesh.bounds();
+  const double diag = length(box.size());
+  const double areaTol = 1e-12 * diag * diag;
+  for (const auto& tri : mesh.triangles) {
+    const double a2 = length(cross(mesh.vertices[tri[1]] - mesh.vertices[tri[0]],
+                                   mesh.vertices[tri[2]] - mesh.vertices[tri[0]]));
+    if (!(a2 > areaTol)) ++r.degenerateTriangles;
+  }
+  if (r.degenerateTriangles == mesh.triangles.size())
+    throw BadInput(origin + ": every triangle has zero area; the mesh encloses no volume");
+  const double sv = mesh.signedVolume();
+  r.volume = std::fabs(sv);
+  if (!(r.volume > 1e-9 * diag * diag * diag))
+    throw BadInput(origin + ": the mesh encloses no volume (signed volume " + std::to_string(sv) +
+                   ")");
+  r.insideOut = sv < 0;
+  if (t.misorientedEdges)
+    r.warnings.push_back(std::to_string(t.misorientedEdges) +
+                         " edges with inconsistent winding (accepted: the inside is taken from "
+                         "the closed surface, not the winding)");
+  if (r.insideOut)
+    r.warnings.push_back("the mesh is inside out (negative signed volume); accepted, orientation "
+                         "is ignored");
+  if (r.degenerateTriangles)
+    r.warnings.push_back(std::to_string(r.degenerateTriangles) +
+                         " zero-area triangles (accepted, they bound no volume)");
+  if (options.countSelfIntersections) {
+    r.selfIntersections = countSelfIntersections(mesh);
+    if (r.selfIntersections)
+      r.warnings.push_back(std::to_string(r.selfIntersections) +
+                           " self-intersecting triangle pairs (accepted: the level set takes the "
+                           "union of the enclosed volume)");
+  }
+  return r;
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,40 @@
+/// @file validate_mesh.h
+/// @brief Check that a mesh can be voxelized: closed, manifold, finite, with volume.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+
+namespace nuoffset {
+
+/// What validation found. Refusals throw; accepted defects are counted here.
+struct MeshValidation {
+  MeshTopology topology;
+  size_t degenerateTriangles = 0;  ///< zero-area triangles (accepted)
+  size_t selfIntersections = 0;    ///< intersecting non-adjacent triangle pairs (accepted)
+  bool insideOut = false;          ///< negative signed volume (accepted; sign comes from topology)
+  double volume = 0;               ///< |signed volume|, cubed mesh units
+  std::vector<std::string> warnings;
+};
+
+/// Options for validateMesh.
+struct ValidateOptions {
+  bool countSelfIntersections = true;  ///< O(n log n) pass; can be switched off for speed
+};
+
+/// Validate @a mesh read from @a origin (named in messages).
+///
+/// Refused (throws BadInput): non-finite coordinates, boundary edges ("N boundary edges in K
+/// holes"), non-manifold edges, no triangle with area, zero volume.
+/// Accepted with a warning: inconsistent winding, inside-out orientation, zero-area
+/// triangles, self-intersections; none of them changes the sign of the level set, which
+/// meshToLevelSet derives from the closed surface, not from the winding.
+MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
+                            const ValidateOptions& options = {});
+
+/// Count intersecting pairs of triangles that share no vertex (grid-accelerated).
+size_t countSelfIntersections(const TriangleMesh& mesh);
+
+}  // namespace nuoffset

@@ -1,0 +1,48 @@
+#include "nuoffset/mesh/write_stl.h"
+
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+
+namespace nuoffset {
+
+void writeStl(const TriangleMesh& mesh, const std::string& path, double scale,
+              const std::string& header) {
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(path + ": cannot create output file");
+    char head[80] = {};
+    // Never start the header with "solid": some readers would take the file for ASCII.
+    std::string h = header.rfind("solid", 0) == 0 ? "binary " + header : header;
+    std::memcpy(head, h.data(), std::min<size_t>(h.size(), 80));
+    out.write(head, 80);
+    const uint32_t n = uint32_t(mesh.triangles.size());
+    out.write(reinterpret_cast<const char*>(&n), 4);
+    std::vector<char> buf;
+    buf.reserve(50 * 4096);
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+      const auto& t = mesh.triangles[i];
+      const Vec3 a = mesh.vertices[t[0]] * scale, b = mesh.vertices[t[1]] * scale,
+                 c = mesh.vertices[t[2]] * scale;
+      const Vec3 nrm = normalize(cross(b - a, c - a));
+      float rec[12] = {float(nrm.x), float(nrm.y), float(nrm.z), float(a.x), float(a.y), float(a.z),
+                       float(b.x),   float(b.y),   float(b.z),   float(c.x), float(c.y), float(c.z)};
+      const size_t off = buf.size();
+      buf.resize(off + 50);
+      std::memcpy(buf.data() + off, rec, 48);
+      buf[off + 48] = buf[off + 49] = 0;
+      if (buf.size() >= 50 * 4096) {
+        out.write(buf.data(), std::streamsize(buf.size()));
+        buf.clear();
+      }
+    }
+    out.write(buf.data(), std::streamsize(buf.size()));
+    out.close();
+    if (!out) throw IoError(path + ": write failed (disk full?)");
+  });
+}
+
+}  // namespace nuoffset

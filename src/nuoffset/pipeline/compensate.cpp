@@ -1,0 +1,139 @@
+#include "nuoffset/pipeline/compensate.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/renormalize.h"
+#include "nuoffset/volume/voxelize.h"
+
+namespace nuoffset {
+
+double voxelSizeForTolerance(double tolerance, const ClippedEllipsoid& centre) {
+  if (!(tolerance > 0) || !std::isfinite(tolerance))
+    throw BadInput("tolerance must be a positive length");
+  const auto& a = centre.axes();
+  const double smallest = std::min({length(a[0]), length(a[1]), length(a[2])});
+  return std::min(tolerance, smallest / 2);
+}
+
+BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
+                       double halfWidth) {
+  // The extent is the longest semi-axis, the same everywhere for the built-in models; sample
+  // the part's corners to be safe for models whose size varies.
+  const Box3 b = part.bounds();
+  double extent = 0;
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 p{i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y, b.min.z};
+    extent = std::max(extent, shape.at(p).extent());
+  }
+  extent = std::max(extent, shape.at(b.center()).extent());
+  return {halfWidth + 1.0, std::ceil(extent / voxelSize) + halfWidth + 1.0};
+}
+
+size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
+  const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
+  const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
+  // Active voxels: a shell of the band's thickness, but never more than the part's volume
+  // plus its exterior shell (thin parts).
+  const double active = std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
+  // Measured peak on this pipeline: about 24 bytes per active part voxel (meshToVolume's
+  // index and mask grids, then part + toolpath grids side by side), plus the output mesh.
+  const double meshBytes = area * 2.2 * (12 + 12 + 24);  // ~2 triangles per voxel face
+  return size_t(active * 24.0 + meshBytes + 64e6);
+}
+
+size_t availableMemoryBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  size_t kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024;
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : size_t(8) << 30;
+}
+
+namespace {
+class StageClock {
+ public:
+  explicit StageClock(std::vector<StageTiming>& out) : out_(out) {}
+  void stop(const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    out_.push_back({stage, std::chrono::duration<double>(now - last_).count()});
+    last_ = now;
+  }
+
+ private:
+  std::vector<StageTiming>& out_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+std::string gib(size_t bytes) {
+  std::ostringstream os;
+  os.precision(3);
+  os << double(bytes) / double(size_t(1) << 30) << " GiB";
+  return os.str();
+}
+}  // namespace
+
+CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
+                            const CompensateOptions& o) {
+  initializeOpenVdb();
+  CompensateResult r;
+  const Box3 box = part.bounds();
+  r.voxelSize = o.voxelSize > 0 ? o.voxelSize
+                                : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
+  if (!std::isfinite(r.voxelSize) || r.voxelSize <= 0) throw BadInput("voxel size must be > 0");
+  if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
+  r.partBand = partBandFor(shape, part, r.voxelSize, o.halfWidth);
+  r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
+  const size_t budget = o.memoryBudget ? o.memoryBudget : size_t(0.9 * double(availableMemoryBytes()));
+  if (r.estimatedPeakBytes > budget) {
+    std::ostringstream os;
+    os << "the job needs about " << gib(r.estimatedPeakBytes) << " at voxel " << r.voxelSize
+       << " but the memory budget is " << gib(budget)
+       << "; use a larger --voxel (memory grows as 1/voxel^2) or raise --memory-budget";
+    throw ResourceLimit(os.str());
+  }
+
+  StageClock clock(r.timings);
+  openvdb::FloatGrid::Ptr partGrid = voxelizeMesh(part, r.voxelSize, r.partBand, o.progress);
+  r.partActiveVoxels = partGrid->activeVoxelCount();
+  clock.stop("voxelize");
+
+  ErodeOptions eo;
+  eo.halfWidth = o.halfWidth;
+  eo.progress = o.progress;
+  openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partGrid, shape, eo, &r.erode);
+  clock.stop("erode");
+
+  openvdb::FloatGrid::Ptr toolpath = renormalizeLevelSet(*eroded, o.halfWidth, o.progress);
+  eroded.reset();
+  toolpath->setName("toolpath");
+  r.toolpathActiveVoxels = toolpath->activeVoxelCount();
+  clock.stop("renormalize");
+
+  ExtractOptions xo;
+  xo.adaptivity = o.adaptivity;
+  xo.projectionSteps = o.projectionSteps;
+  xo.progress = o.progress;
+  r.toolpath = extractSurface(*toolpath, xo);
+  clock.stop("mesh");
+
+  if (o.keepGrids) {
+    r.compensation = compensationField(*partGrid, shape, o.halfWidth);
+    clock.stop("compensation");
+    r.part = partGrid;
+    r.toolpathGrid = toolpath;
+  }
+  return r;
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,88 @@
+/// @file compensate.h
+/// @brief The whole compensation of one placed part: voxelize, erode, renormalize, mesh.
+///
+/// This is the library's main entry point for slicer developers:
+/// @code
+///   nuoffset::MachineProfile machine = nuoffset::loadMachineProfile("viper-pro-like");
+///   auto shape = nuoffset::makeCureShape(machine, /*uniform=*/false);
+///   nuoffset::TriangleMesh part = nuoffset::placeOnPlatform(nuoffset::readMesh("part.stl"),
+///       nuoffset::Unit::Millimetre, {0, std::array<double, 2>{10, 8}}, machine, "part.stl");
+///   nuoffset::CompensateOptions opt;
+///   opt.voxelSize = 0.002;  // world units (the profile's: inches)
+///   nuoffset::CompensateResult r = nuoffset::compensate(part, *shape, opt);
+///   nuoffset::writeStl(r.toolpath, "toolpath.stl", 25.4);  // back to mm
+/// @endcode
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+#include "nuoffset/progress.h"
+#include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/volume/erode.h"
+#include "nuoffset/volume/level_set.h"
+
+namespace nuoffset {
+
+/// Options of compensate(). Lengths in world units (the machine profile's unit).
+struct CompensateOptions {
+  double voxelSize = 0;   ///< world units; 0 = derive from @ref tolerance
+  double tolerance = 0;   ///< world units; used when voxelSize == 0 (see voxelSizeForTolerance)
+  double adaptivity = 0;  ///< volumeToMesh adaptivity in [0, 1]
+  double halfWidth = 3;   ///< output band half-width, voxels
+  int projectionSteps = 3;
+  bool keepGrids = true;  ///< keep part / toolpath / compensation grids in the result
+  /// Refuse (ResourceLimit) when the estimated peak memory exceeds this many bytes;
+  /// 0 = 90% of the memory available now.
+  size_t memoryBudget = 0;
+  ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh
+};
+
+/// Wall time of one pipeline stage.
+struct StageTiming {
+  std::string stage;
+  double seconds = 0;
+};
+
+/// Output of compensate().
+struct CompensateResult {
+  TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
+  openvdb::FloatGrid::Ptr part;          ///< level set of F (if keepGrids)
+  openvdb::FloatGrid::Ptr toolpathGrid;  ///< renormalized level set of H (if keepGrids)
+  openvdb::FloatGrid::Ptr compensation;  ///< local offset sigma_v(n), world units (if keepGrids)
+  double voxelSize = 0;                  ///< world units
+  BandWidths partBand;                   ///< voxels
+  size_t partActiveVoxels = 0;
+  size_t toolpathActiveVoxels = 0;
+  size_t estimatedPeakBytes = 0;
+  ErodeStats erode;
+  std::vector<StageTiming> timings;
+};
+
+/// Voxel size (world units) for a requested accuracy @a tolerance (world units):
+///     voxel = min(tolerance, min(beam radius, cure depth) / 2)
+/// Every toolpath vertex lies within one voxel of the exact toolpath (faces within 0.1 voxel;
+/// sharp edges are bevelled by up to one voxel), so a voxel of `tolerance` meets it
+/// everywhere; the second term keeps at least two voxels across the smallest bullet
+/// semi-axis, below which the cure shape is not resolved at all.
+double voxelSizeForTolerance(double tolerance, const ClippedEllipsoid& centreShape);
+
+/// Part band widths (voxels) for a cure shape: the interior reaches the shape's extent plus
+/// the output half-width and one voxel for interpolation.
+BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
+                       double halfWidth);
+
+/// Estimated peak memory (bytes) of compensate() for this part and resolution.
+size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band);
+
+/// Memory available to this process now (bytes; MemAvailable, or physical memory).
+size_t availableMemoryBytes();
+
+/// Compensate one closed, validated, placed part (world units, platform coordinates).
+/// Throws BadInput, ResourceLimit (before allocating), Cancelled.
+CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
+                            const CompensateOptions& options);
+
+}  // namespace nuoffset

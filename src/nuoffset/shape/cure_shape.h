@@ -1,0 +1,110 @@
+/// @file cure_shape.h
+/// @brief The cure-shape interface: what the laser cures around a path point.
+///
+/// All lengths here are in world units (the machine profile's unit, e.g. inches).
+/// A cure shape E_v is given relative to its path point v: the set E_v - v.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "nuoffset/geometry.h"
+
+namespace nuoffset {
+
+/// A solid ellipsoid with orthogonal semi-axes, cut by the horizontal plane through its
+/// centre; only the part below the plane (z <= 0, relative to the path point) remains.
+/// This is the "bullet" a laser cures below the resin surface (DESIGN section 2).
+///
+/// The columns of A are the scaled semi-axes (a U, b V, c W) in world units.
+class ClippedEllipsoid {
+ public:
+  ClippedEllipsoid() = default;
+  /// @param axes  the three semi-axis vectors (world units); need not be unit but must be
+  ///              mutually orthogonal.
+  explicit ClippedEllipsoid(const std::array<Vec3, 3>& axes);
+
+  const std::array<Vec3, 3>& axes() const { return axes_; }
+
+  /// Support function sigma(n) = max over u in E of n.u (world units; n need not be unit,
+  /// the result scales with |n|). Exact closed form, DESIGN section 3.
+  double support(const Vec3& n) const {
+    const Vec3 m{dot(axes_[0], n), dot(axes_[1], n), dot(axes_[2], n)};
+    const double mm = dot(m, m), mk = dot(m, k_);
+    if (mk <= 0.0 || kk_ == 0.0) return std::sqrt(mm);
+    const double r = mm - mk * mk / kk_;
+    return r > 0.0 ? std::sqrt(r) : 0.0;
+  }
+
+  /// A point u* of E where n.u is maximal (world units, relative to the path point).
+  Vec3 supportPoint(const Vec3& n) const {
+    Vec3 m{dot(axes_[0], n), dot(axes_[1], n), dot(axes_[2], n)};
+    const double mk = dot(m, k_);
+    Vec3 p;
+    if (mk > 0.0 && kk_ > 0.0) {  // the maximiser sits on the rim
+      const double m0 = length(m);
+      m -= k_ * (mk / kk_);
+      const double len = length(m);
+      // n is (nearly) +z: every rim point is optimal to rounding, and the direction of the
+      // residue is noise that may leave the plane; take v itself (n.u = 0 there too).
+      if (!(len > 1e-9 * m0)) return {};
+      p = m / len;
+      p -= k_ * (dot(p, k_) / kk_);  // back onto the plane k.p = 0 exactly (to rounding)
+    } else {
+      const double len = length(m);
+      if (!(len > 0.0)) return {};
+      p = m / len;
+    }
+    return axes_[0] * p.x + axes_[1] * p.y + axes_[2] * p.z;
+  }
+
+  /// Samples of the boundary of E: @a rings latitude rings on the lower surface and the rim
+  /// ellipse, @a perRing points each. World units, relative to the path point.
+  std::vector<Vec3> boundarySamples(int rings, int perRing) const;
+
+  /// Largest distance of any point of E from the path point (world units).
+  double extent() const;
+
+  /// Reach below the path point: max over E of -u_z (world units, >= 0).
+  double depth() const { return support({0, 0, -1}); }
+  /// Reach sideways: the largest of the supports along +-x and +-y (world units).
+  double lateralReach() const;
+
+  /// k = A^T e_z: the z row of A. Kept for the erosion kernel.
+  const Vec3& zRow() const { return k_; }
+
+ private:
+  std::array<Vec3, 3> axes_{};
+  Vec3 k_{};
+  double kk_ = 0;  // |k|^2
+};
+
+/// A location-dependent cure-shape model: for every platform point v, the shape E_v.
+///
+/// Platform frame: origin at the platform centre on the resin surface, z up (world units).
+/// Implementations must be thread-safe for concurrent calls to const methods.
+class CureShape {
+ public:
+  virtual ~CureShape() = default;
+
+  /// Short model name, for reports and metadata ("galvo", "uniform", ...).
+  virtual std::string name() const = 0;
+
+  /// The local shape E_v - v at platform point @a v (world units).
+  virtual ClippedEllipsoid at(const Vec3& v) const = 0;
+
+  /// Angle between the beam axis and the vertical at @a v, in radians.
+  virtual double beamAngle(const Vec3& v) const = 0;
+
+  /// Support sigma_v(n) (world units): how far E_v reaches along direction n from v.
+  double support(const Vec3& v, const Vec3& n) const { return at(v).support(n); }
+
+  /// Boundary samples of E_v: lower surface and rim (world units, relative to v).
+  std::vector<Vec3> boundarySamples(const Vec3& v, int rings, int perRing) const {
+    return at(v).boundarySamples(rings, perRing);
+  }
+};
+
+}  // namespace nuoffset

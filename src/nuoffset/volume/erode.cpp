@@ -1,0 +1,400 @@
+// The erosion kernel. OpenVDB core + LeafManager only (no MeshToVolume here).
+#include "nuoffset/volume/erode.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <openvdb/tree/LeafManager.h>
+#include <vector>
+
+#include "nuoffset/errors.h"
+
+namespace nuoffset {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::FloatGrid;
+using openvdb::FloatTree;
+using LeafT = FloatTree::LeafNodeType;
+
+/// A dense copy of phi_F (in voxel units) around one leaf, reaching as far as E_v does.
+/// Layout matches OpenVDB leaves: z fastest, then y, then x.
+class Block {
+ public:
+  void fill(const openvdb::tree::ValueAccessor<const FloatTree>& acc, const Coord& lo,
+            const Coord& hi, float scale) {
+    lo_ = lo;
+    nx_ = hi.x() - lo.x() + 1;
+    ny_ = hi.y() - lo.y() + 1;
+    nz_ = hi.z() - lo.z() + 1;
+    data_.resize(size_t(nx_) * ny_ * nz_);
+    auto floor8 = [](int v) { return v & ~7; };
+    for (int lx = floor8(lo.x()); lx <= hi.x(); lx += 8) {
+      const int x0 = std::max(lx, lo.x()), x1 = std::min(lx + 7, hi.x());
+      for (int ly = floor8(lo.y()); ly <= hi.y(); ly += 8) {
+        const int y0 = std::max(ly, lo.y()), y1 = std::min(ly + 7, hi.y());
+        for (int lz = floor8(lo.z()); lz <= hi.z(); lz += 8) {
+          const int z0 = std::max(lz, lo.z()), z1 = std::min(lz + 7, hi.z());
+          const Coord origin(lx, ly, lz);
+          const LeafT* leaf = acc.probeConstLeaf(origin);
+          if (leaf) {
+            const float* src = leaf->buffer().data();
+            for (int x = x0; x <= x1; ++x)
+              for (int y = y0; y <= y1; ++y) {
+                const float* s = src + (((x & 7) << 6) | ((y & 7) << 3) | (z0 & 7));
+                float* d = &data_[index(x, y, z0)];
+                for (int z = z0; z <= z1; ++z) *d++ = *s++ * scale;
+              }
+          } else {
+            const float v = acc.getValue(origin) * scale;  // tile or background (signed)
+            for (int x = x0; x <= x1; ++x)
+              for (int y = y0; y <= y1; ++y) {
+                float* d = &data_[index(x, y, z0)];
+                for (int z = z0; z <= z1; ++z) *d++ = v;
+              }
+          }
+        }
+      }
+    }
+  }
+
+  float at(int x, int y, int z) const { return data_[index(x, y, z)]; }
+
+  /// Trilinear value at index-space point p (must lie inside the block).
+  double value(const Vec3& p) const {
+    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
+    const double fx = p.x - i, fy = p.y - j, fz = p.z - k;
+    const float* c = &data_[index(i, j, k)];
+    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
+    const double a00 = c[0] + (c[1] - c[0]) * fz;
+    const double a01 = c[sy] + (c[sy + 1] - c[sy]) * fz;
+    const double a10 = c[sx] + (c[sx + 1] - c[sx]) * fz;
+    const double a11 = c[sx + sy] + (c[sx + sy + 1] - c[sx + sy]) * fz;
+    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
+    return b0 + (b1 - b0) * fx;
+  }
+
+  /// Trilinear value and its gradient at p.
+  double valueGrad(const Vec3& p, Vec3& g) const {
+    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
+    const double fx = p.x - i, fy = p.y - j, fz = p.z - k;
+    const float* c = &data_[index(i, j, k)];
+    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
+    const double c000 = c[0], c001 = c[1], c010 = c[sy], c011 = c[sy + 1];
+    const double c100 = c[sx], c101 = c[sx + 1], c110 = c[sx + sy], c111 = c[sx + sy + 1];
+    const double a00 = c000 + (c001 - c000) * fz, a01 = c010 + (c011 - c010) * fz;
+    const double a10 = c100 + (c101 - c100) * fz, a11 = c110 + (c111 - c110) * fz;
+    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
+    g.x = b1 - b0;
+    g.y = (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx;
+    const double e0 = (c001 - c000) + ((c011 - c010) - (c001 - c000)) * fy;
+    const double e1 = (c101 - c100) + ((c111 - c110) - (c101 - c100)) * fy;
+    g.z = e0 + (e1 - e0) * fx;
+    return b0 + (b1 - b0) * fx;
+  }
+
+  /// Central-difference gradient at an integer voxel.
+  Vec3 centralGradient(int x, int y, int z) const {
+    return {0.5 * (at(x + 1, y, z) - at(x - 1, y, z)), 0.5 * (at(x, y + 1, z) - at(x, y - 1, z)),
+            0.5 * (at(x, y, z + 1) - at(x, y, z - 1))};
+  }
+
+ private:
+  size_t index(int x, int y, int z) const {
+    return (size_t(x - lo_.x()) * ny_ + size_t(y - lo_.y())) * nz_ + size_t(z - lo_.z());
+  }
+  Coord lo_;
+  int nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<float> data_;
+};
+
+/// Maximise phi_F over E_v for one voxel. All quantities in voxel units, relative to v.
+struct VoxelMaximizer {
+  const Block& block;
+  const ClippedEllipsoid& E;  // voxel units
+  Vec3 v;                     // index-space position of the voxel
+  size_t samples = 0;
+  bool lineSearched = false;
+
+  double best = 0;
+  Vec3 bestU{}, bestDir{};
+
+  void consider(const Vec3& dir) {
+    const Vec3 u = E.supportPoint(dir);
+    const double val = block.value(v + u);
+    ++samples;
+    if (val > best) {
+      best = val;
+      bestU = u;
+      bestDir = dir;
+    }
+  }
+
+  /// Golden-section search over directions between a and b (unit vectors) for the support
+  /// point with the largest phi_F; for concave regions where the iteration oscillates.
+  void searchBetween(const Vec3& a, const Vec3& b) {
+    lineSearched = true;
+    auto f = [&](double t) {
+      const Vec3 d = normalize(a * (1 - t) + b * t);
+      const Vec3 u = E.supportPoint(d);
+      ++samples;
+      const double val = block.value(v + u);
+      if (val > best) {
+        best = val;
+        bestU = u;
+        bestDir = d;
+      }
+      return val;
+    };
+    const double r = 0.5 * (std::sqrt(5.0) - 1);
+    double lo = 0, hi = 1;
+    double t1 = hi - r * (hi - lo), t2 = lo + r * (hi - lo);
+    double f1 = f(t1), f2 = f(t2);
+    for (int i = 0; i < 10; ++i) {
+      if (f1 < f2) {
+        lo = t1, t1 = t2, f1 = f2;
+        t2 = lo + r * (hi - lo);
+        f2 = f(t2);
+      } else {
+        hi = t2, t2 = t1, f2 = f1;
+        t1 = hi - r * (hi - lo);
+        f1 = f(t1);
+      }
+    }
+  }
+
+  void refine(int maxIterations) {
+    Vec3 u = bestU, dir = normalize(bestDir);
+    for (int it = 0; it < maxIterations; ++it) {
+      Vec3 g;
+      block.valueGrad(v + u, g);
+      ++samples;
+      const Vec3 gn = normalize(g);
+      if (dot(gn, gn) == 0) return;
+      const Vec3 u2 = E.supportPoint(gn);
+      const Vec3 du = u2 - u;
+      if (dot(du, du) < 1e-8) return;  // optimality: u is the support point of its gradient
+      const double val = block.value(v + u2);
+      ++samples;
+      if (val > best + 1e-9) {
+        best = val;
+        bestU = u = u2;
+        bestDir = dir = gn;
+        continue;
+      }
+      // No ascent along the fixed-point step: the optimum lies between the two directions.
+      if (dot(dir, gn) < 1 - 1e-12) searchBetween(dir, gn);
+      return;
+    }
+  }
+};
+
+struct LeafReach {
+  int xm, xp, ym, yp, zm;  // voxels E_v reaches toward -x, +x, -y, +y, -z
+};
+
+LeafReach reachOf(const ClippedEllipsoid& E) {
+  auto up = [](double s) { return int(std::ceil(s + 0.05)); };
+  return {up(E.support({-1, 0, 0})), up(E.support({1, 0, 0})), up(E.support({0, -1, 0})),
+          up(E.support({0, 1, 0})), up(E.support({0, 0, -1}))};
+}
+
+ClippedEllipsoid scaled(const ClippedEllipsoid& E, double s) {
+  const auto& a = E.axes();
+  return ClippedEllipsoid({a[0] * s, a[1] * s, a[2] * s});
+}
+
+/// Throttled, thread-safe progress with cancellation.
+class ParallelProgress {
+ public:
+  ParallelProgress(const ProgressFn& fn, const char* stage, size_t total)
+      : fn_(fn), stage_(stage), total_(total) {}
+  /// Returns false when cancelled.
+  bool advance(size_t n) {
+    const size_t done = done_.fetch_add(n) + n;
+    if (cancelled_.load()) return false;
+    if (!fn_) return true;
+    const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
+    auto last = last_.load();
+    if (now - last < 200'000'000 && done < total_) return true;  // 0.2 s
+    if (!last_.compare_exchange_strong(last, now)) return true;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!fn_(stage_, total_ ? double(done) / double(total_) : 1.0)) cancelled_ = true;
+    return !cancelled_;
+  }
+  bool cancelled() const { return cancelled_.load(); }
+
+ private:
+  const ProgressFn& fn_;
+  const char* stage_;
+  size_t total_;
+  std::atomic<size_t> done_{0};
+  std::atomic<long long> last_{0};
+  std::atomic<bool> cancelled_{false};
+  std::mutex mutex_;
+};
+
+void checkUniform(const FloatGrid& g, const char* what) {
+  if (!g.hasUniformVoxels()) throw BadInput(std::string(what) + ": the grid needs uniform voxels");
+  if (!g.transform().isLinear()) throw BadInput(std::string(what) + ": the grid needs a linear transform");
+}
+
+}  // namespace
+
+openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape& shape,
+                                         const ErodeOptions& options, ErodeStats* statsOut) {
+  checkUniform(part, "erodeByCureShape");
+  const double dx = part.voxelSize()[0];
+  const double invDx = 1.0 / dx;
+  const double wH = options.halfWidth;
+  const float bgOut = float(wH * dx);
+
+  FloatGrid::Ptr out = part.deepCopy();
+  out->setName("toolpath");
+  openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
+  const openvdb::math::Transform& xform = part.transform();
+
+  struct Local {
+    Block block;
+    ErodeStats stats;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  ParallelProgress progress(options.progress, "erode", leaves.leafCount());
+
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8),
+                    [&](const tbb::blocked_range<size_t>& range) {
+    if (progress.cancelled()) return;
+    Local& local = locals.local();
+    openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+    for (size_t li = range.begin(); li != range.end(); ++li) {
+      LeafT& leaf = leaves.leaf(li);
+      const Coord o = leaf.origin();
+      const ClippedEllipsoid centre =
+          scaled(shape.at(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4)))), invDx);
+      const LeafReach r = reachOf(centre);
+      // +1 for trilinear stencils and central differences; +1 for shape variation in the leaf.
+      const Coord lo(o.x() - r.xm - 2, o.y() - r.ym - 2, o.z() - r.zm - 2);
+      const Coord hi(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + 1);
+      local.block.fill(acc, lo, hi, float(invDx));
+      const Block& B = local.block;
+      for (auto it = leaf.beginValueAll(); it; ++it) {
+        const Coord c = it.getCoord();
+        const double f0 = B.at(c.x(), c.y(), c.z());
+        if (!it.isValueOn()) {
+          it.setValue(f0 < 0 ? -bgOut : bgOut);
+          continue;
+        }
+        ErodeStats& st = local.stats;
+        ++st.voxels;
+        if (f0 >= wH) {  // v is in E_v, so phi_H >= phi_F(v)
+          it.setValue(bgOut);
+          it.setValueOff();
+          ++st.clampedOutside;
+          continue;
+        }
+        const Vec3 vi(c.x(), c.y(), c.z());
+        const ClippedEllipsoid E = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
+        if (f0 + E.extent() < -wH) {  // phi_F is 1-Lipschitz
+          it.setValue(-bgOut);
+          it.setValueOff();
+          ++st.clampedInside;
+          continue;
+        }
+        VoxelMaximizer m{B, E, vi};
+        m.best = f0;
+        Vec3 g = B.centralGradient(c.x(), c.y(), c.z());
+        if (dot(g, g) == 0) g = {0, 0, -1};
+        m.consider(g);
+        if (m.best < wH) {
+          static const Vec3 kSeeds[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
+          for (const Vec3& d : kSeeds) m.consider(d);
+          m.consider(-E.axes()[2]);  // deepest point along the beam
+          if (m.best < wH) m.refine(options.maxIterations);
+        }
+        st.samples += m.samples;
+        st.lineSearches += m.lineSearched;
+        if (m.best >= wH) {
+          it.setValue(bgOut);
+          it.setValueOff();
+          ++st.clampedOutside;
+        } else if (m.best <= -wH) {
+          it.setValue(-bgOut);
+          it.setValueOff();
+          ++st.clampedInside;
+        } else {
+          it.setValue(float(m.best * dx));
+          ++st.exact;
+        }
+      }
+    }
+    progress.advance(range.size());
+  });
+  if (progress.cancelled()) throw Cancelled("cancelled during erosion");
+
+  ErodeStats total;
+  for (const Local& l : locals) {
+    total.voxels += l.stats.voxels;
+    total.clampedOutside += l.stats.clampedOutside;
+    total.clampedInside += l.stats.clampedInside;
+    total.exact += l.stats.exact;
+    total.samples += l.stats.samples;
+    total.lineSearches += l.stats.lineSearches;
+  }
+  if (statsOut) *statsOut = total;
+
+  // Inactive tiles keep the part's +-background; give them the toolpath's.
+  out->tree().root().setBackground(bgOut, /*updateChildNodes=*/false);
+  for (auto it = out->tree().beginValueOff(); it; ++it) {
+    if (it.isVoxelValue()) continue;
+    it.setValue(*it < 0 ? -bgOut : bgOut);
+  }
+  out->tree().prune();
+  out->setGridClass(openvdb::GRID_LEVEL_SET);
+  return out;
+}
+
+openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape& shape,
+                                          double bandVoxels) {
+  checkUniform(part, "compensationField");
+  const double dx = part.voxelSize()[0];
+  const float band = float(bandVoxels * dx);
+  FloatGrid::Ptr out = FloatGrid::create(0.0f);
+  out->setTransform(part.transform().copy());
+  out->setName("compensation");
+  out->tree().topologyUnion(part.tree());
+  openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
+  const openvdb::math::Transform& xform = part.transform();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
+                    [&](const tbb::blocked_range<size_t>& range) {
+    openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+    for (size_t li = range.begin(); li != range.end(); ++li) {
+      LeafT& leaf = leaves.leaf(li);
+      for (auto it = leaf.beginValueAll(); it; ++it) {
+        const Coord c = it.getCoord();
+        const float f = acc.getValue(c);
+        if (!it.isValueOn() || std::fabs(f) > band) {
+          it.setValue(0.0f);
+          it.setValueOff();
+          continue;
+        }
+        const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
+                     acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
+                     acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
+        const Vec3 n = normalize(g);
+        it.setValue(float(shape.at(Vec3FromVdb(xform.indexToWorld(c))).support(n)));
+      }
+    }
+  });
+  out->tree().prune();
+  out->setGridClass(openvdb::GRID_UNKNOWN);
+  return out;
+}
+
+}  // namespace nuoffset

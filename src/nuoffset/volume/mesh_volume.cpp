@@ -1,0 +1,161 @@
+// The OpenVDB-heavy unit: meshToVolume and volumeToMesh live here and only here.
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/voxelize.h"
+
+namespace nuoffset {
+
+void initializeOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+namespace {
+
+/// Index-space points in double precision for meshToVolume (avoids float world coordinates).
+struct IndexSpaceMesh {
+  const TriangleMesh& mesh;
+  double invDx;
+  size_t polygonCount() const { return mesh.triangles.size(); }
+  size_t pointCount() const { return mesh.vertices.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
+    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, p.z * invDx);
+  }
+};
+
+/// Bridges OpenVDB's interrupter protocol to a ProgressFn (called from worker threads).
+class ProgressInterrupter {
+ public:
+  ProgressInterrupter(const ProgressFn& fn, const char* stage) : fn_(fn), stage_(stage) {}
+  void start(const char* = nullptr) { call(0.0); }
+  void end() { call(1.0); }
+  bool wasInterrupted(int percent = -1) {
+    if (cancelled_.load()) return true;
+    if (percent >= 0) call(percent / 100.0);
+    return cancelled_.load();
+  }
+  bool cancelled() const { return cancelled_.load(); }
+
+ private:
+  void call(double f) {
+    if (!fn_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!fn_(stage_, f)) cancelled_ = true;
+  }
+  const ProgressFn& fn_;
+  const char* stage_;
+  std::atomic<bool> cancelled_{false};
+  std::mutex mutex_;
+};
+
+}  // namespace
+
+openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
+                                     const BandWidths& band, const ProgressFn& progress) {
+  initializeOpenVdb();
+  if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw BadInput("voxel size must be > 0");
+  const Box3 b = mesh.bounds();
+  const double maxIndex = std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
+                                    std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)}) /
+                          voxelSize;
+  if (maxIndex > 1e9)
+    throw ResourceLimit("the part spans more than 1e9 voxels from the origin; use a larger voxel");
+  auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
+  ProgressInterrupter interrupter(progress, "voxelize");
+  IndexSpaceMesh adapter{mesh, 1.0 / voxelSize};
+  openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+      interrupter, adapter, *xform, float(band.exterior), float(band.interior), 0);
+  if (interrupter.cancelled()) throw Cancelled("cancelled during voxelization");
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  grid->setName("part");
+  return grid;
+}
+
+namespace {
+
+/// Trilinear value and gradient of a grid at an index-space point.
+struct TrilinearField {
+  openvdb::FloatGrid::ConstAccessor acc;
+  double valueGrad(const openvdb::Vec3d& p, openvdb::Vec3d& g) {
+    const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+    const double fx = p.x() - ijk.x(), fy = p.y() - ijk.y(), fz = p.z() - ijk.z();
+    double c[2][2][2];
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) c[i][j][k] = acc.getValue(ijk.offsetBy(i, j, k));
+    const double a00 = c[0][0][0] + (c[0][0][1] - c[0][0][0]) * fz;
+    const double a01 = c[0][1][0] + (c[0][1][1] - c[0][1][0]) * fz;
+    const double a10 = c[1][0][0] + (c[1][0][1] - c[1][0][0]) * fz;
+    const double a11 = c[1][1][0] + (c[1][1][1] - c[1][1][0]) * fz;
+    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
+    const double e0 = (c[0][0][1] - c[0][0][0]) + ((c[0][1][1] - c[0][1][0]) - (c[0][0][1] - c[0][0][0])) * fy;
+    const double e1 = (c[1][0][1] - c[1][0][0]) + ((c[1][1][1] - c[1][1][0]) - (c[1][0][1] - c[1][0][0])) * fy;
+    g = openvdb::Vec3d(b1 - b0, (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx, e0 + (e1 - e0) * fx);
+    return b0 + (b1 - b0) * fx;
+  }
+};
+
+}  // namespace
+
+TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions& options) {
+  initializeOpenVdb();
+  reportProgress(options.progress, "mesh", 0.0);
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0, std::clamp(options.adaptivity, 0.0, 1.0),
+                               /*relaxDisorientedTriangles=*/true);
+  reportProgress(options.progress, "mesh", 0.6);
+  const openvdb::math::Transform& xform = grid.transform();
+  TriangleMesh out;
+  out.vertices.resize(points.size());
+  // Index-space vertices, projected onto the trilinear zero crossing in double precision.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    TrilinearField field{grid.getConstAccessor()};
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(points[i]));
+      const openvdb::Vec3d p0 = p;
+      for (int s = 0; s < options.projectionSteps; ++s) {
+        openvdb::Vec3d g;
+        const double f = field.valueGrad(p, g);
+        const double gg = g.lengthSqr();
+        if (gg < 1e-6) break;
+        openvdb::Vec3d q = p - g * (f / gg);
+        if ((q - p0).length() > 0.75) break;  // stay near the mesher's vertex
+        p = q;
+      }
+      const openvdb::Vec3d w = xform.indexToWorld(p);
+      out.vertices[i] = {w.x(), w.y(), w.z()};
+    }
+  });
+  out.triangles.reserve(tris.size() + 2 * quads.size());
+  // OpenVDB winds its polygons clockwise seen from outside; reverse for STL's convention.
+  for (const auto& t : tris) out.triangles.push_back({t[0], t[2], t[1]});
+  for (const auto& q : quads) {
+    const double d02 = length(out.vertices[q[0]] - out.vertices[q[2]]);
+    const double d13 = length(out.vertices[q[1]] - out.vertices[q[3]]);
+    if (d02 <= d13) {
+      out.triangles.push_back({q[0], q[2], q[1]});
+      out.triangles.push_back({q[0], q[3], q[2]});
+    } else {
+      out.triangles.push_back({q[0], q[3], q[1]});
+      out.triangles.push_back({q[1], q[3], q[2]});
+    }
+  }
+  reportProgress(options.progress, "mesh", 1.0);
+  return out;
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(nuoffset_test_helpers STATIC helpers/oracle.cpp helpers/mesh_checks.cpp)
+target_include_directories(nuoffset_test_helpers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(nuoffset_test_helpers PUBLIC nuoffset)
+target_compile_definitions(nuoffset_test_helpers PRIVATE
+  NUOFFSET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  NUOFFSET_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test_scratch")
+
+# One executable per source folder, mirroring src/.
+function(nuoffset_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE nuoffset_test_helpers GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+nuoffset_test(test_volume volume/test_erode_oracle.cpp)

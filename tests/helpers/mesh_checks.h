@@ -1,0 +1,20 @@
+// Shared invariant checks on meshes, used across the test suite.
+#pragma once
+
+#include <string>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+
+namespace checks {
+
+/// Closed and 2-manifold (every edge in exactly two triangles), consistently oriented,
+/// with positive signed volume. Returns an empty string when all hold, else what failed.
+std::string watertightOutward(const nuoffset::TriangleMesh& mesh);
+
+/// A fresh build folder for one test's files (removed and recreated).
+std::string scratchDir(const std::string& name);
+
+/// Path of ../shared/models (relative to the source tree), or "" when absent.
+std::string sharedModels();
+
+}  // namespace checks
