@@ -11,6 +11,9 @@ add_library(nuoffset STATIC
   nuoffset/mesh/write_stl.cpp
   nuoffset/mesh/primitives.cpp
   nuoffset/io/atomic_file.cpp
+  nuoffset/io/write_vdb.cpp
+  nuoffset/report/metrics.cpp
+  nuoffset/report/report.cpp
   nuoffset/volume/mesh_volume.cpp
   nuoffset/volume/erode.cpp
   nuoffset/volume/renormalize.cpp

@@ -74,27 +74,24 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   double mx = std::fabs(D.x);
   if (std::fabs(D.y) > mx) mx = std::fabs(D.y), idx = 1;
   if (std::fabs(D.z) > mx) idx = 2;
+  // The segment where a triangle meets the other's plane, as an interval on the line D:
+  // vertices on the plane plus crossings of edges whose ends lie strictly on opposite sides.
   auto interval = [&](const Vec3 (&t)[3], const double (&d)[3], double& lo, double& hi) -> bool {
-    double p[3];
-    for (int i = 0; i < 3; ++i) p[i] = t[i][idx];
-    // Find the vertex alone on its side.
-    int a = -1;
-    if ((d[0] > 0) != (d[1] > 0) && (d[0] > 0) != (d[2] > 0) && d[0] != 0) a = 0;
-    else if ((d[1] > 0) != (d[0] > 0) && (d[1] > 0) != (d[2] > 0) && d[1] != 0) a = 1;
-    else if ((d[2] > 0) != (d[0] > 0) && (d[2] > 0) != (d[1] > 0) && d[2] != 0) a = 2;
-    if (a < 0) {
-      // Touching configurations (a vertex on the plane): pick the vertex with nonzero
-      // distance whose sign differs from the others, else treat as touching only.
-      for (int i = 0; i < 3; ++i)
-        if (d[i] != 0 && ((d[(i + 1) % 3] == 0) || (d[(i + 2) % 3] == 0))) a = i;
-      if (a < 0) return false;
+    lo = HUGE_VAL;
+    hi = -HUGE_VAL;
+    for (int i = 0; i < 3; ++i) {
+      const int j = (i + 1) % 3;
+      if (d[i] == 0) {
+        lo = std::min(lo, t[i][idx]);
+        hi = std::max(hi, t[i][idx]);
+      }
+      if ((d[i] > 0 && d[j] < 0) || (d[i] < 0 && d[j] > 0)) {
+        const double x = t[i][idx] + (t[j][idx] - t[i][idx]) * d[i] / (d[i] - d[j]);
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
     }
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    const double tb = d[a] != d[b] ? p[a] + (p[b] - p[a]) * d[a] / (d[a] - d[b]) : p[b];
-    const double tc = d[a] != d[c] ? p[a] + (p[c] - p[a]) * d[a] / (d[a] - d[c]) : p[c];
-    lo = std::min(tb, tc);
-    hi = std::max(tb, tc);
-    return true;
+    return lo <= hi;
   };
   double a0, a1, b0, b1;
   if (!interval(t1, du, a0, a1) || !interval(t2, dv, b0, b1)) return false;

@@ -159,3 +159,30 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
 }
 
 }  // namespace nuoffset
+
+// ---- measurements that sample grids (kept here, where the interpolation headers are) ----
+#include "nuoffset/report/metrics.h"
+
+namespace nuoffset {
+
+OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGrid& part) {
+  OffsetStats s;
+  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
+      sampler(part.getConstAccessor(), part.transform());
+  for (const auto& t : toolpath.triangles) {
+    const Vec3 a = toolpath.vertices[t[0]], b = toolpath.vertices[t[1]], c = toolpath.vertices[t[2]];
+    const Vec3 n2 = cross(b - a, c - a);
+    const double area = 0.5 * length(n2);
+    if (!(area > 0)) continue;
+    const Vec3 centroid = (a + b + c) / 3.0;
+    const double offset = -double(sampler.wsSample(toVdb(centroid)));
+    const double nz = n2.z / (2 * area);
+    (nz < -0.5 ? s.downFacing : nz > 0.5 ? s.upFacing : s.walls).add(offset, area);
+  }
+  s.upFacing.finish();
+  s.downFacing.finish();
+  s.walls.finish();
+  return s;
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,100 @@
+#include "nuoffset/report/report.h"
+
+#include <sys/resource.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+
+namespace nuoffset {
+
+namespace {
+nlohmann::json range(const RangeStats& s) {
+  return {{"triangles", s.count}, {"area", s.area}, {"min", s.min}, {"mean", s.mean}, {"max", s.max}};
+}
+}  // namespace
+
+size_t peakRssBytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return size_t(u.ru_maxrss) * 1024;
+}
+
+std::string toJson(const CompensationReport& r) {
+  using nlohmann::json;
+  const std::string u = unitName(r.machine.unit);
+  json timings = json::object();
+  for (const auto& t : r.timings) timings[t.stage] = t.seconds;
+  json warnings = r.validation.warnings;
+  json j = {
+      {"tool", {{"name", "vdb_nuoffset"}, {"version", r.toolVersion}}},
+      {"units", u},
+      {"input",
+       {{"file", r.input},
+        {"mesh_unit", r.meshUnit},
+        {"triangles_read", 0},
+        {"rotate_degrees", r.rotateDegrees},
+        {"placed_at", r.placed ? json::array({r.atX, r.atY}) : json(nullptr)},
+        {"bounds", {{"min", {r.partBounds.min.x, r.partBounds.min.y, r.partBounds.min.z}},
+                    {"max", {r.partBounds.max.x, r.partBounds.max.y, r.partBounds.max.z}}}},
+        {"volume", r.partVolume},
+        {"validation",
+         {{"misoriented_edges", r.validation.topology.misorientedEdges},
+          {"degenerate_triangles", r.validation.degenerateTriangles},
+          {"self_intersections", r.validation.selfIntersections},
+          {"inside_out", r.validation.insideOut},
+          {"shells", r.validation.topology.components},
+          {"warnings", warnings}}}}},
+      {"machine",
+       {{"name", r.machine.name},
+        {"model", r.model},
+        {"mirror_height", r.machine.mirrorHeight},
+        {"beam_radius", r.machine.beamRadius},
+        {"cure_depth", r.machine.cureDepth},
+        {"refraction_index", r.machine.refractionIndex},
+        {"platform", {r.machine.platformX, r.machine.platformY}}}},
+      {"resolution",
+       {{"voxel_size", r.voxelSize},
+        {"tolerance", r.tolerance > 0 ? json(r.tolerance) : json(nullptr)},
+        {"adaptivity", r.adaptivity},
+        {"part_band_voxels", {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}}}},
+      {"voxels",
+       {{"part_active", r.partActiveVoxels},
+        {"toolpath_active", r.toolpathActiveVoxels},
+        {"erode",
+         {{"visited", r.erode.voxels},
+          {"exact", r.erode.exact},
+          {"clamped_outside", r.erode.clampedOutside},
+          {"clamped_inside", r.erode.clampedInside},
+          {"samples", r.erode.samples},
+          {"direction_searches", r.erode.lineSearches}}}}},
+      {"timings_seconds", timings},
+      {"total_seconds", r.totalSeconds},
+      {"memory_bytes", {{"peak_rss", r.peakRssBytes}, {"estimated_peak", r.estimatedPeakBytes}}},
+      {"beam_angle_degrees", {{"min", r.beamAngle.minDegrees}, {"max", r.beamAngle.maxDegrees}}},
+      {"offset_distance",
+       {{"note", "distance from the toolpath surface to the part surface, at toolpath triangle "
+                 "centroids, by toolpath normal: up n_z > 0.5, down n_z < -0.5, walls otherwise"},
+        {"up_facing", range(r.offsets.upFacing)},
+        {"down_facing", range(r.offsets.downFacing)},
+        {"walls", range(r.offsets.walls)}}},
+      {"output", {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
+  };
+  j["input"].erase("triangles_read");
+  return j.dump(2) + "\n";
+}
+
+void writeReport(const CompensationReport& r, const std::string& path) {
+  const std::string text = toJson(r);
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(path + ": cannot create report file");
+    out << text;
+    out.close();
+    if (!out) throw IoError(path + ": write failed");
+  });
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,51 @@
+/// @file report.h
+/// @brief The JSON report of a compensate run.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/report/metrics.h"
+
+namespace nuoffset {
+
+/// Everything a compensate report states. Lengths in the machine profile's unit.
+struct CompensationReport {
+  std::string toolVersion;
+  std::string input, output;
+  std::string meshUnit;
+  std::string model;  ///< "galvo" or "uniform"
+  MachineProfile machine;
+  double rotateDegrees = 0;
+  bool placed = false;
+  double atX = 0, atY = 0;
+  Box3 partBounds;  ///< placed part, profile units
+  MeshValidation validation;
+  double voxelSize = 0;
+  double tolerance = 0;  ///< 0 when --voxel was given
+  double adaptivity = 0;
+  BandWidths partBand;
+  size_t partActiveVoxels = 0, toolpathActiveVoxels = 0;
+  ErodeStats erode;
+  std::vector<StageTiming> timings;
+  double totalSeconds = 0;
+  size_t peakRssBytes = 0, estimatedPeakBytes = 0;
+  AngleRange beamAngle;
+  OffsetStats offsets;
+  size_t toolpathTriangles = 0;
+  double partVolume = 0, toolpathVolume = 0;  ///< cubed profile units
+};
+
+/// Serialize as JSON text (pretty-printed).
+std::string toJson(const CompensationReport& r);
+
+/// Write the report atomically to @a path. Throws IoError.
+void writeReport(const CompensationReport& r, const std::string& path);
+
+/// Peak resident memory of this process so far (bytes).
+size_t peakRssBytes();
+
+}  // namespace nuoffset

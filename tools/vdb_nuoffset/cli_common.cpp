@@ -1,0 +1,101 @@
+#include "cli_common.h"
+
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "nuoffset/errors.h"
+
+namespace cli {
+
+void MachineFlags::add(CLI::App& app) {
+  app.add_option("--machine", machine, "Machine profile: built-in name or JSON file")
+      ->capture_default_str();
+  auto positive = CLI::PositiveNumber;
+  app.add_option("--mirror-height", overrides.mirrorHeight,
+                 "Override the mirror height L above the platform (profile unit)");
+  app.add_option("--beam-radius", overrides.beamRadius, "Override the beam radius a (profile unit)");
+  app.add_option("--cure-depth", overrides.cureDepth, "Override the cure depth c (profile unit)");
+  app.add_option("--refraction-index", overrides.refractionIndex,
+                 "Resin refraction index for Snell refraction at the surface (default 1: none)");
+  (void)positive;
+}
+
+nuoffset::MachineProfile MachineFlags::load() const {
+  return nuoffset::applyOverrides(nuoffset::loadMachineProfile(machine), overrides);
+}
+
+void PlacementFlags::add(CLI::App& app) {
+  app.add_option("--units", units, "Unit of the mesh file: mm or in (default: the profile's unit)")
+      ->check(CLI::IsMember({"mm", "in"}));
+  app.add_option("--at", at,
+                 "Move the part's XY bounding-box centre to X,Y (profile unit) and its lowest point "
+                 "to z = 0")
+      ->delimiter(',')
+      ->expected(2);
+  app.add_option("--rotate", rotate, "Rotate the part about z by DEG degrees (first)");
+  app.add_option("--lift", lift, "With --at: raise the part's lowest point to this height");
+}
+
+nuoffset::Placement PlacementFlags::placement() const {
+  nuoffset::Placement p;
+  p.rotateDegrees = rotate;
+  p.lift = lift;
+  if (!at.empty()) p.at = std::array<double, 2>{at[0], at[1]};
+  return p;
+}
+
+nuoffset::Unit PlacementFlags::meshUnit(const nuoffset::MachineProfile& p) const {
+  return units.empty() ? p.unit : nuoffset::parseUnit(units);
+}
+
+void warn(const std::string& what) { std::fprintf(stderr, "vdb_nuoffset: warning: %s\n", what.c_str()); }
+
+nuoffset::ProgressFn makeProgress(bool quiet) {
+  if (quiet) return {};
+  const bool tty = ::isatty(2);
+  struct State {
+    std::string stage;
+    int lastPercent = -1;
+    std::chrono::steady_clock::time_point start;
+  };
+  auto state = std::make_shared<State>();
+  return [tty, state](std::string_view stage, double fraction) {
+    const int percent = int(fraction * 100 + 0.5);
+    if (stage != state->stage) {
+      if (tty && !state->stage.empty()) std::fputc('\n', stderr);
+      state->stage = std::string(stage);
+      state->lastPercent = -1;
+      state->start = std::chrono::steady_clock::now();
+    }
+    if (percent == state->lastPercent) return true;
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - state->start).count();
+    if (tty) {
+      std::fprintf(stderr, "\r%-12s %3d%%  %6.1f s", state->stage.c_str(), percent, secs);
+      if (percent >= 100) std::fputc('\n', stderr), state->stage.clear();
+    } else if (percent == 0 || percent >= 100 || percent / 25 != state->lastPercent / 25) {
+      std::fprintf(stderr, "%-12s %3d%%  %6.1f s\n", state->stage.c_str(), percent, secs);
+    }
+    std::fflush(stderr);
+    state->lastPercent = percent;
+    return true;
+  };
+}
+
+struct ThreadLimit::Impl {
+  std::unique_ptr<tbb::global_control> control;
+};
+
+ThreadLimit::ThreadLimit(int threads) : impl_(std::make_unique<Impl>()) {
+  if (threads < 0) throw nuoffset::BadInput("--threads must be >= 0");
+  if (threads > 0)
+    impl_->control = std::make_unique<tbb::global_control>(
+        tbb::global_control::max_allowed_parallelism, size_t(threads));
+}
+ThreadLimit::~ThreadLimit() = default;
+
+}  // namespace cli

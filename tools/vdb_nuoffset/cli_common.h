@@ -1,0 +1,58 @@
+// Shared pieces of the vdb_nuoffset subcommands: machine and placement flags, progress.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/progress.h"
+
+namespace cli {
+
+/// --machine, --mirror-height, --beam-radius, --cure-depth, --refraction-index.
+struct MachineFlags {
+  std::string machine = "viper-pro-like";
+  nuoffset::ProfileOverrides overrides;
+  void add(CLI::App& app);
+  nuoffset::MachineProfile load() const;
+};
+
+/// --units, --at, --rotate, --lift.
+struct PlacementFlags {
+  std::string units;  // empty = the profile's unit
+  std::vector<double> at;
+  double rotate = 0, lift = 0;
+  void add(CLI::App& app);
+  nuoffset::Placement placement() const;
+  nuoffset::Unit meshUnit(const nuoffset::MachineProfile& p) const;
+};
+
+/// Global flags shared by every subcommand.
+struct GlobalFlags {
+  bool quiet = false;
+  int threads = 0;
+  double memoryBudgetGiB = 0;
+};
+
+/// A progress printer on stderr (carriage-return updates on a terminal, one line per stage
+/// otherwise); silent when quiet.
+nuoffset::ProgressFn makeProgress(bool quiet);
+
+/// Print a warning line on stderr (always, even when quiet).
+void warn(const std::string& what);
+
+/// Set the TBB thread count for the rest of the process (0 = all cores).
+class ThreadLimit {
+ public:
+  explicit ThreadLimit(int threads);
+  ~ThreadLimit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cli

@@ -1,0 +1,149 @@
+// vdb_nuoffset compensate PART -o TOOLPATH.stl [--vdb F] [--report R.json] ...
+#include <chrono>
+#include <filesystem>
+
+#include "commands.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/io/write_vdb.h"
+#include "nuoffset/mesh/read_mesh.h"
+#include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/mesh/write_stl.h"
+#include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/report/report.h"
+
+namespace cli {
+
+namespace {
+
+struct CompensateFlags {
+  std::string input, output, vdb, report;
+  MachineFlags machine;
+  PlacementFlags placement;
+  double voxel = 0, tolerance = 0, adaptivity = 0;
+  bool uniform = false;
+  bool skipSelfIntersections = false;
+};
+
+int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
+  using namespace nuoffset;
+  const auto start = std::chrono::steady_clock::now();
+  // Check every output before any work, so a bad path fails fast and writes nothing.
+  for (const std::string* out : {&f.output, &f.vdb, &f.report})
+    if (!out->empty()) checkOutputPath(*out, {f.input});
+  ThreadLimit threads(g.threads);
+  const MachineProfile machine = f.machine.load();
+  auto shape = makeCureShape(machine, f.uniform);
+  const Unit meshUnit = f.placement.meshUnit(machine);
+  const ProgressFn progress = makeProgress(g.quiet);
+
+  reportProgress(progress, "read", 0);
+  TriangleMesh raw = readMesh(f.input);
+  reportProgress(progress, "read", 1);
+  ValidateOptions vo;
+  vo.countSelfIntersections = !f.skipSelfIntersections;
+  const MeshValidation validation = validateMesh(raw, f.input, vo);
+  for (const auto& w : validation.warnings) warn(f.input + ": " + w);
+  const TriangleMesh part = placeOnPlatform(std::move(raw), meshUnit, f.placement.placement(), machine, f.input);
+
+  CompensateOptions o;
+  o.voxelSize = f.voxel;
+  o.tolerance = f.tolerance;
+  if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = machine.beamRadius / 2.5;
+  o.adaptivity = f.adaptivity;
+  o.keepGrids = true;
+  o.memoryBudget = g.memoryBudgetGiB > 0 ? size_t(g.memoryBudgetGiB * double(size_t(1) << 30)) : 0;
+  o.progress = progress;
+  CompensateResult r = compensate(part, *shape, o);
+  if (r.toolpath.triangles.empty())
+    throw BadInput(f.input + ": nothing is left to draw: the part is thinner than the cure shape "
+                   "everywhere (beam radius " + std::to_string(machine.beamRadius) + ", cure depth " +
+                   std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
+
+  const double back = unitScale(machine.unit, meshUnit);
+  writeStl(r.toolpath, f.output, back,
+           "vdb_nuoffset " NUOFFSET_VERSION " toolpath, unit " + unitName(meshUnit));
+  if (!f.vdb.empty()) {
+    std::map<std::string, std::string> meta = {
+        {"vdb_nuoffset_version", NUOFFSET_VERSION},
+        {"units", unitName(meshUnit)},
+        {"machine", machine.name},
+        {"cure_model", shape->name()},
+        {"mirror_height", std::to_string(machine.mirrorHeight * back)},
+        {"beam_radius", std::to_string(machine.beamRadius * back)},
+        {"cure_depth", std::to_string(machine.cureDepth * back)},
+        {"refraction_index", std::to_string(machine.refractionIndex)},
+        {"voxel_size", std::to_string(r.voxelSize * back)},
+        {"source_mesh", std::filesystem::path(f.input).filename().string()}};
+    r.part->setName("part");
+    r.part->insertMeta("description", openvdb::StringMetadata("level set of the target part F (negative inside)"));
+    r.toolpathGrid->insertMeta("description", openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
+    r.compensation->insertMeta("description", openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length units; surface moves inward by this much)"));
+    writeVdb(f.vdb, {r.part, r.toolpathGrid, r.compensation}, meta, back);
+  }
+  if (!f.report.empty()) {
+    CompensationReport rep;
+    rep.toolVersion = NUOFFSET_VERSION;
+    rep.input = f.input;
+    rep.output = f.output;
+    rep.meshUnit = unitName(meshUnit);
+    rep.model = shape->name();
+    rep.machine = machine;
+    rep.rotateDegrees = f.placement.rotate;
+    rep.placed = !f.placement.at.empty();
+    if (rep.placed) rep.atX = f.placement.at[0], rep.atY = f.placement.at[1];
+    rep.partBounds = part.bounds();
+    rep.validation = validation;
+    rep.voxelSize = r.voxelSize;
+    rep.tolerance = f.voxel > 0 ? 0 : f.tolerance;
+    rep.adaptivity = f.adaptivity;
+    rep.partBand = r.partBand;
+    rep.partActiveVoxels = r.partActiveVoxels;
+    rep.toolpathActiveVoxels = r.toolpathActiveVoxels;
+    rep.erode = r.erode;
+    rep.timings = r.timings;
+    rep.estimatedPeakBytes = r.estimatedPeakBytes;
+    rep.beamAngle = beamAngleRange(part, *shape);
+    rep.offsets = measureOffsets(r.toolpath, *r.part);
+    rep.toolpathTriangles = r.toolpath.triangles.size();
+    rep.partVolume = std::fabs(part.signedVolume());
+    rep.toolpathVolume = r.toolpath.signedVolume();
+    rep.peakRssBytes = peakRssBytes();
+    rep.totalSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    writeReport(rep, f.report);
+  }
+  if (!g.quiet) {
+    std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels)\n", f.output.c_str(),
+                 r.toolpath.triangles.size(), r.voxelSize, unitName(machine.unit).c_str(),
+                 r.partActiveVoxels);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
+  auto flags = std::make_shared<CompensateFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "compensate", "Compute the location-dependent laser toolpath of a part (STL, .vdb, report)");
+  sub->add_option("part", flags->input, "Part mesh (.stl, .obj, .ply, .off), closed")->required();
+  sub->add_option("-o,--output", flags->output, "Toolpath STL to write (binary)")->required();
+  sub->add_option("--vdb", flags->vdb, "Also write part, toolpath and compensation grids (.vdb)");
+  sub->add_option("--report", flags->report, "Also write a JSON report");
+  flags->machine.add(*sub);
+  flags->placement.add(*sub);
+  auto* voxel = sub->add_option("--voxel", flags->voxel,
+                                "Voxel size (profile unit; default beam radius / 2.5)");
+  sub->add_option("--tolerance", flags->tolerance,
+                  "Pick the voxel for this accuracy (profile unit): voxel = min(EPS, min(a, c)/2)")
+      ->excludes(voxel);
+  sub->add_option("--adaptivity", flags->adaptivity, "Mesh adaptivity in [0, 1] (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  sub->add_flag("--uniform", flags->uniform,
+                "Use the platform-centre shape everywhere (today's practice), for comparison");
+  sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
+                "Skip counting self-intersections (faster on large meshes)");
+  return [flags, &global] { return runCompensate(*flags, global); };
+}
+
+}  // namespace cli

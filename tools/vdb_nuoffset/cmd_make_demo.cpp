@@ -1,0 +1,29 @@
+// vdb_nuoffset make-demo DIR: write the project's own demo parts (inches).
+#include <filesystem>
+
+#include "commands.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/write_stl.h"
+
+namespace cli {
+
+Runner addMakeDemo(CLI::App& app, const GlobalFlags& global) {
+  auto dir = std::make_shared<std::string>();
+  CLI::App* sub = app.add_subcommand("make-demo", "Write the bundled demo parts (inch STL) to DIR");
+  sub->add_option("dir", *dir, "Output folder")->required();
+  return [dir, &global] {
+    using namespace nuoffset;
+    if (!std::filesystem::is_directory(*dir)) throw BadInput(*dir + ": not a folder");
+    const auto path = [&](const char* n) { return (std::filesystem::path(*dir) / n).string(); };
+    writeStl(makeFrame({0, 0, 0.2}, {1.0, 0.8, 0.4}, 0.4), path("frame.stl"), 1.0,
+             "vdb_nuoffset demo: frame 1 x 0.8 x 0.4 in, 0.4 in hole");
+    writeStl(makeBox({0, 0, 0.5}, {1, 1, 1}), path("cube_1in.stl"), 1.0, "vdb_nuoffset demo: 1 in cube");
+    writeStl(makeSphere({0, 0, 0.25}, 0.25, 6), path("sphere_0.5in.stl"), 1.0,
+             "vdb_nuoffset demo: 0.5 in sphere");
+    if (!global.quiet) std::fprintf(stderr, "wrote frame.stl, cube_1in.stl, sphere_0.5in.stl in %s\n", dir->c_str());
+    return 0;
+  };
+}
+
+}  // namespace cli

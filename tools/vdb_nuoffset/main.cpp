@@ -1,0 +1,68 @@
+// vdb_nuoffset: location-dependent laser-beam compensation for SLA.
+// main alone maps the library's exceptions to exit codes:
+//   0 success, 1 I/O failure or internal error, 2 bad input or usage,
+//   3 refused for resources, 130 / 143 interrupted (SIGINT / SIGTERM).
+#include <csignal>
+#include <cstdio>
+#include <unistd.h>
+
+#include "commands.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+
+namespace {
+extern "C" void onSignal(int sig) {
+  nuoffset::removePendingTemporaries();
+  static const char msg[] = "\nvdb_nuoffset: interrupted; no partial output left\n";
+  (void)!::write(2, msg, sizeof msg - 1);
+  ::_exit(128 + sig);
+}
+int fail(int code, const char* kind, const std::string& what) {
+  std::fprintf(stderr, "vdb_nuoffset: %s%s\n", kind, what.c_str());
+  return code;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  CLI::App app{"vdb_nuoffset: location-dependent laser-beam compensation for SLA"};
+  app.set_version_flag("--version", "vdb_nuoffset " NUOFFSET_VERSION);
+  app.require_subcommand(1);
+  cli::GlobalFlags global;
+  app.add_flag("-q,--quiet", global.quiet, "No progress on stderr")->configurable(false);
+  app.add_option("--threads", global.threads, "Worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--memory-budget", global.memoryBudgetGiB,
+                 "Refuse jobs estimated to need more than this many GiB (default: 90% of free memory)")
+      ->check(CLI::PositiveNumber);
+  app.fallthrough();
+  std::vector<std::pair<CLI::App*, cli::Runner>> commands;
+  for (auto add : {cli::addCompensate, cli::addMakeDemo}) {
+    cli::Runner run = add(app, global);
+    commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    for (auto& [sub, run] : commands)
+      if (sub->parsed()) return run();
+    return 2;
+  } catch (const nuoffset::BadInput& e) {
+    return fail(2, "error: ", e.what());
+  } catch (const nuoffset::ResourceLimit& e) {
+    return fail(3, "refused: ", e.what());
+  } catch (const nuoffset::Cancelled& e) {
+    return fail(130, "", e.what());
+  } catch (const nuoffset::IoError& e) {
+    return fail(1, "I/O error: ", e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(3, "refused: ", "out of memory");
+  } catch (const std::exception& e) {
+    return fail(1, "internal error: ", e.what());
+  }
+}
