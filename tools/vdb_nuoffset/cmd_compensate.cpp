@@ -51,7 +51,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   o.tolerance = f.tolerance;
   if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = machine.beamRadius / 2.5;
   o.adaptivity = f.adaptivity;
-  o.keepGrids = true;
+  o.keepGrids = !f.vdb.empty();
   o.memoryBudget = g.memoryBudgetGiB > 0 ? size_t(g.memoryBudgetGiB * double(size_t(1) << 30)) : 0;
   o.progress = progress;
   CompensateResult r = compensate(part, *shape, o);

@@ -110,29 +110,32 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
 
   ErodeOptions eo;
   eo.halfWidth = o.halfWidth;
+  eo.interiorBand = r.partBand.interior;
   eo.progress = o.progress;
   openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partGrid, shape, eo, &r.erode);
   clock.stop("erode");
 
-  openvdb::FloatGrid::Ptr toolpath = renormalizeLevelSet(*eroded, o.halfWidth, o.progress);
-  eroded.reset();
-  toolpath->setName("toolpath");
-  r.toolpathActiveVoxels = toolpath->activeVoxelCount();
-  clock.stop("renormalize");
-
+  // The mesher and the vertex projection only use zero crossings along voxel edges and
+  // f / |grad f|, both unchanged by a smooth positive rescaling of phi_H, and phi_H is
+  // 1-Lipschitz, so the eroded field is meshed as it is. Renormalization (a true distance
+  // field) is done only for the grids handed out.
   ExtractOptions xo;
   xo.adaptivity = o.adaptivity;
   xo.projectionSteps = o.projectionSteps;
   xo.progress = o.progress;
-  r.toolpath = extractSurface(*toolpath, xo);
+  r.toolpath = extractSurface(*eroded, xo);
+  r.toolpathActiveVoxels = eroded->activeVoxelCount();
   clock.stop("mesh");
 
   if (o.keepGrids) {
+    r.toolpathGrid = renormalizeLevelSet(*eroded, o.halfWidth, o.progress);
+    r.toolpathGrid->setName("toolpath");
+    eroded.reset();
+    clock.stop("renormalize");
     r.compensation = compensationField(*partGrid, shape, o.halfWidth);
     clock.stop("compensation");
-    r.part = partGrid;
-    r.toolpathGrid = toolpath;
   }
+  r.part = partGrid;
   return r;
 }
 

@@ -33,7 +33,8 @@ struct CompensateOptions {
   double adaptivity = 0;  ///< volumeToMesh adaptivity in [0, 1]
   double halfWidth = 3;   ///< output band half-width, voxels
   int projectionSteps = 3;
-  bool keepGrids = true;  ///< keep part / toolpath / compensation grids in the result
+  /// Also return the renormalized toolpath grid and the compensation field (for .vdb output).
+  bool keepGrids = true;
   /// Refuse (ResourceLimit) when the estimated peak memory exceeds this many bytes;
   /// 0 = 90% of the memory available now.
   size_t memoryBudget = 0;
@@ -49,7 +50,7 @@ struct StageTiming {
 /// Output of compensate().
 struct CompensateResult {
   TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
-  openvdb::FloatGrid::Ptr part;          ///< level set of F (if keepGrids)
+  openvdb::FloatGrid::Ptr part;          ///< level set of F (always)
   openvdb::FloatGrid::Ptr toolpathGrid;  ///< renormalized level set of H (if keepGrids)
   openvdb::FloatGrid::Ptr compensation;  ///< local offset sigma_v(n), world units (if keepGrids)
   double voxelSize = 0;                  ///< world units

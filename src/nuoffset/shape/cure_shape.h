@@ -95,6 +95,11 @@ class CureShape {
   /// The local shape E_v - v at platform point @a v (world units).
   virtual ClippedEllipsoid at(const Vec3& v) const = 0;
 
+  /// Whether E_v depends on v's height (z). The built-in models draw every layer on the
+  /// resin surface, so they depend on (x, y) only, which lets the erosion share one shape per
+  /// voxel column.
+  virtual bool dependsOnHeight() const { return false; }
+
   /// Angle between the beam axis and the vertical at @a v, in radians.
   virtual double beamAngle(const Vec3& v) const = 0;
 

@@ -6,9 +6,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <openvdb/tree/LeafManager.h>
 #include <vector>
@@ -66,6 +68,30 @@ class Block {
   }
 
   float at(int x, int y, int z) const { return data_[index(x, y, z)]; }
+
+  /// True when phi_F has no kink in the block: every second difference along x, y and z is
+  /// below @a tol (voxel units). Kinks (edges and corners of F, the medial axis inside it)
+  /// are where phi_F over E_v can have several local maxima; elsewhere the support-point
+  /// iteration from the gradient seed alone reaches the global maximum.
+  /// Stencils touching the band's clamp values (>= hi or <= lo) are skipped: the clamp is
+  /// not a feature of F, and values there never win the maximum for an unclamped voxel.
+  bool smooth(float tol, float lo, float hi) const {
+    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
+    auto ok = [&](float a, float b, float c) {
+      if (a >= hi || b >= hi || c >= hi || a <= lo || b <= lo || c <= lo) return true;
+      return std::fabs(a + c - 2 * b) <= tol;
+    };
+    for (int x = 1; x + 1 < nx_; ++x)
+      for (int y = 1; y + 1 < ny_; ++y) {
+        const float* c = &data_[size_t(x) * sx + size_t(y) * sy];
+        for (int z = 1; z + 1 < nz_; ++z) {
+          if (!ok(c[z - 1], c[z], c[z + 1]) || !ok(c[z - sy], c[z], c[z + sy]) ||
+              !ok(c[z - sx], c[z], c[z + sx]))
+            return false;
+        }
+      }
+    return true;
+  }
 
   /// Trilinear value at index-space point p (must lie inside the block).
   double value(const Vec3& p) const {
@@ -255,7 +281,12 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
   const double invDx = 1.0 / dx;
   const double wH = options.halfWidth;
   const float bgOut = float(wH * dx);
+  const bool perVoxelShape = shape.dependsOnHeight();
 
+  // Clamp values of the part's band, voxel units (with a margin for rounding).
+  const float clampHi = float(part.background() * invDx) - 0.25f;
+  const float clampLo = options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
+                                                 : -std::numeric_limits<float>::max();
   FloatGrid::Ptr out = part.deepCopy();
   out->setName("toolpath");
   openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
@@ -284,6 +315,14 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
       const Coord hi(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + 1);
       local.block.fill(acc, lo, hi, float(invDx));
       const Block& B = local.block;
+      std::array<ClippedEllipsoid, 64> columnShape;
+      std::array<bool, 64> haveColumn{};
+      const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
+      // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
+      // the shape's variation across the leaf and rounding.
+      const double ext = centre.extent();
+      const double curvatureMargin = 1.5 * options.kinkTolerance * ext * ext + 0.1;
+      local.stats.smoothLeaves += smooth;
       for (auto it = leaf.beginValueAll(); it; ++it) {
         const Coord c = it.getCoord();
         const double f0 = B.at(c.x(), c.y(), c.z());
@@ -299,20 +338,46 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
           ++st.clampedOutside;
           continue;
         }
-        const Vec3 vi(c.x(), c.y(), c.z());
-        const ClippedEllipsoid E = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
-        if (f0 + E.extent() < -wH) {  // phi_F is 1-Lipschitz
+        if (f0 + centre.extent() + 0.05 < -wH) {  // phi_F is 1-Lipschitz
           it.setValue(-bgOut);
           it.setValueOff();
           ++st.clampedInside;
           continue;
         }
-        VoxelMaximizer m{B, E, vi};
-        m.best = f0;
         Vec3 g = B.centralGradient(c.x(), c.y(), c.z());
         if (dot(g, g) == 0) g = {0, 0, -1};
+        if (smooth) {
+          // Kink-free: phi_F over E_v is its linearisation within curvatureMargin, so the
+          // first-order value (with the leaf's shape, which varies by far less than the margin
+          // across a leaf) settles voxels well outside the output band.
+          const double est = f0 + centre.support(g);
+          if (est > wH + curvatureMargin) {
+            it.setValue(bgOut);
+            it.setValueOff();
+            ++st.clampedOutside;
+            continue;
+          }
+          if (est < -wH - curvatureMargin) {
+            it.setValue(-bgOut);
+            it.setValueOff();
+            ++st.clampedInside;
+            continue;
+          }
+        }
+        const Vec3 vi(c.x(), c.y(), c.z());
+        // One shape per voxel column unless the model depends on height.
+        const int col = ((c.x() & 7) << 3) | (c.y() & 7);
+        if (perVoxelShape || !haveColumn[col]) {
+          columnShape[col] = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
+          haveColumn[col] = true;
+        }
+        const ClippedEllipsoid& E = columnShape[col];
+        VoxelMaximizer m{B, E, vi};
+        m.best = f0;
         m.consider(g);
-        if (m.best < wH) {
+        if (m.best < wH && smooth) {
+          m.refine(options.maxIterations);
+        } else if (m.best < wH) {
           static const Vec3 kSeeds[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
           for (const Vec3& d : kSeeds) m.consider(d);
           m.consider(-E.axes()[2]);  // deepest point along the beam
@@ -346,7 +411,9 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
     total.exact += l.stats.exact;
     total.samples += l.stats.samples;
     total.lineSearches += l.stats.lineSearches;
+    total.smoothLeaves += l.stats.smoothLeaves;
   }
+  total.leaves = leaves.leafCount();
   if (statsOut) *statsOut = total;
 
   // Inactive tiles keep the part's +-background; give them the toolpath's.

@@ -17,6 +17,12 @@ struct ErodeOptions {
   double halfWidth = 3.0;
   /// Maximum support-point iterations per voxel after seeding.
   int maxIterations = 12;
+  /// Largest second difference of phi_F (voxel units) for a leaf to count as free of kinks;
+  /// kinked leaves get six more seeds per voxel (see erodeByCureShape).
+  float kinkTolerance = 0.004f;
+  /// Interior band of @a part in voxels (its inside clamp value is -interiorBand voxels), so
+  /// that the clamp is not mistaken for a kink; 0 = unknown.
+  double interiorBand = 0;
   ProgressFn progress;  ///< stage "erode"; may cancel
 };
 
@@ -28,6 +34,8 @@ struct ErodeStats {
   size_t exact = 0;             ///< voxels whose phi_H was maximised exactly
   size_t samples = 0;           ///< trilinear evaluations of phi_F
   size_t lineSearches = 0;      ///< voxels that needed the direction search (concave regions)
+  size_t leaves = 0;            ///< leaf nodes processed
+  size_t smoothLeaves = 0;      ///< of which free of kinks (gradient seed only)
 };
 
 /// The toolpath level set phi_H(v) = max over y in E_v of phi_F(y) (world units, negative
@@ -35,7 +43,8 @@ struct ErodeStats {
 /// platform position (the grid's world space = platform coordinates).
 ///
 /// The maximum is found exactly for planar and smoothly curved phi_F: seeded with the
-/// closed-form support points of the gradient at v and of six fixed directions, then refined
+/// closed-form support point of the gradient at v (plus six fixed directions in leaves where
+/// phi_F has kinks, i.e. near edges and corners of F), then refined
 /// by the optimality iteration y <- v + u*(grad phi_F(y)); every evaluated value is a lower
 /// bound (y lies in E_v), and phi_F(v) + extent(E_v) is the upper bound that settles deep
 /// voxels. The result is *not* a distance field: renormalize before meshing.
