@@ -16,3 +16,6 @@ function(nuoffset_test name)
 endfunction()
 
 nuoffset_test(test_volume volume/test_erode_oracle.cpp)
+nuoffset_test(test_shape shape/test_galvo_shape.cpp)
+nuoffset_test(test_machine machine/test_machine_profile.cpp)
+nuoffset_test(test_mesh mesh/test_mesh_io.cpp)

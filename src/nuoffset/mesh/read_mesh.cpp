@@ -35,6 +35,15 @@ class SoupImporter : public OpenMesh::IO::ImporterT<OmMesh> {
     out_.vertices.push_back({p[0], p[1], p[2]});
     return ImporterT<OmMesh>::add_vertex(OpenMesh::Vec3f(p));
   }
+  // The PLY reader adds vertices first and sets their points afterwards.
+  OpenMesh::VertexHandle add_vertex() override {
+    out_.vertices.push_back({});
+    return ImporterT<OmMesh>::add_vertex();
+  }
+  void set_point(OpenMesh::VertexHandle vh, const OpenMesh::Vec3f& p) override {
+    if (vh.is_valid() && size_t(vh.idx()) < out_.vertices.size()) out_.vertices[vh.idx()] = {p[0], p[1], p[2]};
+    ImporterT<OmMesh>::set_point(vh, p);
+  }
   OpenMesh::FaceHandle add_face(const VHandles& idx) override {
     if (idx.size() < 3) {
       ++badFaces;

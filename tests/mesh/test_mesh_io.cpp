@@ -1,0 +1,228 @@
+// Mesh reading (all formats, bad files) and validation (defects refused or counted).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "helpers/mesh_checks.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/read_mesh.h"
+#include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/mesh/write_stl.h"
+
+using namespace nuoffset;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string dir() {
+  static const std::string d = checks::scratchDir("mesh_io");
+  return d;
+}
+std::string writeText(const std::string& name, const std::string& text) {
+  const std::string p = dir() + "/" + name;
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+std::string errorOf(const std::string& path) {
+  try {
+    const TriangleMesh m = readMesh(path);
+    validateMesh(m, path);
+  } catch (const BadInput& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const TriangleMesh kBox = makeBox({1, 2, 3}, {1, 2, 3}, 0);
+
+TEST(ReadMesh, BinaryStlRoundTrip) {
+  const std::string p = dir() + "/box.stl";
+  writeStl(kBox, p);
+  const TriangleMesh m = readMesh(p);
+  EXPECT_EQ(m.triangles.size(), 12u);
+  EXPECT_EQ(m.vertices.size(), 8u);  // welded
+  EXPECT_NEAR(m.signedVolume(), 6.0, 1e-5);
+  EXPECT_EQ(checks::watertightOutward(m), "");
+}
+
+TEST(ReadMesh, BinaryStlWhoseHeaderStartsWithSolid) {
+  const std::string p = dir() + "/solid_header.stl";
+  writeStl(kBox, p);
+  {
+    std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+    f.write("solid trap", 10);
+  }
+  const TriangleMesh m = readMesh(p);
+  EXPECT_EQ(m.triangles.size(), 12u);
+  EXPECT_NEAR(m.signedVolume(), 6.0, 1e-5);
+}
+
+std::string asciiStl(const TriangleMesh& m) {
+  std::string s = "solid test\n";
+  for (const auto& t : m.triangles) {
+    s += "facet normal 0 0 0\n outer loop\n";
+    for (auto i : t) {
+      const Vec3& v = m.vertices[i];
+      s += "  vertex " + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
+    }
+    s += " endloop\nendfacet\n";
+  }
+  return s + "endsolid test\n";
+}
+
+TEST(ReadMesh, AsciiStlObjPlyOffAgree) {
+  const TriangleMesh stl = readMesh(writeText("box_ascii.stl", asciiStl(kBox)));
+  std::string obj, off = "OFF\n8 12 0\n", ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : kBox.vertices) {
+    const std::string xyz = std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
+    obj += "v " + xyz;
+    off += xyz;
+    ply += xyz;
+  }
+  for (const auto& t : kBox.triangles) {
+    obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+    const std::string idx = "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+    off += idx;
+    ply += idx;
+  }
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"box.obj", obj}, {"box.off", off}, {"box.ply", ply}}) {
+    const TriangleMesh m = readMesh(writeText(name, text));
+    EXPECT_EQ(m.triangles.size(), 12u) << name;
+    EXPECT_NEAR(m.signedVolume(), stl.signedVolume(), 1e-9) << name;
+    EXPECT_EQ(checks::watertightOutward(m), "") << name;
+  }
+  EXPECT_NEAR(stl.signedVolume(), 6.0, 1e-5);
+}
+
+TEST(ReadMesh, BadFilesAreRefusedWithTheirName) {
+  const std::string empty = writeText("empty.stl", "");
+  EXPECT_NE(errorOf(empty).find("empty"), std::string::npos);
+  EXPECT_NE(errorOf(dir() + "/missing.stl").find("no such file"), std::string::npos);
+  // Truncated mid-triangle.
+  const std::string full = dir() + "/full.stl";
+  writeStl(kBox, full);
+  fs::copy_file(full, dir() + "/trunc.stl", fs::copy_options::overwrite_existing);
+  fs::resize_file(dir() + "/trunc.stl", 84 + 50 * 5 + 20);
+  EXPECT_NE(errorOf(dir() + "/trunc.stl").find("trunc.stl"), std::string::npos);
+  // A header claiming 10^9 triangles must not allocate them.
+  {
+    std::fstream f(dir() + "/trunc.stl", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(80);
+    const uint32_t n = 1000000000u;
+    f.write(reinterpret_cast<const char*>(&n), 4);
+  }
+  EXPECT_NE(errorOf(dir() + "/trunc.stl").find("claims 1000000000 triangles"), std::string::npos);
+  EXPECT_NE(errorOf(writeText("garbage.stl", "solid x\nfacet normal 0 0 1\n outer loop\n vertex 1 2 3\n vertex 1 x 2\n")).find("malformed"), std::string::npos);
+  EXPECT_NE(errorOf(writeText("noend.stl", "solid x\nfacet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 0 1 0\nendfacet\n")).find("malformed"), std::string::npos);
+  EXPECT_NE(errorOf(writeText("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")).find("bad.obj"), std::string::npos);
+  EXPECT_NE(errorOf(writeText("bad.xyz", "1 2 3")).find("unsupported"), std::string::npos);
+}
+
+TEST(ValidateMesh, OpenMeshIsRefusedWithCounts) {
+  TriangleMesh open = kBox;
+  open.triangles.pop_back();
+  try {
+    validateMesh(open, "open.stl");
+    FAIL();
+  } catch (const BadInput& e) {
+    EXPECT_NE(std::string(e.what()).find("3 boundary edges in 1 hole"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("open.stl"), std::string::npos);
+  }
+  TriangleMesh tri;
+  tri.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  tri.triangles = {{0, 1, 2}};
+  EXPECT_THROW(validateMesh(tri, "tri"), BadInput);
+}
+
+TEST(ValidateMesh, NonManifoldEdgesAreRefused) {
+  TriangleMesh m = kBox;
+  m.triangles.push_back(m.triangles[0]);  // a third face on three edges
+  try {
+    validateMesh(m, "nm");
+    FAIL();
+  } catch (const BadInput& e) {
+    EXPECT_NE(std::string(e.what()).find("3 non-manifold edges"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ValidateMesh, NonFiniteAndZeroVolumeAreRefused) {
+  TriangleMesh m = kBox;
+  m.vertices[3].x = NAN;
+  EXPECT_THROW(validateMesh(m, "nan"), BadInput);
+  m = kBox;
+  m.vertices[5].z = INFINITY;
+  EXPECT_THROW(validateMesh(m, "inf"), BadInput);
+  TriangleMesh flat = kBox;
+  for (auto& v : flat.vertices) v.z = 0;  // closed, but all triangles degenerate or flat
+  EXPECT_THROW(validateMesh(flat, "flat"), BadInput);
+}
+
+TEST(ValidateMesh, WindingDefectsAreAcceptedWithWarnings) {
+  TriangleMesh m = kBox;
+  std::swap(m.triangles[0][1], m.triangles[0][2]);
+  const auto r = validateMesh(m, "flipped");
+  EXPECT_EQ(r.topology.misorientedEdges, 3u);
+  EXPECT_FALSE(r.warnings.empty());
+  TriangleMesh inv = kBox;
+  inv.flip();
+  const auto r2 = validateMesh(inv, "inside-out");
+  EXPECT_TRUE(r2.insideOut);
+  EXPECT_NEAR(r2.volume, 6.0, 1e-9);
+}
+
+TEST(ValidateMesh, SelfIntersectionsAreCounted) {
+  TriangleMesh two = makeBox({0, 0, 0}, {1, 1, 1}, 0);
+  const TriangleMesh b = makeBox({0.5, 0.5, 0.5}, {1, 1, 1}, 10);
+  const uint32_t off = uint32_t(two.vertices.size());
+  two.vertices.insert(two.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto t : b.triangles) two.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  const auto r = validateMesh(two, "two");
+  EXPECT_GT(r.selfIntersections, 0u);
+  EXPECT_EQ(countSelfIntersections(makeSphere({0, 0, 0}, 1, 3)), 0u);
+  EXPECT_EQ(countSelfIntersections(makeFrame({0, 0, 0}, {1, 1, 1}, 0.4)), 0u);
+}
+
+TEST(ValidateMesh, SharedBadModels) {
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping the shared corpus";
+  struct Case {
+    const char* file;
+    const char* refusal;  // nullptr = accepted
+  };
+  const Case cases[] = {
+      {"bad/hourglass_missing_facet.stl", "3 boundary edges in 1 hole"},
+      {"bad/stanford_bunny_open_scan.stl", "boundary edges in 5 holes"},
+      {"bad/openscad_nonmanifold_edges.stl", "non-manifold"},
+      {"bad/triangle_soup_100.stl", "boundary edges"},
+      {"bad/conveyor_zero_area_facets.stl", nullptr},
+      {"bad/cube_flipped_facets.stl", nullptr},
+      {"bad/self_intersecting_A.stl", nullptr},
+  };
+  for (const Case& c : cases) {
+    const std::string path = models + "/" + c.file;
+    const std::string err = errorOf(path);
+    if (c.refusal) {
+      EXPECT_NE(err.find(c.refusal), std::string::npos) << c.file << ": " << err;
+      EXPECT_NE(err.find(c.file), std::string::npos) << "message must name the file: " << err;
+    } else {
+      EXPECT_EQ(err, "") << c.file;
+    }
+  }
+  const auto zero = validateMesh(readMesh(models + "/bad/conveyor_zero_area_facets.stl"), "c");
+  EXPECT_EQ(zero.degenerateTriangles, 34u);
+  const auto flipped = validateMesh(readMesh(models + "/bad/cube_flipped_facets.stl"), "f");
+  EXPECT_GT(flipped.topology.misorientedEdges, 0u);
+  const auto si = validateMesh(readMesh(models + "/bad/self_intersecting_A.stl"), "s");
+  std::printf("self_intersecting_A: %zu pairs (MANIFEST: 338)\n", si.selfIntersections);
+  EXPECT_GT(si.selfIntersections, 250u);
+  EXPECT_LT(si.selfIntersections, 450u);
+  // The binary STL whose header starts with "solid" (reader trap).
+  const TriangleMesh plate = readMesh(models + "/parts/plate_holes.stl");
+  EXPECT_EQ(plate.triangles.size(), 1252u);
+  EXPECT_EQ(validateMesh(plate, "plate").topology.boundaryEdges, 0u);
+}
+
+}  // namespace
