@@ -1,1 +1,2 @@
-
+add_executable(bench_compensate bench_compensate.cpp)
+target_link_libraries(bench_compensate PRIVATE nuoffset TBB::tbb)

@@ -1,0 +1,161 @@
+// The CLI as a user runs it: exit codes, messages, atomic outputs, real and bad parts.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "helpers/mesh_checks.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/read_mesh.h"
+#include "nuoffset/mesh/write_stl.h"
+
+#ifndef NUOFFSET_CLI
+#define NUOFFSET_CLI "vdb_nuoffset"
+#endif
+
+using namespace nuoffset;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int code;
+  std::string err;
+};
+
+CliRun run(const std::string& args) {
+  const std::string errFile = checks::scratchDir("cli_stderr") + "/err.txt";
+  const std::string cmd = std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(errFile);
+  std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, err};
+}
+
+std::string dir() {
+  static const std::string d = checks::scratchDir("cli");
+  return d;
+}
+
+bool onlyExpectedFiles(const std::string& d, size_t n) {
+  size_t count = 0;
+  for (const auto& e : fs::directory_iterator(d)) {
+    if (e.path().filename().string().find(".tmp.") != std::string::npos) return false;
+    ++count;
+  }
+  return count == n;
+}
+
+TEST(Cli, HelpVersionAndUsage) {
+  EXPECT_EQ(run("--help").code, 0);
+  EXPECT_EQ(run("--version").code, 0);
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("compensate").code, 2);
+  EXPECT_EQ(run("frobnicate x").code, 2);
+  EXPECT_EQ(run("compensate a.stl -o b.stl --voxel 0.002 --tolerance 0.002").code, 2);
+}
+
+TEST(Cli, CompensatesAPartWithAllOutputs) {
+  const std::string d = checks::scratchDir("cli_full");
+  writeStl(makeFrame({0, 0, 0.2}, {1.0, 0.8, 0.4}, 0.4), d + "/part.stl");
+  // In mm and placed: the outputs come back in mm.
+  TriangleMesh mm = makeFrame({0, 0, 0}, {25.4, 20.32, 10.16}, 10.16);
+  writeStl(mm, d + "/part_mm.stl");
+  const CliRun r = run("-q compensate " + d + "/part_mm.stl --units mm --at 12,9 --voxel 0.003 -o " + d +
+                    "/tp.stl --vdb " + d + "/tp.vdb --report " + d + "/r.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const TriangleMesh tp = readMesh(d + "/tp.stl");
+  EXPECT_EQ(checks::watertightOutward(tp), "");
+  const Box3 b = tp.bounds();
+  EXPECT_NEAR(b.max.z, 10.16, 0.01);            // top unchanged, in mm
+  EXPECT_NEAR(b.center().x, 12 * 25.4, 0.2);    // platform position, in mm
+  std::ifstream in(d + "/r.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["machine"]["name"], "viper-pro-like");
+  EXPECT_GT(j["voxels"]["part_active"].get<double>(), 1e5);
+  EXPECT_GT(j["beam_angle_degrees"]["max"].get<double>(), 20);
+  const double down = j["offset_distance"]["down_facing"]["mean"], walls = j["offset_distance"]["walls"]["mean"];
+  EXPECT_NEAR(down, 0.0134, 0.0005);  // inches: the tilted bullet's depth at (12, 9)
+  EXPECT_NEAR(walls, 0.0059, 0.0005);
+  EXPECT_LT(std::fabs(j["offset_distance"]["up_facing"]["mean"].get<double>()), 0.0002);
+  EXPECT_TRUE(j["timings_seconds"].contains("erode"));
+  EXPECT_GT(j["memory_bytes"]["peak_rss"].get<double>(), 0);
+  EXPECT_TRUE(fs::file_size(d + "/tp.vdb") > 1000);
+  EXPECT_TRUE(onlyExpectedFiles(d, 5));
+}
+
+TEST(Cli, BadInputsExitTwoAndWriteNothing) {
+  const std::string d = checks::scratchDir("cli_bad");
+  writeStl(makeBox({0, 0, 0.5}, {1, 1, 1}), d + "/cube.stl");
+  TriangleMesh open = makeBox({0, 0, 0.5}, {1, 1, 1});
+  open.triangles.pop_back();
+  writeStl(open, d + "/open.stl");
+  const std::string out = " -o " + d + "/out.stl";
+  struct Case {
+    std::string args, needle;
+    int code;
+  };
+  const Case cases[] = {
+      {"compensate " + d + "/missing.stl" + out, "missing.stl: no such file", 2},
+      {"compensate " + d + "/open.stl" + out, "3 boundary edges in 1 hole", 2},
+      {"compensate " + d + "/cube.stl -o " + d + "/nofolder/out.stl", "does not exist", 2},
+      {"compensate " + d + "/cube.stl -o " + d + "/cube.stl", "overwrite the input", 2},
+      {"compensate " + d + "/cube.stl --at 100,0" + out, "leaves the platform", 2},
+      {"compensate " + d + "/cube.stl --units mm --at 0,0 --voxel 0.001" + out, "", 0},
+      {"compensate " + d + "/cube.stl --beam-radius 0" + out, "beam_radius", 2},
+      {"compensate " + d + "/cube.stl --cure-depth -1" + out, "cure_depth", 2},
+      {"compensate " + d + "/cube.stl --mirror-height -5" + out, "mirror", 2},
+      {"compensate " + d + "/cube.stl --machine nope" + out, "unknown machine", 2},
+      {"compensate " + d + "/cube.stl --voxel 0.00002 --memory-budget 1" + out, "GiB", 3},
+  };
+  for (const Case& c : cases) {
+    fs::remove(d + "/out.stl");
+    const CliRun r = run(c.args);
+    EXPECT_EQ(r.code, c.code) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
+    if (c.code != 0) EXPECT_FALSE(fs::exists(d + "/out.stl")) << c.args;
+  }
+  for (const auto& e : fs::directory_iterator(d))
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST(Cli, SharedRealPartsRunAndBadOnesAreRefused) {
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const std::string d = checks::scratchDir("cli_real");
+  for (const auto& e : fs::directory_iterator(models + "/parts")) {
+    if (e.path().extension() != ".stl") continue;
+    // Scale to about 2 in: rescale the file into inches first.
+    TriangleMesh m = readMesh(e.path().string());
+    const Vec3 size = m.bounds().size();
+    m.scale(2.0 / std::max({size.x, size.y, size.z}));
+    const std::string in = d + "/" + e.path().filename().string();
+    writeStl(m, in);
+    const CliRun r = run("-q compensate " + in + " --units in --at 6,-4 --voxel 0.004 -o " + d + "/tp.stl");
+    EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.err;
+    if (r.code == 0) {
+      // Closed (no boundary edges) and outward. volumeToMesh can join two sheets of the
+      // toolpath that touch diagonally inside one voxel into a non-manifold edge (seen on the
+      // Menger sponge); those are counted here, not hidden.
+      const TriangleMesh tp = readMesh(d + "/tp.stl");
+      const MeshTopology t = analyzeTopology(tp);
+      EXPECT_EQ(t.boundaryEdges, 0u) << e.path();
+      EXPECT_EQ(t.misorientedEdges, 0u) << e.path();
+      EXPECT_GT(tp.signedVolume(), 0) << e.path();
+      std::printf("%-45s %8zu triangles, %zu non-manifold edges\n", e.path().filename().c_str(),
+                  tp.triangles.size(), t.nonManifoldEdges);
+    }
+  }
+  for (const char* bad : {"hourglass_missing_facet.stl", "stanford_bunny_open_scan.stl",
+                          "openscad_nonmanifold_edges.stl", "triangle_soup_100.stl"}) {
+    const CliRun r = run("compensate " + models + "/bad/" + bad + " --at 0,0 -o " + d + "/bad.stl");
+    EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
+    EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d + "/bad.stl"));
+  }
+}
+
+}  // namespace
