@@ -25,7 +25,9 @@
 using namespace nuoffset;
 using Clock = std::chrono::steady_clock;
 
-static double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+static double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 static double peakGiB() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -36,9 +38,12 @@ int main(int argc, char** argv) {
   double size = 4, voxel = 0.002;
   int threads = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--size")) size = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--voxel")) voxel = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--size"))
+      size = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--voxel"))
+      voxel = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads"))
+      threads = std::atoi(argv[i + 1]);
     else {
       std::fprintf(stderr, "usage: %s [--size S] [--voxel V] [--threads N]\n", argv[0]);
       return 2;
@@ -46,14 +51,18 @@ int main(int argc, char** argv) {
   }
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0)
-    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  threads);
   const MachineProfile machine = loadMachineProfile("viper-pro-like");
   auto shape = makeCureShape(machine, false);
   // Cube of S x S x 1 in with its far corner at the platform corner (15, 12.5).
   const TriangleMesh part = makeBox({15 - size / 2, 12.5 - size / 2, 0.5}, {size, size, 1});
   const BandWidths band = partBandFor(*shape, part, voxel, 3.0);
-  std::printf("case: %.3g x %.3g x 1 in cube at the viper-pro-like corner, voxel %.4g in, band %.1f/%.1f voxels, %s threads\n",
-              size, size, voxel, band.exterior, band.interior, threads ? std::to_string(threads).c_str() : "all");
+  std::printf(
+      "case: %.3g x %.3g x 1 in cube at the viper-pro-like corner, voxel %.4g in, band %.1f/%.1f "
+      "voxels, %s threads\n",
+      size, size, voxel, band.exterior, band.interior,
+      threads ? std::to_string(threads).c_str() : "all");
 
   auto t = Clock::now();
   auto grid = voxelizeMesh(part, voxel, band);
@@ -83,15 +92,20 @@ int main(int argc, char** argv) {
   const double baseline = tVox + tMesh;
   std::printf("active voxels          %.4g\n", active);
   std::printf("meshToLevelSet         %7.2f s  (%.3g voxels/s)\n", tVox, active / tVox);
-  std::printf("erosion                %7.2f s  (%.3g voxels/s; %zu exact, %.2f samples each, %zu/%zu leaves kink-free)\n",
-              tErode, active / tErode, st.exact, st.exact ? double(st.samples) / double(st.exact) : 0.0,
-              st.smoothLeaves, st.leaves);
+  std::printf(
+      "erosion                %7.2f s  (%.3g voxels/s; %zu exact, %.2f samples each, %zu/%zu "
+      "leaves kink-free)\n",
+      tErode, active / tErode, st.exact, st.exact ? double(st.samples) / double(st.exact) : 0.0,
+      st.smoothLeaves, st.leaves);
   std::printf("volumeToMesh (part)    %7.2f s\n", tMesh);
-  std::printf("volumeToMesh (toolpath)%7.2f s  (%zu triangles)\n", tMeshH, toolpath.triangles.size());
+  std::printf("volumeToMesh (toolpath)%7.2f s  (%zu triangles)\n", tMeshH,
+              toolpath.triangles.size());
   std::printf("compensate end to end  %7.2f s\n", tEnd);
   std::printf("peak memory            %7.2f GiB\n", peakGiB());
-  std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n", tErode / tVox);
-  std::printf("ratio end-to-end / (meshToLevelSet+volumeToMesh) %.3f  (goal <= 1.5)\n", tEnd / baseline);
+  std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n",
+              tErode / tVox);
+  std::printf("ratio end-to-end / (meshToLevelSet+volumeToMesh) %.3f  (goal <= 1.5)\n",
+              tEnd / baseline);
   (void)r;
   (void)partMesh;
   return 0;

@@ -1,11 +1,15 @@
 // The CLI as a user runs it: exit codes, messages, atomic outputs, real and bad parts.
 #include <gtest/gtest.h>
 
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Count.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
@@ -35,11 +39,6 @@ CliRun run(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, err};
 }
 
-std::string dir() {
-  static const std::string d = checks::scratchDir("cli");
-  return d;
-}
-
 bool onlyExpectedFiles(const std::string& d, size_t n) {
   size_t count = 0;
   for (const auto& e : fs::directory_iterator(d)) {
@@ -64,26 +63,50 @@ TEST(Cli, CompensatesAPartWithAllOutputs) {
   // In mm and placed: the outputs come back in mm.
   TriangleMesh mm = makeFrame({0, 0, 0}, {25.4, 20.32, 10.16}, 10.16);
   writeStl(mm, d + "/part_mm.stl");
-  const CliRun r = run("-q compensate " + d + "/part_mm.stl --units mm --at 12,9 --voxel 0.003 -o " + d +
-                    "/tp.stl --vdb " + d + "/tp.vdb --report " + d + "/r.json");
+  const CliRun r =
+      run("-q compensate " + d + "/part_mm.stl --units mm --at 12,9 --voxel 0.003 -o " + d +
+          "/tp.stl --vdb " + d + "/tp.vdb --report " + d + "/r.json");
   ASSERT_EQ(r.code, 0) << r.err;
   const TriangleMesh tp = readMesh(d + "/tp.stl");
   EXPECT_EQ(checks::watertightOutward(tp), "");
   const Box3 b = tp.bounds();
-  EXPECT_NEAR(b.max.z, 10.16, 0.01);            // top unchanged, in mm
-  EXPECT_NEAR(b.center().x, 12 * 25.4, 0.2);    // platform position, in mm
+  EXPECT_NEAR(b.max.z, 10.16, 0.01);          // top unchanged, in mm
+  EXPECT_NEAR(b.center().x, 12 * 25.4, 0.2);  // platform position, in mm
   std::ifstream in(d + "/r.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["machine"]["name"], "viper-pro-like");
   EXPECT_GT(j["voxels"]["part_active"].get<double>(), 1e5);
   EXPECT_GT(j["beam_angle_degrees"]["max"].get<double>(), 20);
-  const double down = j["offset_distance"]["down_facing"]["mean"], walls = j["offset_distance"]["walls"]["mean"];
+  const double down = j["offset_distance"]["down_facing"]["mean"],
+               walls = j["offset_distance"]["walls"]["mean"];
   EXPECT_NEAR(down, 0.0134, 0.0005);  // inches: the tilted bullet's depth at (12, 9)
   EXPECT_NEAR(walls, 0.0059, 0.0005);
   EXPECT_LT(std::fabs(j["offset_distance"]["up_facing"]["mean"].get<double>()), 0.0002);
   EXPECT_TRUE(j["timings_seconds"].contains("erode"));
   EXPECT_GT(j["memory_bytes"]["peak_rss"].get<double>(), 0);
-  EXPECT_TRUE(fs::file_size(d + "/tp.vdb") > 1000);
+  // The .vdb reads back with the three named grids, their classes and metadata, in mm.
+  openvdb::initialize();
+  openvdb::io::File file(d + "/tp.vdb");
+  file.open();
+  std::set<std::string> names;
+  for (auto it = file.beginName(); it != file.endName(); ++it) names.insert(*it);
+  EXPECT_EQ(names, (std::set<std::string>{"part", "toolpath", "compensation"}));
+  const auto toolpath = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("toolpath"));
+  const auto part = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("part"));
+  const auto comp = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("compensation"));
+  file.close();
+  ASSERT_TRUE(toolpath && part && comp);
+  EXPECT_EQ(toolpath->getGridClass(), openvdb::GRID_LEVEL_SET);
+  EXPECT_EQ(part->getGridClass(), openvdb::GRID_LEVEL_SET);
+  EXPECT_EQ(toolpath->metaValue<std::string>("units"), "mm");
+  EXPECT_EQ(toolpath->metaValue<std::string>("machine"), "viper-pro-like");
+  EXPECT_NEAR(std::stod(toolpath->metaValue<std::string>("voxel_size")), 0.003 * 25.4, 1e-6);
+  EXPECT_NEAR(toolpath->voxelSize()[0], 0.003 * 25.4, 1e-9);
+  EXPECT_NEAR(std::stod(toolpath->metaValue<std::string>("cure_depth")), 0.015 * 25.4, 1e-6);
+  // Compensation values are offsets in mm: between 0 (top) and about the cure depth.
+  const auto range = openvdb::tools::minMax(comp->tree());
+  EXPECT_GE(range.min(), 0.0f);
+  EXPECT_LE(range.max(), 0.015f * 25.4f * 1.01f);
   EXPECT_TRUE(onlyExpectedFiles(d, 5));
 }
 
@@ -116,7 +139,9 @@ TEST(Cli, BadInputsExitTwoAndWriteNothing) {
     const CliRun r = run(c.args);
     EXPECT_EQ(r.code, c.code) << c.args << "\n" << r.err;
     EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
-    if (c.code != 0) EXPECT_FALSE(fs::exists(d + "/out.stl")) << c.args;
+    if (c.code != 0) {
+      EXPECT_FALSE(fs::exists(d + "/out.stl")) << c.args;
+    }
   }
   for (const auto& e : fs::directory_iterator(d))
     EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
@@ -134,7 +159,8 @@ TEST(Cli, SharedRealPartsRunAndBadOnesAreRefused) {
     m.scale(2.0 / std::max({size.x, size.y, size.z}));
     const std::string in = d + "/" + e.path().filename().string();
     writeStl(m, in);
-    const CliRun r = run("-q compensate " + in + " --units in --at 6,-4 --voxel 0.004 -o " + d + "/tp.stl");
+    const CliRun r =
+        run("-q compensate " + in + " --units in --at 6,-4 --voxel 0.004 -o " + d + "/tp.stl");
     EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.err;
     if (r.code == 0) {
       // Closed (no boundary edges) and outward. volumeToMesh can join two sheets of the

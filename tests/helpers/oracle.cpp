@@ -16,7 +16,8 @@ std::array<Vec3, 3> axes(const Machine& m, const Vec3& v) {
     const double thetaAir = std::acos(W.z);
     const double thetaResin = std::asin(std::sin(thetaAir) / m.refraction);
     const double h = std::hypot(W.x, W.y);
-    if (h > 0) W = {W.x / h * std::sin(thetaResin), W.y / h * std::sin(thetaResin), std::cos(thetaResin)};
+    if (h > 0)
+      W = {W.x / h * std::sin(thetaResin), W.y / h * std::sin(thetaResin), std::cos(thetaResin)};
   }
   const Vec3 V = normalize(cross(W, Vec3{1, 0, 0}));
   const Vec3 U = cross(V, W);

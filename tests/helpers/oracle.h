@@ -23,7 +23,9 @@ struct Machine {
   double refraction = 1.0;
 };
 
-inline Machine viperPro() { return {0.005, 0.005, 0.015, 30.53, false, 1.0}; }
+inline Machine viperPro() {
+  return {0.005, 0.005, 0.015, 30.53, false, 1.0};
+}
 
 /// Columns aU, bV, cW of DESIGN section 2 at platform point v.
 std::array<Vec3, 3> axes(const Machine& m, const Vec3& v);
@@ -60,7 +62,8 @@ double maximizeOverShape(const Machine& m, const Vec3& v, F f, int dense) {
   const auto A = axes(m, v);
   const Vec3 k{A[0].z, A[1].z, A[2].z};
   const Vec3 kh = nuoffset::normalize(k);
-  const Vec3 e1 = nuoffset::normalize(nuoffset::cross(kh, std::fabs(kh.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
+  const Vec3 e1 = nuoffset::normalize(
+      nuoffset::cross(kh, std::fabs(kh.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
   const Vec3 e2 = nuoffset::cross(kh, e1);
   // p(alpha, t) on the unit half sphere k.p <= 0 (alpha = pi/2 is the rim).
   auto point = [&](double alpha, double t) {

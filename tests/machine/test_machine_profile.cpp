@@ -27,7 +27,8 @@ TEST(MachineProfile, UnknownNameListsTheBuiltIns) {
 }
 
 TEST(MachineProfile, BadValuesNameTheField) {
-  const std::string base = R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10})";
+  const std::string base =
+      R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10})";
   auto refused = [](const std::string& text, const std::string& needle) {
     try {
       parseMachineProfile(text, "m.json");
@@ -37,14 +38,26 @@ TEST(MachineProfile, BadValuesNameTheField) {
     return false;
   };
   EXPECT_NO_THROW(parseMachineProfile(base + "}", "m.json"));
-  EXPECT_TRUE(refused(R"({"units":"in","mirror_height":30,"beam_radius":0,"cure_depth":0.015,"platform":{"x":10,"y":10}})", "beam_radius"));
-  EXPECT_TRUE(refused(R"({"units":"in","mirror_height":30,"beam_radius":-0.1,"cure_depth":0.015,"platform":{"x":10,"y":10}})", "beam_radius"));
-  EXPECT_TRUE(refused(R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0,"platform":{"x":10,"y":10}})", "cure_depth"));
-  EXPECT_TRUE(refused(R"({"units":"in","mirror_height":-3,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})", "mirror"));
+  EXPECT_TRUE(refused(
+      R"({"units":"in","mirror_height":30,"beam_radius":0,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
+      "beam_radius"));
+  EXPECT_TRUE(refused(
+      R"({"units":"in","mirror_height":30,"beam_radius":-0.1,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
+      "beam_radius"));
+  EXPECT_TRUE(refused(
+      R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0,"platform":{"x":10,"y":10}})",
+      "cure_depth"));
+  EXPECT_TRUE(refused(
+      R"({"units":"in","mirror_height":-3,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
+      "mirror"));
   EXPECT_TRUE(refused(base + R"(,"colour":3})", "unknown key 'colour'"));
-  EXPECT_TRUE(refused(R"({"mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})", "units"));
+  EXPECT_TRUE(refused(
+      R"({"mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
+      "units"));
   EXPECT_TRUE(refused("{not json", "not valid JSON"));
-  EXPECT_TRUE(refused(R"({"units":"in","mirror_height":30,"beam_radius":"a","cure_depth":0.015,"platform":{"x":10,"y":10}})", "beam_radius"));
+  EXPECT_TRUE(refused(
+      R"({"units":"in","mirror_height":30,"beam_radius":"a","cure_depth":0.015,"platform":{"x":10,"y":10}})",
+      "beam_radius"));
 }
 
 TEST(MachineProfile, OverridesApplyAndAreValidated) {

@@ -66,7 +66,8 @@ std::string asciiStl(const TriangleMesh& m) {
     s += "facet normal 0 0 0\n outer loop\n";
     for (auto i : t) {
       const Vec3& v = m.vertices[i];
-      s += "  vertex " + std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
+      s += "  vertex " + std::to_string(v.x) + " " + std::to_string(v.y) + " " +
+           std::to_string(v.z) + "\n";
     }
     s += " endloop\nendfacet\n";
   }
@@ -75,20 +76,28 @@ std::string asciiStl(const TriangleMesh& m) {
 
 TEST(ReadMesh, AsciiStlObjPlyOffAgree) {
   const TriangleMesh stl = readMesh(writeText("box_ascii.stl", asciiStl(kBox)));
-  std::string obj, off = "OFF\n8 12 0\n", ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string obj,
+      off = "OFF\n8 12 0\n",
+      ply =
+          "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty "
+          "float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n";
   for (const auto& v : kBox.vertices) {
-    const std::string xyz = std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
+    const std::string xyz =
+        std::to_string(v.x) + " " + std::to_string(v.y) + " " + std::to_string(v.z) + "\n";
     obj += "v " + xyz;
     off += xyz;
     ply += xyz;
   }
   for (const auto& t : kBox.triangles) {
-    obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
-    const std::string idx = "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+    obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " +
+           std::to_string(t[2] + 1) + "\n";
+    const std::string idx = "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " +
+                            std::to_string(t[2]) + "\n";
     off += idx;
     ply += idx;
   }
-  for (const auto& [name, text] : {std::pair<std::string, std::string>{"box.obj", obj}, {"box.off", off}, {"box.ply", ply}}) {
+  for (const auto& [name, text] :
+       {std::pair<std::string, std::string>{"box.obj", obj}, {"box.off", off}, {"box.ply", ply}}) {
     const TriangleMesh m = readMesh(writeText(name, text));
     EXPECT_EQ(m.triangles.size(), 12u) << name;
     EXPECT_NEAR(m.signedVolume(), stl.signedVolume(), 1e-9) << name;
@@ -115,9 +124,18 @@ TEST(ReadMesh, BadFilesAreRefusedWithTheirName) {
     f.write(reinterpret_cast<const char*>(&n), 4);
   }
   EXPECT_NE(errorOf(dir() + "/trunc.stl").find("claims 1000000000 triangles"), std::string::npos);
-  EXPECT_NE(errorOf(writeText("garbage.stl", "solid x\nfacet normal 0 0 1\n outer loop\n vertex 1 2 3\n vertex 1 x 2\n")).find("malformed"), std::string::npos);
-  EXPECT_NE(errorOf(writeText("noend.stl", "solid x\nfacet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 0 1 0\nendfacet\n")).find("malformed"), std::string::npos);
-  EXPECT_NE(errorOf(writeText("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")).find("bad.obj"), std::string::npos);
+  EXPECT_NE(
+      errorOf(writeText("garbage.stl",
+                        "solid x\nfacet normal 0 0 1\n outer loop\n vertex 1 2 3\n vertex 1 x 2\n"))
+          .find("malformed"),
+      std::string::npos);
+  EXPECT_NE(errorOf(writeText("noend.stl",
+                              "solid x\nfacet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 "
+                              "0 0\n vertex 0 1 0\nendfacet\n"))
+                .find("malformed"),
+            std::string::npos);
+  EXPECT_NE(errorOf(writeText("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")).find("bad.obj"),
+            std::string::npos);
   EXPECT_NE(errorOf(writeText("bad.xyz", "1 2 3")).find("unsupported"), std::string::npos);
 }
 
@@ -128,7 +146,8 @@ TEST(ValidateMesh, OpenMeshIsRefusedWithCounts) {
     validateMesh(open, "open.stl");
     FAIL();
   } catch (const BadInput& e) {
-    EXPECT_NE(std::string(e.what()).find("3 boundary edges in 1 hole"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("3 boundary edges in 1 hole"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("open.stl"), std::string::npos);
   }
   TriangleMesh tri;

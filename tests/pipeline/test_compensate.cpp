@@ -68,9 +68,10 @@ TEST(Compensate, PaperCheckCornerCubeBottom) {
     lo = std::min(lo, v.z), hi = std::max(hi, v.z);
     worst = std::max(worst, std::fabs(v.z - oracle::support(m, v, {0, 0, -1})) / dx);
   }
-  std::printf("paper check: bottom rises %.5f .. %.5f in (seed: 0.0122 .. 0.0132; formula "
-              "0.0129 .. 0.0138); worst deviation from the formula %.4f voxel; %zu active voxels\n",
-              lo, hi, worst, r.partActiveVoxels);
+  std::printf(
+      "paper check: bottom rises %.5f .. %.5f in (seed: 0.0122 .. 0.0132; formula "
+      "0.0129 .. 0.0138); worst deviation from the formula %.4f voxel; %zu active voxels\n",
+      lo, hi, worst, r.partActiveVoxels);
   for (const auto& t : r.timings) std::printf("  %s %.2f s\n", t.stage.c_str(), t.seconds);
   EXPECT_GE(lo, 0.0129 - 0.00005);
   EXPECT_LE(hi, 0.0138 + 0.00005);
@@ -85,11 +86,13 @@ TEST(Compensate, SphereInCornerMatchesNumericErosion) {
   const CompensateResult r = run(makeSphere(c, radius, 7), false, dx);
   const oracle::Machine m = oracle::viperPro();
   TriangleMesh sample;
-  for (size_t i = 0; i < r.toolpath.vertices.size(); i += 7) sample.vertices.push_back(r.toolpath.vertices[i]);
+  for (size_t i = 0; i < r.toolpath.vertices.size(); i += 7)
+    sample.vertices.push_back(r.toolpath.vertices[i]);
   const auto s = checks::toolpathErrors(
       sample, dx, [&](const Vec3& v) { return oracle::sphereToolpath(m, c, radius, v); },
       [](const Vec3&) { return true; });
-  std::printf("sphere: %zu vertices checked, RMS %.4f, max %.4f voxel\n", s.faceVertices, s.faceRms, s.faceMax);
+  std::printf("sphere: %zu vertices checked, RMS %.4f, max %.4f voxel\n", s.faceVertices, s.faceRms,
+              s.faceMax);
   EXPECT_LE(s.faceRms, 0.02);
   EXPECT_LE(s.faceMax, 0.1);
   EXPECT_EQ(checks::watertightOutward(r.toolpath), "");
@@ -108,9 +111,10 @@ TEST(Compensate, OutputMeshIsClosedOutwardWithTheLevelSetVolume) {
     lsVolume += f * double(it.getVoxelCount());
   }
   lsVolume *= dx * dx * dx;
-  std::printf("frame: OpenVDB levelSetVolume %.6f\n", openvdb::tools::levelSetVolume(*r.toolpathGrid));
-  std::printf("frame: mesh volume %.6f, level-set volume %.6f in^3 (%.3f%%)\n", meshVolume, lsVolume,
-              100 * (meshVolume / lsVolume - 1));
+  std::printf("frame: OpenVDB levelSetVolume %.6f\n",
+              openvdb::tools::levelSetVolume(*r.toolpathGrid));
+  std::printf("frame: mesh volume %.6f, level-set volume %.6f in^3 (%.3f%%)\n", meshVolume,
+              lsVolume, 100 * (meshVolume / lsVolume - 1));
   EXPECT_NEAR(meshVolume / lsVolume, 1.0, 0.005);
   EXPECT_EQ(analyzeTopology(r.toolpath).components, 1u);
   ASSERT_TRUE(r.compensation);
@@ -161,7 +165,8 @@ TEST(Compensate, ToleranceRulePicksAVoxelThatMeetsIt) {
   CompensateOptions o;
   o.tolerance = eps;
   o.keepGrids = false;
-  const CompensateResult r = compensate(makeBox(box.centre, box.size, box.rotateDegrees), *shape, o);
+  const CompensateResult r =
+      compensate(makeBox(box.centre, box.size, box.rotateDegrees), *shape, o);
   EXPECT_DOUBLE_EQ(r.voxelSize, 0.0025);
   double worst = 0;
   for (const Vec3& v : r.toolpath.vertices)

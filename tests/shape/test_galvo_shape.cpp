@@ -37,7 +37,8 @@ TEST(GalvoShape, SupportEqualsDenseMaximumOverShape) {
   for (int i = 0; i < 200; ++i) {
     const Vec3 v{15 * (i % 3 - 1.0), 12.5 * ((i / 3) % 3 - 1.0), 0};
     const Vec3 n = randomUnit(rng);
-    const double numeric = oracle::maximizeOverShape(m, v, [&](const Vec3& yy) { return dot(n, yy - v); });
+    const double numeric =
+        oracle::maximizeOverShape(m, v, [&](const Vec3& yy) { return dot(n, yy - v); });
     EXPECT_NEAR(galvo.support(v, n), numeric, 1e-9) << "i=" << i;
   }
 }

@@ -31,7 +31,8 @@ CompensateResult runBox(const oracle::Box& b, bool uniform = false) {
   return compensate(makeBox(b.centre, b.size, b.rotateDegrees), *shape, o);
 }
 
-checks::ErrorStats boxErrors(const CompensateResult& r, const oracle::Box& b, const oracle::Machine& m) {
+checks::ErrorStats boxErrors(const CompensateResult& r, const oracle::Box& b,
+                             const oracle::Machine& m) {
   return checks::toolpathErrors(
       r.toolpath, kVoxel, [&](const Vec3& v) { return oracle::boxToolpath(m, b, v); },
       [&](const Vec3& v) {
@@ -47,8 +48,10 @@ TEST_P(BoxOracle, FacesMatchExactErosion) {
   const BoxCase& c = GetParam();
   const CompensateResult r = runBox(c.box);
   const auto s = boxErrors(r, c.box, oracle::viperPro());
-  std::printf("[box %s] active %zu, faces: %zu vertices, RMS %.4f, max %.4f voxel; all %zu, max %.3f voxel\n",
-              c.name, r.partActiveVoxels, s.faceVertices, s.faceRms, s.faceMax, s.allVertices, s.allMax);
+  std::printf(
+      "[box %s] active %zu, faces: %zu vertices, RMS %.4f, max %.4f voxel; all %zu, max %.3f "
+      "voxel\n",
+      c.name, r.partActiveVoxels, s.faceVertices, s.faceRms, s.faceMax, s.allVertices, s.allMax);
   for (const auto& t : r.timings) std::printf("  %s %.2f s\n", t.stage.c_str(), t.seconds);
   if (getenv("NUOFFSET_DEBUG")) {
     int shown = 0;
@@ -69,11 +72,10 @@ TEST_P(BoxOracle, FacesMatchExactErosion) {
   EXPECT_EQ(checks::watertightOutward(r.toolpath), "");
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    ViperPro, BoxOracle,
-    ::testing::Values(BoxCase{"centre", {{0, 0, 0.5}, {1, 1, 1}, 0}},
-                      BoxCase{"corner", {{14.4, 11.9, 0.5}, {1, 1, 1}, 0}},
-                      BoxCase{"rotated30", {{-9.0, 6.0, 0.5}, {1, 1, 1}, 30}}),
-    [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(ViperPro, BoxOracle,
+                         ::testing::Values(BoxCase{"centre", {{0, 0, 0.5}, {1, 1, 1}, 0}},
+                                           BoxCase{"corner", {{14.4, 11.9, 0.5}, {1, 1, 1}, 0}},
+                                           BoxCase{"rotated30", {{-9.0, 6.0, 0.5}, {1, 1, 1}, 30}}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

@@ -17,7 +17,8 @@ void MachineFlags::add(CLI::App& app) {
   auto positive = CLI::PositiveNumber;
   app.add_option("--mirror-height", overrides.mirrorHeight,
                  "Override the mirror height L above the platform (profile unit)");
-  app.add_option("--beam-radius", overrides.beamRadius, "Override the beam radius a (profile unit)");
+  app.add_option("--beam-radius", overrides.beamRadius,
+                 "Override the beam radius a (profile unit)");
   app.add_option("--cure-depth", overrides.cureDepth, "Override the cure depth c (profile unit)");
   app.add_option("--refraction-index", overrides.refractionIndex,
                  "Resin refraction index for Snell refraction at the surface (default 1: none)");
@@ -31,9 +32,10 @@ nuoffset::MachineProfile MachineFlags::load() const {
 void PlacementFlags::add(CLI::App& app) {
   app.add_option("--units", units, "Unit of the mesh file: mm or in (default: the profile's unit)")
       ->check(CLI::IsMember({"mm", "in"}));
-  app.add_option("--at", at,
-                 "Move the part's XY bounding-box centre to X,Y (profile unit) and its lowest point "
-                 "to z = 0")
+  app.add_option(
+         "--at", at,
+         "Move the part's XY bounding-box centre to X,Y (profile unit) and its lowest point "
+         "to z = 0")
       ->delimiter(',')
       ->expected(2);
   app.add_option("--rotate", rotate, "Rotate the part about z by DEG degrees (first)");
@@ -52,7 +54,9 @@ nuoffset::Unit PlacementFlags::meshUnit(const nuoffset::MachineProfile& p) const
   return units.empty() ? p.unit : nuoffset::parseUnit(units);
 }
 
-void warn(const std::string& what) { std::fprintf(stderr, "vdb_nuoffset: warning: %s\n", what.c_str()); }
+void warn(const std::string& what) {
+  std::fprintf(stderr, "vdb_nuoffset: warning: %s\n", what.c_str());
+}
 
 nuoffset::ProgressFn makeProgress(bool quiet) {
   if (quiet) return {};

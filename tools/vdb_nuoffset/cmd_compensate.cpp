@@ -44,7 +44,8 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   vo.countSelfIntersections = !f.skipSelfIntersections;
   const MeshValidation validation = validateMesh(raw, f.input, vo);
   for (const auto& w : validation.warnings) warn(f.input + ": " + w);
-  const TriangleMesh part = placeOnPlatform(std::move(raw), meshUnit, f.placement.placement(), machine, f.input);
+  const TriangleMesh part =
+      placeOnPlatform(std::move(raw), meshUnit, f.placement.placement(), machine, f.input);
 
   CompensateOptions o;
   o.voxelSize = f.voxel;
@@ -56,8 +57,10 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   o.progress = progress;
   CompensateResult r = compensate(part, *shape, o);
   if (r.toolpath.triangles.empty())
-    throw BadInput(f.input + ": nothing is left to draw: the part is thinner than the cure shape "
-                   "everywhere (beam radius " + std::to_string(machine.beamRadius) + ", cure depth " +
+    throw BadInput(f.input +
+                   ": nothing is left to draw: the part is thinner than the cure shape "
+                   "everywhere (beam radius " +
+                   std::to_string(machine.beamRadius) + ", cure depth " +
                    std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
 
   const double back = unitScale(machine.unit, meshUnit);
@@ -76,9 +79,15 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
         {"voxel_size", std::to_string(r.voxelSize * back)},
         {"source_mesh", std::filesystem::path(f.input).filename().string()}};
     r.part->setName("part");
-    r.part->insertMeta("description", openvdb::StringMetadata("level set of the target part F (negative inside)"));
-    r.toolpathGrid->insertMeta("description", openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
-    r.compensation->insertMeta("description", openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length units; surface moves inward by this much)"));
+    r.part->insertMeta("description",
+                       openvdb::StringMetadata("level set of the target part F (negative inside)"));
+    r.toolpathGrid->insertMeta(
+        "description",
+        openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
+    r.compensation->insertMeta(
+        "description",
+        openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length "
+                                "units; surface moves inward by this much)"));
     writeVdb(f.vdb, {r.part, r.toolpathGrid, r.compensation}, meta, back);
   }
   if (!f.report.empty()) {
@@ -109,13 +118,14 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
     rep.partVolume = std::fabs(part.signedVolume());
     rep.toolpathVolume = r.toolpath.signedVolume();
     rep.peakRssBytes = peakRssBytes();
-    rep.totalSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    rep.totalSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     writeReport(rep, f.report);
   }
   if (!g.quiet) {
-    std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels)\n", f.output.c_str(),
-                 r.toolpath.triangles.size(), r.voxelSize, unitName(machine.unit).c_str(),
-                 r.partActiveVoxels);
+    std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels)\n",
+                 f.output.c_str(), r.toolpath.triangles.size(), r.voxelSize,
+                 unitName(machine.unit).c_str(), r.partActiveVoxels);
   }
   return 0;
 }

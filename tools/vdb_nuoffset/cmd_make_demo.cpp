@@ -18,8 +18,10 @@ Runner addMakeDemo(CLI::App& app, const GlobalFlags& global) {
     const auto path = [&](const char* n) { return (std::filesystem::path(*dir) / n).string(); };
     writeStl(makeFrame({0, 0, 0.2}, {1.0, 0.8, 0.4}, 0.4), path("frame.stl"), 1.0,
              "vdb_nuoffset demo: frame 1 x 0.8 x 0.4 in, 0.4 in hole");
-    writeStl(makeBox({0, 0, 0.5}, {1, 1, 1}), path("cube_1in.stl"), 1.0, "vdb_nuoffset demo: 1 in cube");
-    if (!global.quiet) std::fprintf(stderr, "wrote frame.stl and cube_1in.stl in %s\n", dir->c_str());
+    writeStl(makeBox({0, 0, 0.5}, {1, 1, 1}), path("cube_1in.stl"), 1.0,
+             "vdb_nuoffset demo: 1 in cube");
+    if (!global.quiet)
+      std::fprintf(stderr, "wrote frame.stl and cube_1in.stl in %s\n", dir->c_str());
     return 0;
   };
 }

@@ -2,9 +2,9 @@
 // main alone maps the library's exceptions to exit codes:
 //   0 success, 1 I/O failure or internal error, 2 bad input or usage,
 //   3 refused for resources, 130 / 143 interrupted (SIGINT / SIGTERM).
+#include <unistd.h>
 #include <csignal>
 #include <cstdio>
-#include <unistd.h>
 
 #include "commands.h"
 #include "nuoffset/errors.h"
@@ -33,8 +33,9 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", global.quiet, "No progress on stderr")->configurable(false);
   app.add_option("--threads", global.threads, "Worker threads (default: all cores)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--memory-budget", global.memoryBudgetGiB,
-                 "Refuse jobs estimated to need more than this many GiB (default: 90% of free memory)")
+  app.add_option(
+         "--memory-budget", global.memoryBudgetGiB,
+         "Refuse jobs estimated to need more than this many GiB (default: 90% of free memory)")
       ->check(CLI::PositiveNumber);
   app.fallthrough();
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;

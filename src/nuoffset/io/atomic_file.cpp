@@ -58,7 +58,8 @@ void checkOutputPath(const std::string& path, const std::vector<std::string>& in
   }
 }
 
-void writeAtomically(const std::string& path, const std::function<void(const std::string&)>& write) {
+void writeAtomically(const std::string& path,
+                     const std::function<void(const std::string&)>& write) {
   const fs::path p(path);
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   const std::string tmp =

@@ -20,12 +20,19 @@ namespace fs = std::filesystem;
 
 Unit parseUnit(const std::string& t) {
   if (t == "in" || t == "inch" || t == "inches") return Unit::Inch;
-  if (t == "mm" || t == "millimetre" || t == "millimeter" || t == "millimetres") return Unit::Millimetre;
+  if (t == "mm" || t == "millimetre" || t == "millimeter" || t == "millimetres")
+    return Unit::Millimetre;
   throw BadInput("unknown unit '" + t + "' (expected 'in' or 'mm')");
 }
-std::string unitName(Unit u) { return u == Unit::Inch ? "in" : "mm"; }
-double millimetresPer(Unit u) { return u == Unit::Inch ? 25.4 : 1.0; }
-double unitScale(Unit from, Unit to) { return millimetresPer(from) / millimetresPer(to); }
+std::string unitName(Unit u) {
+  return u == Unit::Inch ? "in" : "mm";
+}
+double millimetresPer(Unit u) {
+  return u == Unit::Inch ? 25.4 : 1.0;
+}
+double unitScale(Unit from, Unit to) {
+  return millimetresPer(from) / millimetresPer(to);
+}
 
 std::string assetsDirectory() {
   if (const char* env = std::getenv("NUOFFSET_ASSETS")) return env;
@@ -36,8 +43,8 @@ void MachineProfile::validate() const {
   auto positive = [&](double v, const char* field) {
     if (!std::isfinite(v) || v <= 0) {
       std::ostringstream os;
-      os << "machine profile '" << name << "': " << field << " must be a positive finite length, got "
-         << v;
+      os << "machine profile '" << name << "': " << field
+         << " must be a positive finite length, got " << v;
       throw BadInput(os.str());
     }
   };
@@ -59,9 +66,10 @@ MachineProfile parseMachineProfile(const std::string& text, const std::string& o
     throw BadInput(origin + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw BadInput(origin + ": a machine profile must be a JSON object");
-  static const std::set<std::string> known{"name",           "description", "units",
-                                           "mirror_height",  "beam_radius", "cure_depth",
-                                           "layer_thickness", "refraction_index", "platform"};
+  static const std::set<std::string> known{
+      "name",        "description", "units",           "mirror_height",
+      "beam_radius", "cure_depth",  "layer_thickness", "refraction_index",
+      "platform"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (!known.count(it.key())) throw BadInput(origin + ": unknown key '" + it.key() + "'");
   auto num = [&](const nlohmann::json& o, const char* key, const std::string& path) -> double {
@@ -101,8 +109,8 @@ MachineProfile parseMachineProfile(const std::string& text, const std::string& o
 
 MachineProfile loadMachineProfile(const std::string& nameOrPath) {
   fs::path path(nameOrPath);
-  const bool looksLikePath = nameOrPath.find('/') != std::string::npos ||
-                             path.extension() == ".json" || fs::exists(path);
+  const bool looksLikePath =
+      nameOrPath.find('/') != std::string::npos || path.extension() == ".json" || fs::exists(path);
   if (!looksLikePath) {
     path = fs::path(assetsDirectory()) / "machines" / (nameOrPath + ".json");
     if (!fs::exists(path)) {

@@ -27,13 +27,13 @@ struct MachineProfile {
   std::string name;
   std::string description;
   Unit unit = Unit::Inch;
-  double mirrorHeight = 0;    ///< L: mirror height above the curing plane (> 0)
-  double beamRadius = 0;      ///< a = b: bullet half-width (> 0)
-  double cureDepth = 0;       ///< c: bullet depth along the beam (> 0)
-  double layerThickness = 0;  ///< default layer thickness (> 0)
-  double refractionIndex = 1; ///< resin index; 1 = no refraction (default)
-  double platformX = 0;       ///< platform extent in x, centred on the origin (> 0)
-  double platformY = 0;       ///< platform extent in y, centred on the origin (> 0)
+  double mirrorHeight = 0;     ///< L: mirror height above the curing plane (> 0)
+  double beamRadius = 0;       ///< a = b: bullet half-width (> 0)
+  double cureDepth = 0;        ///< c: bullet depth along the beam (> 0)
+  double layerThickness = 0;   ///< default layer thickness (> 0)
+  double refractionIndex = 1;  ///< resin index; 1 = no refraction (default)
+  double platformX = 0;        ///< platform extent in x, centred on the origin (> 0)
+  double platformY = 0;        ///< platform extent in y, centred on the origin (> 0)
 
   BulletParams bullet() const { return {beamRadius, beamRadius, cureDepth}; }
   /// Throws BadInput naming the offending field when a value is out of range.

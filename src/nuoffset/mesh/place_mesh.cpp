@@ -34,10 +34,10 @@ TriangleMesh placeOnPlatform(TriangleMesh mesh, Unit meshUnit, const Placement& 
   std::ostringstream os;
   const std::string u = " " + unitName(profile.unit);
   if (b.min.x < -hx - eps || b.max.x > hx + eps || b.min.y < -hy - eps || b.max.y > hy + eps) {
-    os << origin << ": the part leaves the platform of '" << profile.name << "' (" << profile.platformX
-       << " x " << profile.platformY << u << ", centred on the origin): its XY bounds are x "
-       << b.min.x << ".." << b.max.x << ", y " << b.min.y << ".." << b.max.y << u
-       << ". Place it with --at X,Y, or check --units.";
+    os << origin << ": the part leaves the platform of '" << profile.name << "' ("
+       << profile.platformX << " x " << profile.platformY << u
+       << ", centred on the origin): its XY bounds are x " << b.min.x << ".." << b.max.x << ", y "
+       << b.min.y << ".." << b.max.y << u << ". Place it with --at X,Y, or check --units.";
     throw BadInput(os.str());
   }
   if (b.min.z < -eps) {

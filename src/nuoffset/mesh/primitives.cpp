@@ -1,7 +1,7 @@
 #include "nuoffset/mesh/primitives.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 namespace nuoffset {
@@ -29,7 +29,8 @@ TriangleMesh makeFrame(const Vec3& c, const Vec3& s, double hole) {
   for (int z = 0; z < 2; ++z)
     for (int r = 0; r < 2; ++r)
       for (int q = 0; q < 4; ++q)
-        m.vertices.push_back({c.x + qx[q] * hx[r], c.y + qy[q] * hy[r], c.z + (z ? 0.5 : -0.5) * s.z});
+        m.vertices.push_back(
+            {c.x + qx[q] * hx[r], c.y + qy[q] * hy[r], c.z + (z ? 0.5 : -0.5) * s.z});
   auto quad = [&](uint32_t a, uint32_t b, uint32_t cc, uint32_t d) {  // a,b,c,d counter-clockwise
     m.triangles.push_back({a, b, cc});
     m.triangles.push_back({a, cc, d});
@@ -46,13 +47,13 @@ TriangleMesh makeFrame(const Vec3& c, const Vec3& s, double hole) {
 
 TriangleMesh makeSphere(const Vec3& c, double r, int subdivisions) {
   const double p = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Vec3> v = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0}, {0, -1, p}, {0, 1, p},
-                         {0, -1, -p}, {0, 1, -p}, {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
+  std::vector<Vec3> v = {{-1, p, 0},  {1, p, 0},  {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
+                         {0, -1, -p}, {0, 1, -p}, {p, 0, -1},  {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
   for (auto& x : v) x = normalize(x);
   std::vector<std::array<uint32_t, 3>> f = {
-      {0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+      {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
       {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-      {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+      {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
     auto midpoint = [&](uint32_t a, uint32_t b) {

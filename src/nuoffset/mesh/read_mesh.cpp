@@ -41,7 +41,8 @@ class SoupImporter : public OpenMesh::IO::ImporterT<OmMesh> {
     return ImporterT<OmMesh>::add_vertex();
   }
   void set_point(OpenMesh::VertexHandle vh, const OpenMesh::Vec3f& p) override {
-    if (vh.is_valid() && size_t(vh.idx()) < out_.vertices.size()) out_.vertices[vh.idx()] = {p[0], p[1], p[2]};
+    if (vh.is_valid() && size_t(vh.idx()) < out_.vertices.size())
+      out_.vertices[vh.idx()] = {p[0], p[1], p[2]};
     ImporterT<OmMesh>::set_point(vh, p);
   }
   OpenMesh::FaceHandle add_face(const VHandles& idx) override {
@@ -57,7 +58,8 @@ class SoupImporter : public OpenMesh::IO::ImporterT<OmMesh> {
     for (size_t i = 1; i + 1 < idx.size(); ++i)
       out_.triangles.push_back(
           {uint32_t(idx[0].idx()), uint32_t(idx[i].idx()), uint32_t(idx[i + 1].idx())});
-    return OpenMesh::FaceHandle();  // the OpenMesh mesh is not built; readers treat an invalid handle as "skipped"
+    return OpenMesh::FaceHandle();  // the OpenMesh mesh is not built; readers treat an invalid
+                                    // handle as "skipped"
   }
   size_t badFaces = 0;
 
@@ -95,7 +97,8 @@ bool stlIsBinary(const std::string& path, uintmax_t size) {
        << " bytes, and it does not start with 'solid' (truncated or corrupt)";
     throw BadInput(os.str());
   }
-  throw BadInput(path + ": not a valid STL file (too short for a binary STL and no 'solid' header)");
+  throw BadInput(path +
+                 ": not a valid STL file (too short for a binary STL and no 'solid' header)");
 }
 
 /// ASCII STL must close every facet; OpenMesh's reader is lenient about missing keywords, so
@@ -153,7 +156,8 @@ void checkAsciiStlStructure(const std::string& path) {
         ++loopVerts;
         ++vertices;
       } else if (tok == "endloop") {
-        if (loopVerts != 3) fail("a facet must have exactly 3 vertices, found " + std::to_string(loopVerts));
+        if (loopVerts != 3)
+          fail("a facet must have exactly 3 vertices, found " + std::to_string(loopVerts));
         state = InFacet;
       } else {
         fail("expected 'vertex' or 'endloop', got '" + tok.substr(0, 40) + "'");
@@ -161,7 +165,8 @@ void checkAsciiStlStructure(const std::string& path) {
     }
   }
   (void)line;
-  if (state == InFacet || state == InLoop) fail("file ends inside a facet (missing 'endloop'/'endfacet')");
+  if (state == InFacet || state == InLoop)
+    fail("file ends inside a facet (missing 'endloop'/'endfacet')");
   if (state == InSolid && facets == 0) fail("file ends before 'endsolid'");
   if (facets == 0) throw BadInput(path + ": ASCII STL holds no facets");
 }
@@ -214,8 +219,9 @@ TriangleMesh readMesh(const std::string& path) {
   TriangleMesh mesh;
   if (ext == ".stl") {
     if (stlIsBinary(path, size)) {
-      // OpenMesh's binary STL path decides binary-vs-ASCII by the first word and so misreads
-      // binary files whose header starts with "solid"; our own reader is exact and bounded.
+      // Binary STL is read here, not by OpenMesh: OpenMesh 9 reports success with zero faces
+      // for a truncated binary file (checked), while this reader knows the size is consistent,
+      // allocates only what the file holds, and keeps the raw triangle soup for validation.
       mesh = readBinaryStl(path, size);
     } else {
       checkAsciiStlStructure(path);

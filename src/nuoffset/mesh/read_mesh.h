@@ -1,5 +1,6 @@
 /// @file read_mesh.h
-/// @brief Read triangle meshes (STL binary/ASCII, OBJ, PLY, OFF) through OpenMesh's parsers.
+/// @brief Read triangle meshes: ASCII STL, OBJ, PLY and OFF through OpenMesh's parsers,
+///        binary STL with a bounded reader of our own.
 #pragma once
 
 #include <string>

@@ -69,8 +69,10 @@ MeshTopology analyzeTopology(const TriangleMesh& mesh) {
       if (a == b) continue;  // collapsed edge of a degenerate triangle
       const uint64_t key = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
       auto [it, inserted] = edges.try_emplace(key);
-      if (inserted) it->second.firstTri = ti;
-      else shells.unite(ti, it->second.firstTri);
+      if (inserted)
+        it->second.firstTri = ti;
+      else
+        shells.unite(ti, it->second.firstTri);
       it->second.count++;
       it->second.forward += a < b ? 1 : -1;
     }
@@ -107,7 +109,8 @@ size_t weldExactDuplicates(TriangleMesh& mesh) {
   };
   struct Hash {
     size_t operator()(const Key& k) const {
-      return size_t(k.x * 0x9E3779B97F4A7C15ull ^ (k.y + 0x632BE59BD9B4E019ull) * 31 ^ k.z * 1315423911ull);
+      return size_t(k.x * 0x9E3779B97F4A7C15ull ^ (k.y + 0x632BE59BD9B4E019ull) * 31 ^
+                    k.z * 1315423911ull);
     }
   };
   auto bits = [](double d) {
@@ -123,7 +126,8 @@ size_t weldExactDuplicates(TriangleMesh& mesh) {
   unique.reserve(mesh.vertices.size());
   for (uint32_t i = 0; i < mesh.vertices.size(); ++i) {
     const Vec3& v = mesh.vertices[i];
-    auto [it, inserted] = index.try_emplace(Key{bits(v.x), bits(v.y), bits(v.z)}, uint32_t(unique.size()));
+    auto [it, inserted] =
+        index.try_emplace(Key{bits(v.x), bits(v.y), bits(v.z)}, uint32_t(unique.size()));
     if (inserted) unique.push_back(v);
     remap[i] = it->second;
   }

@@ -36,8 +36,10 @@ bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   // proper crossings of their edges.
   int i0 = 0, i1 = 1;
   const double ax = std::fabs(n.x), ay = std::fabs(n.y), az = std::fabs(n.z);
-  if (ax >= ay && ax >= az) i0 = 1, i1 = 2;
-  else if (ay >= az) i0 = 0, i1 = 2;
+  if (ax >= ay && ax >= az)
+    i0 = 1, i1 = 2;
+  else if (ay >= az)
+    i0 = 0, i1 = 2;
   double p[3][2], q[3][2];
   for (int i = 0; i < 3; ++i) {
     p[i][0] = t1[i][i0], p[i][1] = t1[i][i1];
@@ -76,7 +78,7 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   if (std::fabs(D.z) > mx) idx = 2;
   // The segment where a triangle meets the other's plane, as an interval on the line D:
   // vertices on the plane plus crossings of edges whose ends lie strictly on opposite sides.
-  auto interval = [&](const Vec3 (&t)[3], const double (&d)[3], double& lo, double& hi) -> bool {
+  auto interval = [&](const Vec3(&t)[3], const double(&d)[3], double& lo, double& hi) -> bool {
     lo = HUGE_VAL;
     hi = -HUGE_VAL;
     for (int i = 0; i < 3; ++i) {
@@ -95,7 +97,8 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   };
   double a0, a1, b0, b1;
   if (!interval(t1, du, a0, a1) || !interval(t2, dv, b0, b1)) return false;
-  const double tol = 1e-12 * (std::fabs(a0) + std::fabs(a1) + std::fabs(b0) + std::fabs(b1) + 1e-300);
+  const double tol =
+      1e-12 * (std::fabs(a0) + std::fabs(a1) + std::fabs(b0) + std::fabs(b1) + 1e-300);
   return a1 > b0 + tol && b1 > a0 + tol;
 }
 
@@ -110,8 +113,7 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
   const double vol = std::max(ext.x, 1e-30) * std::max(ext.y, 1e-30) * std::max(ext.z, 1e-30);
   double cell = std::cbrt(vol / double(nt)) * 2.0;
   double avgEdge = 0;
-  for (const auto& t : mesh.triangles)
-    avgEdge += length(mesh.vertices[t[1]] - mesh.vertices[t[0]]);
+  for (const auto& t : mesh.triangles) avgEdge += length(mesh.vertices[t[1]] - mesh.vertices[t[0]]);
   avgEdge /= double(nt);
   cell = std::max(cell, avgEdge);
   if (!(cell > 0)) return 0;
@@ -205,8 +207,9 @@ MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
                          " edges with inconsistent winding (accepted: the inside is taken from "
                          "the closed surface, not the winding)");
   if (r.insideOut)
-    r.warnings.push_back("the mesh is inside out (negative signed volume); accepted, orientation "
-                         "is ignored");
+    r.warnings.push_back(
+        "the mesh is inside out (negative signed volume); accepted, orientation "
+        "is ignored");
   if (r.degenerateTriangles)
     r.warnings.push_back(std::to_string(r.degenerateTriangles) +
                          " zero-area triangles (accepted, they bound no volume)");

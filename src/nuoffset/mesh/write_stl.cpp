@@ -28,8 +28,9 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale,
       const Vec3 a = mesh.vertices[t[0]] * scale, b = mesh.vertices[t[1]] * scale,
                  c = mesh.vertices[t[2]] * scale;
       const Vec3 nrm = normalize(cross(b - a, c - a));
-      float rec[12] = {float(nrm.x), float(nrm.y), float(nrm.z), float(a.x), float(a.y), float(a.z),
-                       float(b.x),   float(b.y),   float(b.z),   float(c.x), float(c.y), float(c.z)};
+      float rec[12] = {float(nrm.x), float(nrm.y), float(nrm.z), float(a.x),
+                       float(a.y),   float(a.z),   float(b.x),   float(b.y),
+                       float(b.z),   float(c.x),   float(c.y),   float(c.z)};
       const size_t off = buf.size();
       buf.resize(off + 50);
       std::memcpy(buf.data() + off, rec, 48);

@@ -42,7 +42,8 @@ size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandW
   const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
   // Active voxels: a shell of the band's thickness, but never more than the part's volume
   // plus its exterior shell (thin parts).
-  const double active = std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
+  const double active =
+      std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
   // Measured peak on this pipeline: about 24 bytes per active part voxel (meshToVolume's
   // index and mask grids, then part + toolpath grids side by side), plus the output mesh.
   const double meshBytes = area * 2.2 * (12 + 12 + 24);  // ~2 triangles per voxel face
@@ -88,13 +89,14 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   initializeOpenVdb();
   CompensateResult r;
   const Box3 box = part.bounds();
-  r.voxelSize = o.voxelSize > 0 ? o.voxelSize
-                                : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
+  r.voxelSize =
+      o.voxelSize > 0 ? o.voxelSize : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
   if (!std::isfinite(r.voxelSize) || r.voxelSize <= 0) throw BadInput("voxel size must be > 0");
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   r.partBand = partBandFor(shape, part, r.voxelSize, o.halfWidth);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
-  const size_t budget = o.memoryBudget ? o.memoryBudget : size_t(0.9 * double(availableMemoryBytes()));
+  const size_t budget =
+      o.memoryBudget ? o.memoryBudget : size_t(0.9 * double(availableMemoryBytes()));
   if (r.estimatedPeakBytes > budget) {
     std::ostringstream os;
     os << "the job needs about " << gib(r.estimatedPeakBytes) << " at voxel " << r.voxelSize

@@ -14,7 +14,9 @@ void RangeStats::add(double v, double w) {
   ++count;
 }
 
-void RangeStats::finish() { mean = area > 0 ? sum_ / area : 0; }
+void RangeStats::finish() {
+  mean = area > 0 ? sum_ / area : 0;
+}
 
 AngleRange beamAngleRange(const TriangleMesh& part, const CureShape& shape) {
   AngleRange r{HUGE_VAL, 0};

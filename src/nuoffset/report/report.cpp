@@ -12,7 +12,8 @@ namespace nuoffset {
 
 namespace {
 nlohmann::json range(const RangeStats& s) {
-  return {{"triangles", s.count}, {"area", s.area}, {"min", s.min}, {"mean", s.mean}, {"max", s.max}};
+  return {
+      {"triangles", s.count}, {"area", s.area}, {"min", s.min}, {"mean", s.mean}, {"max", s.max}};
 }
 }  // namespace
 
@@ -37,8 +38,9 @@ std::string toJson(const CompensationReport& r) {
         {"triangles_read", 0},
         {"rotate_degrees", r.rotateDegrees},
         {"placed_at", r.placed ? json::array({r.atX, r.atY}) : json(nullptr)},
-        {"bounds", {{"min", {r.partBounds.min.x, r.partBounds.min.y, r.partBounds.min.z}},
-                    {"max", {r.partBounds.max.x, r.partBounds.max.y, r.partBounds.max.z}}}},
+        {"bounds",
+         {{"min", {r.partBounds.min.x, r.partBounds.min.y, r.partBounds.min.z}},
+          {"max", {r.partBounds.max.x, r.partBounds.max.y, r.partBounds.max.z}}}},
         {"volume", r.partVolume},
         {"validation",
          {{"misoriented_edges", r.validation.topology.misorientedEdges},
@@ -59,7 +61,8 @@ std::string toJson(const CompensationReport& r) {
        {{"voxel_size", r.voxelSize},
         {"tolerance", r.tolerance > 0 ? json(r.tolerance) : json(nullptr)},
         {"adaptivity", r.adaptivity},
-        {"part_band_voxels", {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}}}},
+        {"part_band_voxels",
+         {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}}}},
       {"voxels",
        {{"part_active", r.partActiveVoxels},
         {"toolpath_active", r.toolpathActiveVoxels},
@@ -77,12 +80,14 @@ std::string toJson(const CompensationReport& r) {
       {"memory_bytes", {{"peak_rss", r.peakRssBytes}, {"estimated_peak", r.estimatedPeakBytes}}},
       {"beam_angle_degrees", {{"min", r.beamAngle.minDegrees}, {"max", r.beamAngle.maxDegrees}}},
       {"offset_distance",
-       {{"note", "distance from the toolpath surface to the part surface, at toolpath triangle "
-                 "centroids, by toolpath normal: up n_z > 0.5, down n_z < -0.5, walls otherwise"},
+       {{"note",
+         "distance from the toolpath surface to the part surface, at toolpath triangle "
+         "centroids, by toolpath normal: up n_z > 0.5, down n_z < -0.5, walls otherwise"},
         {"up_facing", range(r.offsets.upFacing)},
         {"down_facing", range(r.offsets.downFacing)},
         {"walls", range(r.offsets.walls)}}},
-      {"output", {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
+      {"output",
+       {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
   };
   j["input"].erase("triangles_read");
   return j.dump(2) + "\n";

@@ -39,8 +39,8 @@ double ClippedEllipsoid::extent() const {
 }
 
 double ClippedEllipsoid::lateralReach() const {
-  return std::max({support({1, 0, 0}), support({-1, 0, 0}), support({0, 1, 0}),
-                   support({0, -1, 0})});
+  return std::max(
+      {support({1, 0, 0}), support({-1, 0, 0}), support({0, 1, 0}), support({0, -1, 0})});
 }
 
 }  // namespace nuoffset

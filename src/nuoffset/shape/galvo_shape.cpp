@@ -48,7 +48,9 @@ Vec3 GalvoShape::beamAxis(const Vec3& v) const {
   return W;
 }
 
-ClippedEllipsoid GalvoShape::at(const Vec3& v) const { return makeShape(bullet_, beamAxis(v)); }
+ClippedEllipsoid GalvoShape::at(const Vec3& v) const {
+  return makeShape(bullet_, beamAxis(v));
+}
 
 double GalvoShape::beamAngle(const Vec3& v) const {
   const Vec3 W = beamAxis(v);

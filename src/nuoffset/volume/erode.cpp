@@ -5,6 +5,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <openvdb/tree/LeafManager.h>
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -12,7 +13,6 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <openvdb/tree/LeafManager.h>
 #include <vector>
 
 #include "nuoffset/errors.h"
@@ -269,7 +269,8 @@ class ParallelProgress {
 
 void checkUniform(const FloatGrid& g, const char* what) {
   if (!g.hasUniformVoxels()) throw BadInput(std::string(what) + ": the grid needs uniform voxels");
-  if (!g.transform().isLinear()) throw BadInput(std::string(what) + ": the grid needs a linear transform");
+  if (!g.transform().isLinear())
+    throw BadInput(std::string(what) + ": the grid needs a linear transform");
 }
 
 }  // namespace
@@ -299,8 +300,10 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
   tbb::enumerable_thread_specific<Local> locals;
   ParallelProgress progress(options.progress, "erode", leaves.leafCount());
 
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8),
-                    [&](const tbb::blocked_range<size_t>& range) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8), [&](const tbb::
+                                                                                  blocked_range<
+                                                                                      size_t>&
+                                                                                      range) {
     if (progress.cancelled()) return;
     Local& local = locals.local();
     openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
@@ -438,27 +441,28 @@ openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape
   out->tree().topologyUnion(part.tree());
   openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
   const openvdb::math::Transform& xform = part.transform();
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
-                    [&](const tbb::blocked_range<size_t>& range) {
-    openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
-    for (size_t li = range.begin(); li != range.end(); ++li) {
-      LeafT& leaf = leaves.leaf(li);
-      for (auto it = leaf.beginValueAll(); it; ++it) {
-        const Coord c = it.getCoord();
-        const float f = acc.getValue(c);
-        if (!it.isValueOn() || std::fabs(f) > band) {
-          it.setValue(0.0f);
-          it.setValueOff();
-          continue;
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
+      [&](const tbb::blocked_range<size_t>& range) {
+        openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+        for (size_t li = range.begin(); li != range.end(); ++li) {
+          LeafT& leaf = leaves.leaf(li);
+          for (auto it = leaf.beginValueAll(); it; ++it) {
+            const Coord c = it.getCoord();
+            const float f = acc.getValue(c);
+            if (!it.isValueOn() || std::fabs(f) > band) {
+              it.setValue(0.0f);
+              it.setValueOff();
+              continue;
+            }
+            const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
+                         acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
+                         acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
+            const Vec3 n = normalize(g);
+            it.setValue(float(shape.at(Vec3FromVdb(xform.indexToWorld(c))).support(n)));
+          }
         }
-        const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
-                     acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
-                     acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
-        const Vec3 n = normalize(g);
-        it.setValue(float(shape.at(Vec3FromVdb(xform.indexToWorld(c))).support(n)));
-      }
-    }
-  });
+      });
   out->tree().prune();
   out->setGridClass(openvdb::GRID_UNKNOWN);
   return out;

@@ -28,14 +28,14 @@ struct ErodeOptions {
 
 /// Counters of the erosion kernel, for reports and benchmarks.
 struct ErodeStats {
-  size_t voxels = 0;            ///< active voxels visited
-  size_t clampedOutside = 0;    ///< settled as phi_H >= halfWidth
-  size_t clampedInside = 0;     ///< settled as phi_H <= -halfWidth by the upper bound
-  size_t exact = 0;             ///< voxels whose phi_H was maximised exactly
-  size_t samples = 0;           ///< trilinear evaluations of phi_F
-  size_t lineSearches = 0;      ///< voxels that needed the direction search (concave regions)
-  size_t leaves = 0;            ///< leaf nodes processed
-  size_t smoothLeaves = 0;      ///< of which free of kinks (gradient seed only)
+  size_t voxels = 0;          ///< active voxels visited
+  size_t clampedOutside = 0;  ///< settled as phi_H >= halfWidth
+  size_t clampedInside = 0;   ///< settled as phi_H <= -halfWidth by the upper bound
+  size_t exact = 0;           ///< voxels whose phi_H was maximised exactly
+  size_t samples = 0;         ///< trilinear evaluations of phi_F
+  size_t lineSearches = 0;    ///< voxels that needed the direction search (concave regions)
+  size_t leaves = 0;          ///< leaf nodes processed
+  size_t smoothLeaves = 0;    ///< of which free of kinks (gradient seed only)
 };
 
 /// The toolpath level set phi_H(v) = max over y in E_v of phi_F(y) (world units, negative

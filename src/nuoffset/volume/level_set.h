@@ -18,7 +18,11 @@ struct BandWidths {
 void initializeOpenVdb();
 
 /// Convert an OpenVDB vector to ours, and back.
-inline Vec3 Vec3FromVdb(const openvdb::Vec3d& v) { return {v.x(), v.y(), v.z()}; }
-inline openvdb::Vec3d toVdb(const Vec3& v) { return {v.x, v.y, v.z}; }
+inline Vec3 Vec3FromVdb(const openvdb::Vec3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+inline openvdb::Vec3d toVdb(const Vec3& v) {
+  return {v.x, v.y, v.z};
+}
 
 }  // namespace nuoffset

@@ -88,7 +88,8 @@ namespace {
 struct TrilinearField {
   openvdb::FloatGrid::ConstAccessor acc;
   double valueGrad(const openvdb::Vec3d& p, openvdb::Vec3d& g) {
-    const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+    const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())),
+                             int(std::floor(p.z())));
     const double fx = p.x() - ijk.x(), fy = p.y() - ijk.y(), fz = p.z() - ijk.z();
     double c[2][2][2];
     for (int i = 0; i < 2; ++i)
@@ -99,9 +100,12 @@ struct TrilinearField {
     const double a10 = c[1][0][0] + (c[1][0][1] - c[1][0][0]) * fz;
     const double a11 = c[1][1][0] + (c[1][1][1] - c[1][1][0]) * fz;
     const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
-    const double e0 = (c[0][0][1] - c[0][0][0]) + ((c[0][1][1] - c[0][1][0]) - (c[0][0][1] - c[0][0][0])) * fy;
-    const double e1 = (c[1][0][1] - c[1][0][0]) + ((c[1][1][1] - c[1][1][0]) - (c[1][0][1] - c[1][0][0])) * fy;
-    g = openvdb::Vec3d(b1 - b0, (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx, e0 + (e1 - e0) * fx);
+    const double e0 =
+        (c[0][0][1] - c[0][0][0]) + ((c[0][1][1] - c[0][1][0]) - (c[0][0][1] - c[0][0][0])) * fy;
+    const double e1 =
+        (c[1][0][1] - c[1][0][0]) + ((c[1][1][1] - c[1][1][0]) - (c[1][0][1] - c[1][0][0])) * fy;
+    g = openvdb::Vec3d(b1 - b0, (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx,
+                       e0 + (e1 - e0) * fx);
     return b0 + (b1 - b0) * fx;
   }
 };
@@ -114,7 +118,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0, std::clamp(options.adaptivity, 0.0, 1.0),
+  openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0,
+                               std::clamp(options.adaptivity, 0.0, 1.0),
                                /*relaxDisorientedTriangles=*/true);
   reportProgress(options.progress, "mesh", 0.6);
   const openvdb::math::Transform& xform = grid.transform();
@@ -123,23 +128,23 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // Index-space vertices, projected onto the trilinear zero crossing in double precision.
   tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
-    TrilinearField field{grid.getConstAccessor()};
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(points[i]));
-      const openvdb::Vec3d p0 = p;
-      for (int s = 0; s < options.projectionSteps; ++s) {
-        openvdb::Vec3d g;
-        const double f = field.valueGrad(p, g);
-        const double gg = g.lengthSqr();
-        if (gg < 1e-6) break;
-        openvdb::Vec3d q = p - g * (f / gg);
-        if ((q - p0).length() > 0.75) break;  // stay near the mesher's vertex
-        p = q;
-      }
-      const openvdb::Vec3d w = xform.indexToWorld(p);
-      out.vertices[i] = {w.x(), w.y(), w.z()};
-    }
-  });
+                      TrilinearField field{grid.getConstAccessor()};
+                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                        openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(points[i]));
+                        const openvdb::Vec3d p0 = p;
+                        for (int s = 0; s < options.projectionSteps; ++s) {
+                          openvdb::Vec3d g;
+                          const double f = field.valueGrad(p, g);
+                          const double gg = g.lengthSqr();
+                          if (gg < 1e-6) break;
+                          openvdb::Vec3d q = p - g * (f / gg);
+                          if ((q - p0).length() > 0.75) break;  // stay near the mesher's vertex
+                          p = q;
+                        }
+                        const openvdb::Vec3d w = xform.indexToWorld(p);
+                        out.vertices[i] = {w.x(), w.y(), w.z()};
+                      }
+                    });
   out.triangles.reserve(tris.size() + 2 * quads.size());
   // OpenVDB winds its polygons clockwise seen from outside; reverse for STL's convention.
   for (const auto& t : tris) out.triangles.push_back({t[0], t[2], t[1]});
@@ -170,7 +175,8 @@ OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGri
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
       sampler(part.getConstAccessor(), part.transform());
   for (const auto& t : toolpath.triangles) {
-    const Vec3 a = toolpath.vertices[t[0]], b = toolpath.vertices[t[1]], c = toolpath.vertices[t[2]];
+    const Vec3 a = toolpath.vertices[t[0]], b = toolpath.vertices[t[1]],
+               c = toolpath.vertices[t[2]];
     const Vec3 n2 = cross(b - a, c - a);
     const double area = 0.5 * length(n2);
     if (!(area > 0)) continue;

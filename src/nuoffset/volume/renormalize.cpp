@@ -1,7 +1,7 @@
 #include "nuoffset/volume/renormalize.h"
 
-#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/Prune.h>
 
 #include "nuoffset/errors.h"
