@@ -14,7 +14,6 @@ namespace cli {
 void MachineFlags::add(CLI::App& app) {
   app.add_option("--machine", machine, "Machine profile: built-in name or JSON file")
       ->capture_default_str();
-  auto positive = CLI::PositiveNumber;
   app.add_option("--mirror-height", overrides.mirrorHeight,
                  "Override the mirror height L above the platform (profile unit)");
   app.add_option("--beam-radius", overrides.beamRadius,
@@ -22,7 +21,6 @@ void MachineFlags::add(CLI::App& app) {
   app.add_option("--cure-depth", overrides.cureDepth, "Override the cure depth c (profile unit)");
   app.add_option("--refraction-index", overrides.refractionIndex,
                  "Resin refraction index for Snell refraction at the surface (default 1: none)");
-  (void)positive;
 }
 
 nuoffset::MachineProfile MachineFlags::load() const {

@@ -106,7 +106,7 @@ bool stlIsBinary(const std::string& path, uintmax_t size) {
 void checkAsciiStlStructure(const std::string& path) {
   std::ifstream in(path);
   std::string tok;
-  long facets = 0, vertices = 0, line = 1;
+  long facets = 0, vertices = 0;
   enum { Top, InSolid, InFacet, InLoop } state = Top;
   auto fail = [&](const std::string& what) {
     std::ostringstream os;
@@ -164,7 +164,6 @@ void checkAsciiStlStructure(const std::string& path) {
       }
     }
   }
-  (void)line;
   if (state == InFacet || state == InLoop)
     fail("file ends inside a facet (missing 'endloop'/'endfacet')");
   if (state == InSolid && facets == 0) fail("file ends before 'endsolid'");
@@ -172,12 +171,11 @@ void checkAsciiStlStructure(const std::string& path) {
 }
 
 /// Binary STL: read directly (trivial format, and we know the size is consistent).
-TriangleMesh readBinaryStl(const std::string& path, uintmax_t size) {
+TriangleMesh readBinaryStl(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   in.seekg(80);
   uint32_t n = 0;
   in.read(reinterpret_cast<char*>(&n), 4);
-  (void)size;
   TriangleMesh m;
   m.vertices.reserve(size_t(n) * 3);
   m.triangles.reserve(n);
@@ -222,7 +220,7 @@ TriangleMesh readMesh(const std::string& path) {
       // Binary STL is read here, not by OpenMesh: OpenMesh 9 reports success with zero faces
       // for a truncated binary file (checked), while this reader knows the size is consistent,
       // allocates only what the file holds, and keeps the raw triangle soup for validation.
-      mesh = readBinaryStl(path, size);
+      mesh = readBinaryStl(path);
     } else {
       checkAsciiStlStructure(path);
     }
@@ -233,8 +231,6 @@ TriangleMesh readMesh(const std::string& path) {
     OmMesh om;
     SoupImporter importer(om, mesh);
     OpenMesh::IO::Options opt;
-    std::ostringstream quiet;
-    // OpenMesh logs parse problems to its own stream; keep them for the message.
     const bool ok = OpenMesh::IO::IOManager().read(path, importer, opt);
     if (!ok) throw BadInput(path + ": OpenMesh could not parse the file as " + ext.substr(1));
     if (importer.badFaces > 0)

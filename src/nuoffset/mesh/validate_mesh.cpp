@@ -22,14 +22,6 @@ bool edgeEdge2d(const double* a0, const double* a1, const double* b0, const doub
   return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
 }
 
-bool pointInTri2d(const double* p, const double* a, const double* b, const double* c) {
-  auto orient = [](const double* u, const double* v, const double* w) {
-    return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]);
-  };
-  const double d1 = orient(a, b, p), d2 = orient(b, c, p), d3 = orient(c, a, p);
-  return (d1 > 0 && d2 > 0 && d3 > 0) || (d1 < 0 && d2 < 0 && d3 < 0);
-}
-
 bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   // Project onto the plane most perpendicular to n. Overlaps of coplanar faces are not
   // counted as self-intersections (they are common in CAD exports and harmless here), only
@@ -48,7 +40,6 @@ bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (edgeEdge2d(p[i], p[(i + 1) % 3], q[j], q[(j + 1) % 3])) return true;
-  (void)pointInTri2d;
   return false;
 }
 

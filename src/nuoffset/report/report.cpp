@@ -35,7 +35,6 @@ std::string toJson(const CompensationReport& r) {
       {"input",
        {{"file", r.input},
         {"mesh_unit", r.meshUnit},
-        {"triangles_read", 0},
         {"rotate_degrees", r.rotateDegrees},
         {"placed_at", r.placed ? json::array({r.atX, r.atY}) : json(nullptr)},
         {"bounds",
@@ -89,7 +88,6 @@ std::string toJson(const CompensationReport& r) {
       {"output",
        {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
   };
-  j["input"].erase("triangles_read");
   return j.dump(2) + "\n";
 }
 
