@@ -5,6 +5,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tree/LeafManager.h>
 #include <algorithm>
 #include <array>
@@ -273,25 +274,127 @@ void checkUniform(const FloatGrid& g, const char* what) {
     throw BadInput(std::string(what) + ": the grid needs a linear transform");
 }
 
+/// The per-leaf body of erodeByCureShape: constants of the run, shared read-only by all threads.
+struct LeafEroder {
+  const FloatGrid& part;
+  const CureShape& shape;
+  const ErodeOptions& options;
+  double dx, invDx, wH;
+  float bgOut;             // +-halfWidth in world units: the value of every settled voxel
+  float clampLo, clampHi;  // the part band's clamp values, voxel units (with a margin)
+  bool perVoxelShape;
+
+  void operator()(LeafT& leaf, const openvdb::tree::ValueAccessor<const FloatTree>& acc,
+                  Block& block, ErodeStats& st) const {
+    const openvdb::math::Transform& xform = part.transform();
+    const Coord o = leaf.origin();
+    const ClippedEllipsoid centre =
+        scaled(shape.at(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4)))), invDx);
+    const LeafReach r = reachOf(centre);
+    // +1 for trilinear stencils and central differences; +1 for shape variation in the leaf.
+    const Coord lo(o.x() - r.xm - 2, o.y() - r.ym - 2, o.z() - r.zm - 2);
+    const Coord hi(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + 1);
+    block.fill(acc, lo, hi, float(invDx));
+    const Block& B = block;
+    std::array<ClippedEllipsoid, 64> columnShape;
+    std::array<bool, 64> haveColumn{};
+    const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
+    // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
+    // the shape's variation across the leaf and rounding.
+    const double ext = centre.extent();
+    const double curvatureMargin = 1.5 * options.kinkTolerance * ext * ext + 0.1;
+    st.smoothLeaves += smooth;
+    // Inactive voxels keep the part's +-background here; erodeByCureShape resets them.
+    for (auto it = leaf.beginValueOn(); it; ++it) {
+      auto settle = [&](bool outside) {
+        it.setValue(outside ? bgOut : -bgOut);
+        it.setValueOff();
+        ++(outside ? st.clampedOutside : st.clampedInside);
+      };
+      const Coord c = it.getCoord();
+      const double f0 = B.at(c.x(), c.y(), c.z());
+      ++st.voxels;
+      if (f0 >= wH) {  // v is in E_v, so phi_H >= phi_F(v)
+        settle(true);
+        continue;
+      }
+      if (f0 + ext + 0.05 < -wH) {  // phi_F is 1-Lipschitz
+        settle(false);
+        continue;
+      }
+      Vec3 g = B.centralGradient(c.x(), c.y(), c.z());
+      if (dot(g, g) == 0) g = {0, 0, -1};
+      if (smooth) {
+        // Kink-free: phi_F over E_v is its linearisation within curvatureMargin, so the
+        // first-order value (with the leaf's shape, which varies by far less than the margin
+        // across a leaf) settles voxels well outside the output band.
+        const double est = f0 + centre.support(g);
+        if (est > wH + curvatureMargin || est < -wH - curvatureMargin) {
+          settle(est > 0);
+          continue;
+        }
+      }
+      // One shape per voxel column unless the model depends on height.
+      const int col = ((c.x() & 7) << 3) | (c.y() & 7);
+      if (perVoxelShape || !haveColumn[col]) {
+        columnShape[col] = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
+        haveColumn[col] = true;
+      }
+      const ClippedEllipsoid& E = columnShape[col];
+      VoxelMaximizer m{B, E, Vec3(c.x(), c.y(), c.z())};
+      m.best = f0;
+      m.consider(g);
+      if (m.best < wH && !smooth) {
+        static const Vec3 kSeeds[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
+        for (const Vec3& d : kSeeds) m.consider(d);
+        m.consider(-E.axes()[2]);  // deepest point along the beam
+      }
+      if (m.best < wH) m.refine(options.maxIterations);
+      st.samples += m.samples;
+      st.lineSearches += m.lineSearched;
+      if (m.best >= wH || m.best <= -wH) {
+        settle(m.best > 0);
+      } else {
+        it.setValue(float(m.best * dx));
+        ++st.exact;
+      }
+    }
+  }
+};
+
 }  // namespace
+
+void ErodeStats::merge(const ErodeStats& o) {
+  voxels += o.voxels;
+  clampedOutside += o.clampedOutside;
+  clampedInside += o.clampedInside;
+  exact += o.exact;
+  samples += o.samples;
+  lineSearches += o.lineSearches;
+  leaves += o.leaves;
+  smoothLeaves += o.smoothLeaves;
+}
 
 openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape& shape,
                                          const ErodeOptions& options, ErodeStats* statsOut) {
   checkUniform(part, "erodeByCureShape");
   const double dx = part.voxelSize()[0];
   const double invDx = 1.0 / dx;
-  const double wH = options.halfWidth;
-  const float bgOut = float(wH * dx);
-  const bool perVoxelShape = shape.dependsOnHeight();
+  const LeafEroder eroder{part,
+                          shape,
+                          options,
+                          dx,
+                          invDx,
+                          options.halfWidth,
+                          float(options.halfWidth * dx),
+                          options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
+                                                   : -std::numeric_limits<float>::max(),
+                          float(part.background() * invDx) - 0.25f,
+                          shape.dependsOnHeight()};
 
-  // Clamp values of the part's band, voxel units (with a margin for rounding).
-  const float clampHi = float(part.background() * invDx) - 0.25f;
-  const float clampLo = options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
-                                                 : -std::numeric_limits<float>::max();
   FloatGrid::Ptr out = part.deepCopy();
   out->setName("toolpath");
   openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
-  const openvdb::math::Transform& xform = part.transform();
 
   struct Local {
     Block block;
@@ -299,132 +402,25 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape&
   };
   tbb::enumerable_thread_specific<Local> locals;
   ParallelProgress progress(options.progress, "erode", leaves.leafCount());
-
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8), [&](const tbb::
-                                                                                  blocked_range<
-                                                                                      size_t>&
-                                                                                      range) {
-    if (progress.cancelled()) return;
-    Local& local = locals.local();
-    openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
-    for (size_t li = range.begin(); li != range.end(); ++li) {
-      LeafT& leaf = leaves.leaf(li);
-      const Coord o = leaf.origin();
-      const ClippedEllipsoid centre =
-          scaled(shape.at(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4)))), invDx);
-      const LeafReach r = reachOf(centre);
-      // +1 for trilinear stencils and central differences; +1 for shape variation in the leaf.
-      const Coord lo(o.x() - r.xm - 2, o.y() - r.ym - 2, o.z() - r.zm - 2);
-      const Coord hi(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + 1);
-      local.block.fill(acc, lo, hi, float(invDx));
-      const Block& B = local.block;
-      std::array<ClippedEllipsoid, 64> columnShape;
-      std::array<bool, 64> haveColumn{};
-      const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
-      // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
-      // the shape's variation across the leaf and rounding.
-      const double ext = centre.extent();
-      const double curvatureMargin = 1.5 * options.kinkTolerance * ext * ext + 0.1;
-      local.stats.smoothLeaves += smooth;
-      for (auto it = leaf.beginValueAll(); it; ++it) {
-        const Coord c = it.getCoord();
-        const double f0 = B.at(c.x(), c.y(), c.z());
-        if (!it.isValueOn()) {
-          it.setValue(f0 < 0 ? -bgOut : bgOut);
-          continue;
-        }
-        ErodeStats& st = local.stats;
-        ++st.voxels;
-        if (f0 >= wH) {  // v is in E_v, so phi_H >= phi_F(v)
-          it.setValue(bgOut);
-          it.setValueOff();
-          ++st.clampedOutside;
-          continue;
-        }
-        if (f0 + centre.extent() + 0.05 < -wH) {  // phi_F is 1-Lipschitz
-          it.setValue(-bgOut);
-          it.setValueOff();
-          ++st.clampedInside;
-          continue;
-        }
-        Vec3 g = B.centralGradient(c.x(), c.y(), c.z());
-        if (dot(g, g) == 0) g = {0, 0, -1};
-        if (smooth) {
-          // Kink-free: phi_F over E_v is its linearisation within curvatureMargin, so the
-          // first-order value (with the leaf's shape, which varies by far less than the margin
-          // across a leaf) settles voxels well outside the output band.
-          const double est = f0 + centre.support(g);
-          if (est > wH + curvatureMargin) {
-            it.setValue(bgOut);
-            it.setValueOff();
-            ++st.clampedOutside;
-            continue;
-          }
-          if (est < -wH - curvatureMargin) {
-            it.setValue(-bgOut);
-            it.setValueOff();
-            ++st.clampedInside;
-            continue;
-          }
-        }
-        const Vec3 vi(c.x(), c.y(), c.z());
-        // One shape per voxel column unless the model depends on height.
-        const int col = ((c.x() & 7) << 3) | (c.y() & 7);
-        if (perVoxelShape || !haveColumn[col]) {
-          columnShape[col] = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
-          haveColumn[col] = true;
-        }
-        const ClippedEllipsoid& E = columnShape[col];
-        VoxelMaximizer m{B, E, vi};
-        m.best = f0;
-        m.consider(g);
-        if (m.best < wH && smooth) {
-          m.refine(options.maxIterations);
-        } else if (m.best < wH) {
-          static const Vec3 kSeeds[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
-          for (const Vec3& d : kSeeds) m.consider(d);
-          m.consider(-E.axes()[2]);  // deepest point along the beam
-          if (m.best < wH) m.refine(options.maxIterations);
-        }
-        st.samples += m.samples;
-        st.lineSearches += m.lineSearched;
-        if (m.best >= wH) {
-          it.setValue(bgOut);
-          it.setValueOff();
-          ++st.clampedOutside;
-        } else if (m.best <= -wH) {
-          it.setValue(-bgOut);
-          it.setValueOff();
-          ++st.clampedInside;
-        } else {
-          it.setValue(float(m.best * dx));
-          ++st.exact;
-        }
-      }
-    }
-    progress.advance(range.size());
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      if (progress.cancelled()) return;
+                      Local& local = locals.local();
+                      openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+                      for (size_t li = range.begin(); li != range.end(); ++li)
+                        eroder(leaves.leaf(li), acc, local.block, local.stats);
+                      progress.advance(range.size());
+                    });
   if (progress.cancelled()) throw Cancelled("cancelled during erosion");
 
   ErodeStats total;
-  for (const Local& l : locals) {
-    total.voxels += l.stats.voxels;
-    total.clampedOutside += l.stats.clampedOutside;
-    total.clampedInside += l.stats.clampedInside;
-    total.exact += l.stats.exact;
-    total.samples += l.stats.samples;
-    total.lineSearches += l.stats.lineSearches;
-    total.smoothLeaves += l.stats.smoothLeaves;
-  }
+  for (const Local& l : locals) total.merge(l.stats);
   total.leaves = leaves.leafCount();
   if (statsOut) *statsOut = total;
 
-  // Inactive tiles keep the part's +-background; give them the toolpath's.
-  out->tree().root().setBackground(bgOut, /*updateChildNodes=*/false);
-  for (auto it = out->tree().beginValueOff(); it; ++it) {
-    if (it.isVoxelValue()) continue;
-    it.setValue(*it < 0 ? -bgOut : bgOut);
-  }
+  // Every inactive value (settled voxels, the part's inactive voxels and tiles, the
+  // background) becomes +-halfWidth by its sign: a level set with the output band.
+  openvdb::tools::changeLevelSetBackground(out->tree(), eroder.bgOut);
   out->tree().prune();
   out->setGridClass(openvdb::GRID_LEVEL_SET);
   return out;

@@ -36,6 +36,8 @@ struct ErodeStats {
   size_t lineSearches = 0;    ///< voxels that needed the direction search (concave regions)
   size_t leaves = 0;          ///< leaf nodes processed
   size_t smoothLeaves = 0;    ///< of which free of kinks (gradient seed only)
+  /// Add another run's (or thread's) counters.
+  void merge(const ErodeStats& other);
 };
 
 /// The toolpath level set phi_H(v) = max over y in E_v of phi_F(y) (world units, negative
