@@ -13,9 +13,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <vector>
 
+#include "nuoffset/detail/progress_relay.h"
+#include "nuoffset/detail/trilinear.h"
 #include "nuoffset/errors.h"
 
 namespace nuoffset {
@@ -96,35 +97,18 @@ class Block {
 
   /// Trilinear value at index-space point p (must lie inside the block).
   double value(const Vec3& p) const {
-    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
-    const double fx = p.x - i, fy = p.y - j, fz = p.z - k;
-    const float* c = &data_[index(i, j, k)];
-    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
-    const double a00 = c[0] + (c[1] - c[0]) * fz;
-    const double a01 = c[sy] + (c[sy + 1] - c[sy]) * fz;
-    const double a10 = c[sx] + (c[sx + 1] - c[sx]) * fz;
-    const double a11 = c[sx + sy] + (c[sx + sy + 1] - c[sx + sy]) * fz;
-    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
-    return b0 + (b1 - b0) * fx;
+    double c[2][2][2], fx, fy, fz;
+    corners(p, c, fx, fy, fz);
+    return detail::trilinearValue(c, fx, fy, fz);
   }
 
   /// Trilinear value and its gradient at p.
   double valueGrad(const Vec3& p, Vec3& g) const {
-    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
-    const double fx = p.x - i, fy = p.y - j, fz = p.z - k;
-    const float* c = &data_[index(i, j, k)];
-    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
-    const double c000 = c[0], c001 = c[1], c010 = c[sy], c011 = c[sy + 1];
-    const double c100 = c[sx], c101 = c[sx + 1], c110 = c[sx + sy], c111 = c[sx + sy + 1];
-    const double a00 = c000 + (c001 - c000) * fz, a01 = c010 + (c011 - c010) * fz;
-    const double a10 = c100 + (c101 - c100) * fz, a11 = c110 + (c111 - c110) * fz;
-    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
-    g.x = b1 - b0;
-    g.y = (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx;
-    const double e0 = (c001 - c000) + ((c011 - c010) - (c001 - c000)) * fy;
-    const double e1 = (c101 - c100) + ((c111 - c110) - (c101 - c100)) * fy;
-    g.z = e0 + (e1 - e0) * fx;
-    return b0 + (b1 - b0) * fx;
+    double c[2][2][2], fx, fy, fz, d[3];
+    corners(p, c, fx, fy, fz);
+    const double v = detail::trilinearValueGrad(c, fx, fy, fz, d);
+    g = {d[0], d[1], d[2]};
+    return v;
   }
 
   /// Central-difference gradient at an integer voxel.
@@ -134,6 +118,15 @@ class Block {
   }
 
  private:
+  void corners(const Vec3& p, double (&c)[2][2][2], double& fx, double& fy, double& fz) const {
+    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
+    fx = p.x - i, fy = p.y - j, fz = p.z - k;
+    const float* q = &data_[index(i, j, k)];
+    const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
+    c[0][0][0] = q[0], c[0][0][1] = q[1], c[0][1][0] = q[sy], c[0][1][1] = q[sy + 1];
+    c[1][0][0] = q[sx], c[1][0][1] = q[sx + 1], c[1][1][0] = q[sx + sy],
+    c[1][1][1] = q[sx + sy + 1];
+  }
   size_t index(int x, int y, int z) const {
     return (size_t(x - lo_.x()) * ny_ + size_t(y - lo_.y())) * nz_ + size_t(z - lo_.z());
   }
@@ -238,34 +231,28 @@ ClippedEllipsoid scaled(const ClippedEllipsoid& E, double s) {
   return ClippedEllipsoid({a[0] * s, a[1] * s, a[2] * s});
 }
 
-/// Throttled, thread-safe progress with cancellation.
+/// Leaf-count progress from worker threads, throttled to one call every 0.2 s.
 class ParallelProgress {
  public:
   ParallelProgress(const ProgressFn& fn, const char* stage, size_t total)
-      : fn_(fn), stage_(stage), total_(total) {}
+      : relay_(fn, stage), total_(total) {}
   /// Returns false when cancelled.
   bool advance(size_t n) {
     const size_t done = done_.fetch_add(n) + n;
-    if (cancelled_.load()) return false;
-    if (!fn_) return true;
+    if (relay_.cancelled() || !relay_.active()) return !relay_.cancelled();
     const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
     auto last = last_.load();
-    if (now - last < 200'000'000 && done < total_) return true;  // 0.2 s
+    if (now - last < 200'000'000 && done < total_) return true;
     if (!last_.compare_exchange_strong(last, now)) return true;
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!fn_(stage_, total_ ? double(done) / double(total_) : 1.0)) cancelled_ = true;
-    return !cancelled_;
+    return relay_.report(total_ ? double(done) / double(total_) : 1.0);
   }
-  bool cancelled() const { return cancelled_.load(); }
+  bool cancelled() const { return relay_.cancelled(); }
 
  private:
-  const ProgressFn& fn_;
-  const char* stage_;
+  detail::ProgressRelay relay_;
   size_t total_;
   std::atomic<size_t> done_{0};
   std::atomic<long long> last_{0};
-  std::atomic<bool> cancelled_{false};
-  std::mutex mutex_;
 };
 
 void checkUniform(const FloatGrid& g, const char* what) {

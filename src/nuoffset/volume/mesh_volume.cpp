@@ -4,10 +4,11 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <mutex>
 
+#include "nuoffset/detail/progress_relay.h"
+#include "nuoffset/detail/trilinear.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/voxelize.h"
@@ -37,26 +38,17 @@ struct IndexSpaceMesh {
 /// Bridges OpenVDB's interrupter protocol to a ProgressFn (called from worker threads).
 class ProgressInterrupter {
  public:
-  ProgressInterrupter(const ProgressFn& fn, const char* stage) : fn_(fn), stage_(stage) {}
-  void start(const char* = nullptr) { call(0.0); }
-  void end() { call(1.0); }
+  ProgressInterrupter(const ProgressFn& fn, const char* stage) : relay_(fn, stage) {}
+  void start(const char* = nullptr) { relay_.report(0.0); }
+  void end() { relay_.report(1.0); }
   bool wasInterrupted(int percent = -1) {
-    if (cancelled_.load()) return true;
-    if (percent >= 0) call(percent / 100.0);
-    return cancelled_.load();
+    if (percent >= 0) relay_.report(percent / 100.0);
+    return relay_.cancelled();
   }
-  bool cancelled() const { return cancelled_.load(); }
+  bool cancelled() const { return relay_.cancelled(); }
 
  private:
-  void call(double f) {
-    if (!fn_) return;
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!fn_(stage_, f)) cancelled_ = true;
-  }
-  const ProgressFn& fn_;
-  const char* stage_;
-  std::atomic<bool> cancelled_{false};
-  std::mutex mutex_;
+  detail::ProgressRelay relay_;
 };
 
 }  // namespace
@@ -90,23 +82,14 @@ struct TrilinearField {
   double valueGrad(const openvdb::Vec3d& p, openvdb::Vec3d& g) {
     const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())),
                              int(std::floor(p.z())));
-    const double fx = p.x() - ijk.x(), fy = p.y() - ijk.y(), fz = p.z() - ijk.z();
-    double c[2][2][2];
+    double c[2][2][2], d[3];
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < 2; ++j)
         for (int k = 0; k < 2; ++k) c[i][j][k] = acc.getValue(ijk.offsetBy(i, j, k));
-    const double a00 = c[0][0][0] + (c[0][0][1] - c[0][0][0]) * fz;
-    const double a01 = c[0][1][0] + (c[0][1][1] - c[0][1][0]) * fz;
-    const double a10 = c[1][0][0] + (c[1][0][1] - c[1][0][0]) * fz;
-    const double a11 = c[1][1][0] + (c[1][1][1] - c[1][1][0]) * fz;
-    const double b0 = a00 + (a01 - a00) * fy, b1 = a10 + (a11 - a10) * fy;
-    const double e0 =
-        (c[0][0][1] - c[0][0][0]) + ((c[0][1][1] - c[0][1][0]) - (c[0][0][1] - c[0][0][0])) * fy;
-    const double e1 =
-        (c[1][0][1] - c[1][0][0]) + ((c[1][1][1] - c[1][1][0]) - (c[1][0][1] - c[1][0][0])) * fy;
-    g = openvdb::Vec3d(b1 - b0, (a01 - a00) + ((a11 - a10) - (a01 - a00)) * fx,
-                       e0 + (e1 - e0) * fx);
-    return b0 + (b1 - b0) * fx;
+    const double v =
+        detail::trilinearValueGrad(c, p.x() - ijk.x(), p.y() - ijk.y(), p.z() - ijk.z(), d);
+    g = openvdb::Vec3d(d[0], d[1], d[2]);
+    return v;
   }
 };
 
