@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "nuoffset/errors.h"
 #include "nuoffset/machine/machine_profile.h"
 
@@ -27,8 +29,8 @@ TEST(MachineProfile, UnknownNameListsTheBuiltIns) {
 }
 
 TEST(MachineProfile, BadValuesNameTheField) {
-  const std::string base =
-      R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10})";
+  const nlohmann::json base = nlohmann::json::parse(
+      R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})");
   auto refused = [](const std::string& text, const std::string& needle) {
     try {
       parseMachineProfile(text, "m.json");
@@ -37,27 +39,24 @@ TEST(MachineProfile, BadValuesNameTheField) {
     }
     return false;
   };
-  EXPECT_NO_THROW(parseMachineProfile(base + "}", "m.json"));
-  EXPECT_TRUE(refused(
-      R"({"units":"in","mirror_height":30,"beam_radius":0,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
-      "beam_radius"));
-  EXPECT_TRUE(refused(
-      R"({"units":"in","mirror_height":30,"beam_radius":-0.1,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
-      "beam_radius"));
-  EXPECT_TRUE(refused(
-      R"({"units":"in","mirror_height":30,"beam_radius":0.005,"cure_depth":0,"platform":{"x":10,"y":10}})",
-      "cure_depth"));
-  EXPECT_TRUE(refused(
-      R"({"units":"in","mirror_height":-3,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
-      "mirror"));
-  EXPECT_TRUE(refused(base + R"(,"colour":3})", "unknown key 'colour'"));
-  EXPECT_TRUE(refused(
-      R"({"mirror_height":30,"beam_radius":0.005,"cure_depth":0.015,"platform":{"x":10,"y":10}})",
-      "units"));
+  // The base profile with one field set to a value (or removed, for null).
+  auto with = [&](const char* key, const nlohmann::json& value) {
+    nlohmann::json j = base;
+    if (value.is_null())
+      j.erase(key);
+    else
+      j[key] = value;
+    return j.dump();
+  };
+  EXPECT_NO_THROW(parseMachineProfile(base.dump(), "m.json"));
+  EXPECT_TRUE(refused(with("beam_radius", 0), "beam_radius"));
+  EXPECT_TRUE(refused(with("beam_radius", -0.1), "beam_radius"));
+  EXPECT_TRUE(refused(with("beam_radius", "a"), "beam_radius"));
+  EXPECT_TRUE(refused(with("cure_depth", 0), "cure_depth"));
+  EXPECT_TRUE(refused(with("mirror_height", -3), "mirror"));
+  EXPECT_TRUE(refused(with("colour", 3), "unknown key 'colour'"));
+  EXPECT_TRUE(refused(with("units", nullptr), "units"));
   EXPECT_TRUE(refused("{not json", "not valid JSON"));
-  EXPECT_TRUE(refused(
-      R"({"units":"in","mirror_height":30,"beam_radius":"a","cure_depth":0.015,"platform":{"x":10,"y":10}})",
-      "beam_radius"));
 }
 
 TEST(MachineProfile, OverridesApplyAndAreValidated) {

@@ -53,18 +53,6 @@ TEST_P(BoxOracle, FacesMatchExactErosion) {
       "voxel\n",
       c.name, r.partActiveVoxels, s.faceVertices, s.faceRms, s.faceMax, s.allVertices, s.allMax);
   for (const auto& t : r.timings) std::printf("  %s %.2f s\n", t.stage.c_str(), t.seconds);
-  if (getenv("NUOFFSET_DEBUG")) {
-    int shown = 0;
-    for (const auto& v : r.toolpath.vertices) {
-      const double e = oracle::boxToolpath(oracle::viperPro(), c.box, v) / kVoxel;
-      if (std::fabs(e) > 0.5 && shown++ < 20) {
-        auto f = oracle::boxToolpathFaces(oracle::viperPro(), c.box, v);
-        std::printf("  bad v=(%.5f %.5f %.5f) e=%.3f faces:", v.x, v.y, v.z, e);
-        for (double x : f) std::printf(" %.2f", x / kVoxel);
-        std::printf("\n");
-      }
-    }
-  }
   EXPECT_GT(s.faceVertices, 1000u);
   EXPECT_LE(s.faceRms, 0.02);
   EXPECT_LE(s.faceMax, 0.1);

@@ -78,7 +78,6 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
         {"refraction_index", std::to_string(machine.refractionIndex)},
         {"voxel_size", std::to_string(r.voxelSize * back)},
         {"source_mesh", std::filesystem::path(f.input).filename().string()}};
-    r.part->setName("part");
     r.part->insertMeta("description",
                        openvdb::StringMetadata("level set of the target part F (negative inside)"));
     r.toolpathGrid->insertMeta(
