@@ -18,6 +18,8 @@ add_library(nuoffset STATIC
   nuoffset/volume/erode.cpp
   nuoffset/volume/renormalize.cpp
   nuoffset/pipeline/compensate.cpp
+  nuoffset/pipeline/simulate.cpp
+  nuoffset/io/read_vdb.cpp
 )
 target_include_directories(nuoffset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(nuoffset

@@ -15,7 +15,7 @@ function(nuoffset_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-nuoffset_test(test_volume volume/test_erode_oracle.cpp)
+nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp)
 nuoffset_test(test_shape shape/test_galvo_shape.cpp)
 nuoffset_test(test_machine machine/test_machine_profile.cpp)
 target_link_libraries(test_machine PRIVATE nlohmann_json::nlohmann_json)

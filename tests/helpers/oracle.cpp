@@ -1,6 +1,7 @@
 #include "helpers/oracle.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace oracle {
 
@@ -33,6 +34,18 @@ double support(const Machine& m, const Vec3& v, const Vec3& n) {
   return std::sqrt(std::max(0.0, dot(mm, mm) - mk * mk / dot(k, k)));
 }
 
+double sliceSupport(const Machine& m, const Vec3& v, const Vec3& n, double h) {
+  // Points A q of the ellipsoid with |q| <= 1 and height (A q)_z = kz.q = -h: a disc of
+  // centre -h kz / |kz|^2 and radius sqrt(1 - h^2 / |kz|^2) orthogonal to kz in q space.
+  const auto A = axes(m, v);
+  const Vec3 kz{A[0].z, A[1].z, A[2].z};
+  const double kk = dot(kz, kz);
+  if (h * h > kk) return -std::numeric_limits<double>::infinity();
+  const Vec3 mm{dot(A[0], n), dot(A[1], n), dot(A[2], n)};
+  const Vec3 mPerp = mm - kz * (dot(mm, kz) / kk);
+  return dot(mm, kz * (-h / kk)) + std::sqrt(1 - h * h / kk) * length(mPerp);
+}
+
 std::array<Vec3, 6> Box::normals() const {
   const double t = rotateDegrees * M_PI / 180, c = std::cos(t), s = std::sin(t);
   const Vec3 ex{c, s, 0}, ey{-s, c, 0}, ez{0, 0, 1};
@@ -52,6 +65,14 @@ std::array<double, 6> boxToolpathFaces(const Machine& m, const Box& box, const V
   const auto d = box.offsets();
   std::array<double, 6> out{};
   for (int i = 0; i < 6; ++i) out[i] = dot(n[i], v) - d[i] + support(m, v, n[i]);
+  return out;
+}
+
+std::array<double, 6> boxDilationFaces(const Machine& m, const Box& box, const Vec3& v) {
+  const auto n = box.normals();
+  const auto d = box.offsets();
+  std::array<double, 6> out{};
+  for (int i = 0; i < 6; ++i) out[i] = dot(n[i], v) - d[i] - support(m, v, n[i]);
   return out;
 }
 

@@ -51,7 +51,14 @@ struct Box {
 double boxToolpath(const Machine& m, const Box& box, const Vec3& v);
 /// The six per-face terms n_i.v - d_i + sigma_v(n_i).
 std::array<double, 6> boxToolpathFaces(const Machine& m, const Box& box, const Vec3& v);
-/// phi_P of the exact dilation of a box's toolpath is not needed here.
+/// The six face terms of the exact dilation of a box H by the cure shape (the predicted
+/// part): n_i.v - d_i - sigma_v(n_i). Away from edges, the largest is phi_P.
+std::array<double, 6> boxDilationFaces(const Machine& m, const Box& box, const Vec3& v);
+
+/// Support along horizontal @a n of the cure shape's horizontal slice at depth @a h >= 0
+/// below the path point (the ellipse the bullet cures h below the drawn plane); -inf when
+/// the bullet does not reach that deep.
+double sliceSupport(const Machine& m, const Vec3& v, const Vec3& n, double h);
 
 /// phi_H of the exact erosion of a ball: max over E_v of |y - C| - r, numerically.
 double sphereToolpath(const Machine& m, const Vec3& centre, double radius, const Vec3& v);

@@ -7,6 +7,17 @@
 
 namespace nuoffset {
 
+openvdb::FloatGrid::Ptr scaledCopy(const openvdb::FloatGrid& g, double scale) {
+  openvdb::FloatGrid::Ptr copy = g.deepCopy();
+  const float s = float(scale);
+  for (auto it = copy->tree().beginValueAll(); it; ++it) it.setValue(*it * s);
+  copy->tree().root().setBackground(g.background() * s, false);
+  openvdb::math::Transform::Ptr xf = g.transform().copy();
+  xf->postScale(scale);
+  copy->setTransform(xf);
+  return copy;
+}
+
 void writeVdb(const std::string& path, const std::vector<openvdb::FloatGrid::ConstPtr>& grids,
               const std::map<std::string, std::string>& metadata, double scale) {
   initializeOpenVdb();
@@ -17,13 +28,7 @@ void writeVdb(const std::string& path, const std::vector<openvdb::FloatGrid::Con
     if (!g) continue;
     openvdb::FloatGrid::Ptr copy;
     if (scale != 1.0) {
-      copy = g->deepCopy();
-      const float s = float(scale);
-      for (auto it = copy->tree().beginValueAll(); it; ++it) it.setValue(*it * s);
-      copy->tree().root().setBackground(g->background() * s, false);
-      openvdb::math::Transform::Ptr xf = g->transform().copy();
-      xf->postScale(scale);
-      copy->setTransform(xf);
+      copy = scaledCopy(*g, scale);
     } else {
       copy = openvdb::ConstPtrCast<openvdb::FloatGrid>(g)->copy();  // shares the tree
     }

@@ -16,4 +16,8 @@ namespace nuoffset {
 void writeVdb(const std::string& path, const std::vector<openvdb::FloatGrid::ConstPtr>& grids,
               const std::map<std::string, std::string>& metadata, double scale = 1.0);
 
+/// A deep copy of @a grid with positions and values multiplied by @a scale (unit
+/// conversion of a distance field).
+openvdb::FloatGrid::Ptr scaledCopy(const openvdb::FloatGrid& grid, double scale);
+
 }  // namespace nuoffset

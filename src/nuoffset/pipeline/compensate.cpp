@@ -84,6 +84,16 @@ std::string gib(size_t bytes) {
 }
 }  // namespace
 
+void checkMemoryBudget(size_t estimate, size_t budget, double voxelSize) {
+  if (!budget) budget = size_t(0.9 * double(availableMemoryBytes()));
+  if (estimate <= budget) return;
+  std::ostringstream os;
+  os << "the job needs about " << gib(estimate) << " at voxel " << voxelSize
+     << " but the memory budget is " << gib(budget)
+     << "; use a larger --voxel (memory grows as 1/voxel^2) or raise --memory-budget";
+  throw ResourceLimit(os.str());
+}
+
 CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
                             const CompensateOptions& o) {
   initializeOpenVdb();
@@ -95,15 +105,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   r.partBand = partBandFor(shape, part, r.voxelSize, o.halfWidth);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
-  const size_t budget =
-      o.memoryBudget ? o.memoryBudget : size_t(0.9 * double(availableMemoryBytes()));
-  if (r.estimatedPeakBytes > budget) {
-    std::ostringstream os;
-    os << "the job needs about " << gib(r.estimatedPeakBytes) << " at voxel " << r.voxelSize
-       << " but the memory budget is " << gib(budget)
-       << "; use a larger --voxel (memory grows as 1/voxel^2) or raise --memory-budget";
-    throw ResourceLimit(os.str());
-  }
+  checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 
   StageClock clock(r.timings);
   openvdb::FloatGrid::Ptr partGrid = voxelizeMesh(part, r.voxelSize, r.partBand, o.progress);

@@ -81,6 +81,10 @@ size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandW
 /// Memory available to this process now (bytes; MemAvailable, or physical memory).
 size_t availableMemoryBytes();
 
+/// Throw ResourceLimit, with the estimate and a remedy in the message, when @a estimate
+/// exceeds @a budget (bytes; 0 = 90% of the memory available now).
+void checkMemoryBudget(size_t estimate, size_t budget, double voxelSize);
+
 /// Compensate one closed, validated, placed part (world units, platform coordinates).
 /// Throws BadInput, ResourceLimit (before allocating), Cancelled.
 CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,

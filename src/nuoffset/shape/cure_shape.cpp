@@ -5,9 +5,40 @@
 
 namespace nuoffset {
 
-ClippedEllipsoid::ClippedEllipsoid(const std::array<Vec3, 3>& axes) : axes_(axes) {
+ClippedEllipsoid::ClippedEllipsoid(const std::array<Vec3, 3>& axes, bool keepAbove)
+    : axes_(axes), keepAbove_(keepAbove) {
   k_ = {axes_[0].z, axes_[1].z, axes_[2].z};
+  if (keepAbove_) k_ = -k_;
   kk_ = dot(k_, k_);
+}
+
+ClippedEllipsoid::Slice ClippedEllipsoid::sliceAt(double h) const {
+  // Parameter space: the unit ball |p| <= 1 mapped by u = A p; u_z = z.p with z = A^T e_z.
+  // The plane z.p = h cuts the ball in a disc of centre z h / |z|^2 and radius
+  // sqrt(1 - h^2 / |z|^2), spanned by two unit vectors orthogonal to z.
+  Slice s;
+  const Vec3 z{axes_[0].z, axes_[1].z, axes_[2].z};
+  const double zz = dot(z, z);
+  if (!(zz > 0) || h * h > zz) return s;
+  const double rho = std::sqrt(std::max(0.0, 1 - h * h / zz));
+  const Vec3 zh = z / std::sqrt(zz);
+  const Vec3 e1 = normalize(std::fabs(zh.x) < 0.9 ? cross(zh, {1, 0, 0}) : cross(zh, {0, 1, 0}));
+  const Vec3 e2 = cross(zh, e1);
+  auto map = [&](const Vec3& p) { return axes_[0] * p.x + axes_[1] * p.y + axes_[2] * p.z; };
+  s.empty = false;
+  s.centre = map(z * (h / zz));
+  s.centre.z = h;
+  s.axes = {map(e1 * rho), map(e2 * rho)};
+  s.axes[0].z = s.axes[1].z = 0;  // zero to rounding: e1, e2 are orthogonal to z
+  return s;
+}
+
+Vec3 ClippedEllipsoid::Slice::supportPoint(const Vec3& n) const {
+  // The slice is centre + axes[0] cos t + axes[1] sin t (t over the disc): maximise n.u.
+  const double m0 = axes[0].x * n.x + axes[0].y * n.y, m1 = axes[1].x * n.x + axes[1].y * n.y;
+  const double len = std::sqrt(m0 * m0 + m1 * m1);
+  if (!(len > 0)) return centre;
+  return centre + axes[0] * (m0 / len) + axes[1] * (m1 / len);
 }
 
 std::vector<Vec3> ClippedEllipsoid::boundarySamples(int rings, int perRing) const {

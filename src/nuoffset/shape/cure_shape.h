@@ -17,6 +17,8 @@ namespace nuoffset {
 /// A solid ellipsoid with orthogonal semi-axes, cut by the horizontal plane through its
 /// centre; only the part below the plane (z <= 0, relative to the path point) remains.
 /// This is the "bullet" a laser cures below the resin surface (DESIGN section 2).
+/// Its point reflection -E (the part above the plane, z >= 0) is the same type with
+/// keepsAbove() set; the forward simulation (dilation) works with it.
 ///
 /// The columns of A are the scaled semi-axes (a U, b V, c W) in world units.
 class ClippedEllipsoid {
@@ -24,9 +26,19 @@ class ClippedEllipsoid {
   ClippedEllipsoid() = default;
   /// @param axes  the three semi-axis vectors (world units); need not be unit but must be
   ///              mutually orthogonal.
-  explicit ClippedEllipsoid(const std::array<Vec3, 3>& axes);
+  /// @param keepAbove  keep the half z >= 0 instead of z <= 0.
+  explicit ClippedEllipsoid(const std::array<Vec3, 3>& axes, bool keepAbove = false);
 
   const std::array<Vec3, 3>& axes() const { return axes_; }
+  /// True for the upper half (z >= 0), i.e. the reflection of a cure shape.
+  bool keepsAbove() const { return keepAbove_; }
+  /// The point reflection -E = { -u : u in E } (the ellipsoid is symmetric, so only the kept
+  /// half changes).
+  ClippedEllipsoid reflected() const { return ClippedEllipsoid(axes_, !keepAbove_); }
+  /// E scaled by @a s about the path point (e.g. 1 / voxel size for voxel units).
+  ClippedEllipsoid scaled(double s) const {
+    return ClippedEllipsoid({axes_[0] * s, axes_[1] * s, axes_[2] * s}, keepAbove_);
+  }
 
   /// Support function sigma(n) = max over u in E of n.u (world units; n need not be unit,
   /// the result scales with |n|). Exact closed form, DESIGN section 3.
@@ -72,13 +84,29 @@ class ClippedEllipsoid {
   /// Reach sideways: the largest of the supports along +-x and +-y (world units).
   double lateralReach() const;
 
-  /// k = A^T e_z: the z row of A. Kept for the erosion kernel.
-  const Vec3& zRow() const { return k_; }
+  /// Reach above the path point: max over E of u_z (world units, >= 0; 0 unless reflected).
+  double height() const { return support({0, 0, 1}); }
+
+  /// The horizontal cross-section { u in the full ellipsoid : u_z = h } (world units): an
+  /// ellipse, or empty when |h| exceeds the ellipsoid's vertical reach. Used by the layered
+  /// simulation, where a layer's cure at depth h below the drawn plane is this slice.
+  struct Slice {
+    bool empty = true;
+    Vec3 centre{};                 ///< world units, relative to the path point; centre.z == h
+    std::array<Vec3, 2> axes{};    ///< semi-axis vectors in the plane (z components 0)
+    /// Point of the slice maximising n.u for a horizontal direction n (n_z ignored).
+    Vec3 supportPoint(const Vec3& n) const;
+  };
+  Slice sliceAt(double h) const;
+
+  /// Vertical reach of the full ellipsoid, |A^T e_z| (world units).
+  double verticalReach() const { return std::sqrt(kk_); }
 
  private:
   std::array<Vec3, 3> axes_{};
-  Vec3 k_{};
+  Vec3 k_{};       // c^T A with c the clip normal (+z, or -z when keepAbove_): kept k.p <= 0
   double kk_ = 0;  // |k|^2
+  bool keepAbove_ = false;
 };
 
 /// A location-dependent cure-shape model: for every platform point v, the shape E_v.

@@ -1,5 +1,6 @@
 // The erosion kernel. OpenVDB core + LeafManager only (no MeshToVolume here).
 #include "nuoffset/volume/erode.h"
+#include "nuoffset/volume/dilate.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -135,10 +136,13 @@ class Block {
   std::vector<float> data_;
 };
 
-/// Maximise phi_F over E_v for one voxel. All quantities in voxel units, relative to v.
+/// Maximise the block's field over v + E for one voxel. All quantities in voxel units,
+/// relative to v. Shape is a ClippedEllipsoid or one of its horizontal slices: anything with
+/// supportPoint(direction).
+template <class Shape>
 struct VoxelMaximizer {
   const Block& block;
-  const ClippedEllipsoid& E;  // voxel units
+  const Shape& E;  // voxel units
   Vec3 v;                     // index-space position of the voxel
   size_t samples = 0;
   bool lineSearched = false;
@@ -217,18 +221,20 @@ struct VoxelMaximizer {
 };
 
 struct LeafReach {
-  int xm, xp, ym, yp, zm;  // voxels E_v reaches toward -x, +x, -y, +y, -z
+  int xm, xp, ym, yp, zm, zp;  // voxels E_v reaches toward -x, +x, -y, +y, -z, +z
 };
 
 LeafReach reachOf(const ClippedEllipsoid& E) {
-  auto up = [](double s) { return int(std::ceil(s + 0.05)); };
+  auto up = [](double s) { return s > 1e-9 ? int(std::ceil(s + 0.05)) : 0; };
   return {up(E.support({-1, 0, 0})), up(E.support({1, 0, 0})), up(E.support({0, -1, 0})),
-          up(E.support({0, 1, 0})), up(E.support({0, 0, -1}))};
+          up(E.support({0, 1, 0})), up(E.support({0, 0, -1})), up(E.support({0, 0, 1}))};
 }
 
-ClippedEllipsoid scaled(const ClippedEllipsoid& E, double s) {
-  const auto& a = E.axes();
-  return ClippedEllipsoid({a[0] * s, a[1] * s, a[2] * s});
+/// The block around leaf origin @a o that a shape with reach @a r needs: +1 for trilinear
+/// stencils and central differences, +1 for the shape's variation within the leaf.
+void blockBounds(const Coord& o, const LeafReach& r, Coord& lo, Coord& hi) {
+  lo = Coord(o.x() - r.xm - 2, o.y() - r.ym - 2, o.z() - r.zm - 2);
+  hi = Coord(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + (r.zp ? r.zp + 2 : 1));
 }
 
 /// Leaf-count progress from worker threads, throttled to one call every 0.2 s.
@@ -261,27 +267,34 @@ void checkUniform(const FloatGrid& g, const char* what) {
     throw BadInput(std::string(what) + ": the grid needs a linear transform");
 }
 
-/// The per-leaf body of erodeByCureShape: constants of the run, shared read-only by all threads.
+/// The per-leaf body of erodeByCureShape and dilateByCureShape: constants of the run, shared
+/// read-only by all threads. With sign = +1 it computes max over E_v of phi (erosion); with
+/// sign = -1 it computes -max over -E_v of -phi = min over e in E_v of phi(v - e) (dilation):
+/// the block holds sign * phi, so one maximiser serves both.
 struct LeafEroder {
   const FloatGrid& part;
   const CureShape& shape;
   const ErodeOptions& options;
+  double sign;  // +1 erosion, -1 dilation
   double dx, invDx, wH;
   float bgOut;             // +-halfWidth in world units: the value of every settled voxel
-  float clampLo, clampHi;  // the part band's clamp values, voxel units (with a margin)
+  float clampLo, clampHi;  // the input band's clamp values in block units (with a margin)
   bool perVoxelShape;
+
+  /// The shape the maximiser works with at world point @a p, in voxel units.
+  ClippedEllipsoid shapeAt(const Vec3& p) const {
+    const ClippedEllipsoid E = shape.at(p).scaled(invDx);
+    return sign > 0 ? E : E.reflected();
+  }
 
   void operator()(LeafT& leaf, const openvdb::tree::ValueAccessor<const FloatTree>& acc,
                   Block& block, ErodeStats& st) const {
     const openvdb::math::Transform& xform = part.transform();
     const Coord o = leaf.origin();
-    const ClippedEllipsoid centre =
-        scaled(shape.at(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4)))), invDx);
-    const LeafReach r = reachOf(centre);
-    // +1 for trilinear stencils and central differences; +1 for shape variation in the leaf.
-    const Coord lo(o.x() - r.xm - 2, o.y() - r.ym - 2, o.z() - r.zm - 2);
-    const Coord hi(o.x() + 7 + r.xp + 2, o.y() + 7 + r.yp + 2, o.z() + 7 + 1);
-    block.fill(acc, lo, hi, float(invDx));
+    const ClippedEllipsoid centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
+    Coord lo, hi;
+    blockBounds(o, reachOf(centre), lo, hi);
+    block.fill(acc, lo, hi, float(sign * invDx));
     const Block& B = block;
     std::array<ClippedEllipsoid, 64> columnShape;
     std::array<bool, 64> haveColumn{};
@@ -293,7 +306,9 @@ struct LeafEroder {
     st.smoothLeaves += smooth;
     // Inactive voxels keep the part's +-background here; erodeByCureShape resets them.
     for (auto it = leaf.beginValueOn(); it; ++it) {
-      auto settle = [&](bool outside) {
+      // Settle at the band's clamp; @a positive is the sign of the block's value.
+      auto settle = [&](bool positive) {
+        const bool outside = positive == (sign > 0);
         it.setValue(outside ? bgOut : -bgOut);
         it.setValueOff();
         ++(outside ? st.clampedOutside : st.clampedInside);
@@ -324,17 +339,20 @@ struct LeafEroder {
       // One shape per voxel column unless the model depends on height.
       const int col = ((c.x() & 7) << 3) | (c.y() & 7);
       if (perVoxelShape || !haveColumn[col]) {
-        columnShape[col] = scaled(shape.at(Vec3FromVdb(xform.indexToWorld(c))), invDx);
+        columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
         haveColumn[col] = true;
       }
       const ClippedEllipsoid& E = columnShape[col];
-      VoxelMaximizer m{B, E, Vec3(c.x(), c.y(), c.z())};
+      VoxelMaximizer<ClippedEllipsoid> m{B, E, Vec3(c.x(), c.y(), c.z())};
       m.best = f0;
       m.consider(g);
       if (m.best < wH && !smooth) {
-        static const Vec3 kSeeds[5] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
+        static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
         for (const Vec3& d : kSeeds) m.consider(d);
-        m.consider(-E.axes()[2]);  // deepest point along the beam
+        // The far end of the bullet: straight down and along the beam (up for -E).
+        const double s = E.keepsAbove() ? 1 : -1;
+        m.consider({0, 0, s});
+        m.consider(E.axes()[2] * s);
       }
       if (m.best < wH) m.refine(options.maxIterations);
       st.samples += m.samples;
@@ -342,7 +360,118 @@ struct LeafEroder {
       if (m.best >= wH || m.best <= -wH) {
         settle(m.best > 0);
       } else {
-        it.setValue(float(m.best * dx));
+        it.setValue(float(sign * m.best * dx));
+        ++st.exact;
+      }
+    }
+  }
+};
+
+/// Length of the vertical segment from the centre of an ellipsoid to its surface: for axes
+/// a_i, 1 / |A^-1 e_z| with (A^-1 e_z)_i = a_i.z / |a_i|^2.
+double verticalChord(const ClippedEllipsoid& E) {
+  double s = 0;
+  for (const Vec3& a : E.axes()) {
+    const double q = a.z / dot(a, a);
+    s += q * q;
+  }
+  return s > 0 ? 1 / std::sqrt(s) : 0;
+}
+
+/// The per-leaf body of dilateLayered: for voxel p and every drawn layer z_k within reach,
+/// psi_k(p) = max(g_k, -h, h - top) with h = z_k - p_z, hc = clamp(h, 0, top of -E) and
+/// g_k = min over the slice of E at depth hc of phi_H on the plane z_k; phi_P = min_k psi_k.
+/// The block holds -phi_H (voxel units), so g_k is a maximisation over the slice of -E.
+struct LeafLayerDilator {
+  const FloatGrid& toolpath;
+  const CureShape& shape;
+  const ErodeOptions& options;
+  double dx, invDx, wH;
+  double layer, firstLayer;  // voxel units: z_k = firstLayer + k * layer
+  float bgOut;
+  float clampLo, clampHi;
+  bool perVoxelShape;
+
+  ClippedEllipsoid shapeAt(const Vec3& p) const {
+    return shape.at(p).scaled(invDx).reflected();
+  }
+
+  void operator()(LeafT& leaf, const openvdb::tree::ValueAccessor<const FloatTree>& acc,
+                  Block& block, ErodeStats& st) const {
+    const openvdb::math::Transform& xform = toolpath.transform();
+    const Coord o = leaf.origin();
+    const ClippedEllipsoid centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
+    LeafReach r = reachOf(centre);
+    r.zp += int(std::ceil(wH)) + 1;  // layers up to the output band above the shape's top
+    Coord lo, hi;
+    blockBounds(o, r, lo, hi);
+    block.fill(acc, lo, hi, float(-invDx));
+    const Block& B = block;
+    const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
+    st.smoothLeaves += smooth;
+    std::array<ClippedEllipsoid, 64> columnShape;
+    std::array<bool, 64> haveColumn{};
+    for (auto it = leaf.beginValueOn(); it; ++it) {
+      auto settle = [&](bool outside) {
+        it.setValue(outside ? bgOut : -bgOut);
+        it.setValueOff();
+        ++(outside ? st.clampedOutside : st.clampedInside);
+      };
+      const Coord c = it.getCoord();
+      const double f0 = -B.at(c.x(), c.y(), c.z());  // phi_H(p), voxel units
+      ++st.voxels;
+      const int col = ((c.x() & 7) << 3) | (c.y() & 7);
+      if (perVoxelShape || !haveColumn[col]) {
+        columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
+        haveColumn[col] = true;
+      }
+      const ClippedEllipsoid& E = columnShape[col];
+      const double top = E.height();  // how far above p a drawn point can cure p
+      // psi_k >= max(f0 - extent - |gap|, gap): >= (f0 - extent) / 2 (phi_H is 1-Lipschitz).
+      if (f0 - E.extent() - 0.05 > 2 * wH) {
+        settle(true);
+        continue;
+      }
+      // Straight above p, within one layer and within the bullet's vertical chord, lies a
+      // drawn point of H when p is deeper inside H than a layer: p is cured.
+      const double chord = verticalChord(E);
+      if (layer < chord && f0 + layer + 0.05 < -wH) {
+        settle(false);
+        continue;
+      }
+      const double z = c.z();
+      const int k0 = int(std::ceil((z - wH - firstLayer) / layer));
+      const int k1 = int(std::floor((z + top + wH - firstLayer) / layer));
+      double phi = wH;  // min over layers of psi_k, voxel units
+      for (int k = k0; k <= k1; ++k) {
+        const double zk = firstLayer + k * layer;
+        const double h = zk - z, hc = std::clamp(h, 0.0, top);
+        // Signed distance to the heights this layer reaches (negative within them). The
+        // drawn plane itself belongs to the layer (its rim cures there): 0.01 voxel of slack
+        // keeps voxels on the plane inside rather than on a zero plateau.
+        const double gap = std::max(-h - 0.01, h - top);
+        if (gap >= phi) continue;
+        ClippedEllipsoid::Slice slice = E.sliceAt(hc);
+        if (slice.empty) continue;
+        slice.centre.z = 0;  // evaluated on the plane z_k itself
+        VoxelMaximizer<ClippedEllipsoid::Slice> m{B, slice, Vec3(c.x(), c.y(), zk)};
+        m.best = -std::numeric_limits<double>::max();
+        Vec3 g = B.centralGradient(c.x(), c.y(), int(std::lround(zk)));
+        g.z = 0;
+        m.consider(dot(g, g) > 0 ? g : Vec3{1, 0, 0});
+        if (!smooth) {
+          static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+          for (const Vec3& d : kSeeds) m.consider(d);
+        }
+        m.refine(options.maxIterations);
+        st.samples += m.samples;
+        st.lineSearches += m.lineSearched;
+        phi = std::min(phi, std::max(-m.best, gap));
+      }
+      if (phi >= wH || phi <= -wH) {
+        settle(phi > 0);
+      } else {
+        it.setValue(float(phi * dx));
         ++st.exact;
       }
     }
@@ -362,55 +491,112 @@ void ErodeStats::merge(const ErodeStats& o) {
   smoothLeaves += o.smoothLeaves;
 }
 
-openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape& shape,
-                                         const ErodeOptions& options, ErodeStats* statsOut) {
-  checkUniform(part, "erodeByCureShape");
-  const double dx = part.voxelSize()[0];
-  const double invDx = 1.0 / dx;
-  const LeafEroder eroder{part,
-                          shape,
-                          options,
-                          dx,
-                          invDx,
-                          options.halfWidth,
-                          float(options.halfWidth * dx),
-                          options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
-                                                   : -std::numeric_limits<float>::max(),
-                          float(part.background() * invDx) - 0.25f,
-                          shape.dependsOnHeight()};
-
-  FloatGrid::Ptr out = part.deepCopy();
-  out->setName("toolpath");
+namespace {
+/// Run a per-leaf @a body over a copy of @a input in parallel (no shared writes), then make
+/// every inactive value +-bgOut by its sign: a level set with the output band.
+template <class Body>
+FloatGrid::Ptr runOverLeaves(const FloatGrid& input, const Body& body, const ProgressFn& fn,
+                             const char* stage, const char* name, const char* cancelMessage,
+                             float bgOut, ErodeStats* statsOut) {
+  FloatGrid::Ptr out = input.deepCopy();
+  out->setName(name);
   openvdb::tree::LeafManager<FloatTree> leaves(out->tree());
-
   struct Local {
     Block block;
     ErodeStats stats;
   };
   tbb::enumerable_thread_specific<Local> locals;
-  ParallelProgress progress(options.progress, "erode", leaves.leafCount());
+  ParallelProgress progress(fn, stage, leaves.leafCount());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 8),
                     [&](const tbb::blocked_range<size_t>& range) {
                       if (progress.cancelled()) return;
                       Local& local = locals.local();
-                      openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+                      openvdb::tree::ValueAccessor<const FloatTree> acc(input.tree());
                       for (size_t li = range.begin(); li != range.end(); ++li)
-                        eroder(leaves.leaf(li), acc, local.block, local.stats);
+                        body(leaves.leaf(li), acc, local.block, local.stats);
                       progress.advance(range.size());
                     });
-  if (progress.cancelled()) throw Cancelled("cancelled during erosion");
+  if (progress.cancelled()) throw Cancelled(cancelMessage);
 
   ErodeStats total;
   for (const Local& l : locals) total.merge(l.stats);
   total.leaves = leaves.leafCount();
   if (statsOut) *statsOut = total;
-
-  // Every inactive value (settled voxels, the part's inactive voxels and tiles, the
-  // background) becomes +-halfWidth by its sign: a level set with the output band.
-  openvdb::tools::changeLevelSetBackground(out->tree(), eroder.bgOut);
+  // Settled voxels, the input's inactive voxels and tiles, the background: +-bgOut by sign.
+  openvdb::tools::changeLevelSetBackground(out->tree(), bgOut);
   out->tree().prune();
   out->setGridClass(openvdb::GRID_LEVEL_SET);
   return out;
+}
+
+/// Clamp values of the input band in block units (with a margin of a quarter voxel): the
+/// side the shape reaches into (options.interiorBand deep) and the grid's background.
+void inputClamps(const FloatGrid& input, const ErodeOptions& options, float& reach,
+                 float& far) {
+  reach = options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
+                                   : -std::numeric_limits<float>::max();
+  far = float(input.background() / input.voxelSize()[0]) - 0.25f;
+}
+
+/// Erosion (sign +1) or dilation (sign -1) by the cure shape (see LeafEroder).
+FloatGrid::Ptr runKernel(const FloatGrid& input, const CureShape& shape,
+                         const ErodeOptions& options, double sign, const char* what,
+                         ErodeStats* statsOut) {
+  checkUniform(input, what);
+  const double dx = input.voxelSize()[0];
+  float reach, far;
+  inputClamps(input, options, reach, far);
+  const LeafEroder eroder{input,
+                          shape,
+                          options,
+                          sign,
+                          dx,
+                          1.0 / dx,
+                          options.halfWidth,
+                          float(options.halfWidth * dx),
+                          reach,
+                          far,
+                          shape.dependsOnHeight()};
+  return sign > 0 ? runOverLeaves(input, eroder, options.progress, "erode", "toolpath",
+                                  "cancelled during erosion", eroder.bgOut, statsOut)
+                  : runOverLeaves(input, eroder, options.progress, "dilate", "predicted",
+                                  "cancelled during the simulation", eroder.bgOut, statsOut);
+}
+}  // namespace
+
+openvdb::FloatGrid::Ptr erodeByCureShape(const FloatGrid& part, const CureShape& shape,
+                                         const ErodeOptions& options, ErodeStats* statsOut) {
+  return runKernel(part, shape, options, +1.0, "erodeByCureShape", statsOut);
+}
+
+openvdb::FloatGrid::Ptr dilateByCureShape(const FloatGrid& toolpath, const CureShape& shape,
+                                          const ErodeOptions& options, ErodeStats* statsOut) {
+  return runKernel(toolpath, shape, options, -1.0, "dilateByCureShape", statsOut);
+}
+
+openvdb::FloatGrid::Ptr dilateLayered(const FloatGrid& toolpath, const CureShape& shape,
+                                      double layerThickness, double firstLayer,
+                                      const ErodeOptions& options, ErodeStats* statsOut) {
+  checkUniform(toolpath, "dilateLayered");
+  const double dx = toolpath.voxelSize()[0];
+  if (!(layerThickness > 0) || !std::isfinite(layerThickness) || !std::isfinite(firstLayer))
+    throw BadInput("layer thickness must be a positive length");
+  float reach, far;
+  inputClamps(toolpath, options, reach, far);
+  const LeafLayerDilator dilator{toolpath,
+                                 shape,
+                                 options,
+                                 dx,
+                                 1.0 / dx,
+                                 options.halfWidth,
+                                 layerThickness / dx,
+                                 toolpath.transform().worldToIndex({0, 0, firstLayer}).z(),
+                                 float(options.halfWidth * dx),
+                                 reach,
+                                 far,
+                                 shape.dependsOnHeight()};
+  return runOverLeaves(toolpath, dilator, options.progress, "dilate", "predicted",
+                       "cancelled during the layered simulation", dilator.bgOut, statsOut);
 }
 
 openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape& shape,

@@ -26,12 +26,13 @@ namespace {
 struct IndexSpaceMesh {
   const TriangleMesh& mesh;
   double invDx;
+  double zOffset;  // world units
   size_t polygonCount() const { return mesh.triangles.size(); }
   size_t pointCount() const { return mesh.vertices.size(); }
   size_t vertexCount(size_t) const { return 3; }
   void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
     const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
-    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, p.z * invDx);
+    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, (p.z - zOffset) * invDx);
   }
 };
 
@@ -54,7 +55,8 @@ class ProgressInterrupter {
 }  // namespace
 
 openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
-                                     const BandWidths& band, const ProgressFn& progress) {
+                                     const BandWidths& band, const ProgressFn& progress,
+                                     double zOffset) {
   initializeOpenVdb();
   if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw BadInput("voxel size must be > 0");
   const Box3 b = mesh.bounds();
@@ -64,8 +66,9 @@ openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
   if (maxIndex > 1e9)
     throw ResourceLimit("the part spans more than 1e9 voxels from the origin; use a larger voxel");
   auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
+  if (zOffset != 0) xform->postTranslate(openvdb::Vec3d(0, 0, zOffset));
   ProgressInterrupter interrupter(progress, "voxelize");
-  IndexSpaceMesh adapter{mesh, 1.0 / voxelSize};
+  IndexSpaceMesh adapter{mesh, 1.0 / voxelSize, zOffset};
   openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
       interrupter, adapter, *xform, float(band.exterior), float(band.interior), 0);
   if (interrupter.cancelled()) throw Cancelled("cancelled during voxelization");

@@ -1,0 +1,69 @@
+#include "nuoffset/pipeline/simulate.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/volume/dilate.h"
+#include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/voxelize.h"
+
+namespace nuoffset {
+
+BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
+                           double voxelSize, double halfWidth) {
+  const BandWidths part = partBandFor(shape, toolpath, voxelSize, halfWidth);
+  return {part.interior, part.exterior};  // the shape reaches outward now
+}
+
+SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
+                        const SimulateOptions& o) {
+  initializeOpenVdb();
+  SimulateResult r;
+  r.voxelSize = o.voxelSize;
+  if (!(r.voxelSize > 0) || !std::isfinite(r.voxelSize))
+    throw BadInput("simulation voxel size must be > 0");
+  if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
+  if (toolpath.triangles.empty()) throw BadInput("the toolpath is empty");
+  r.toolpathBand = toolpathBandFor(shape, toolpath, r.voxelSize, o.halfWidth);
+  r.estimatedPeakBytes = estimatePeakBytes(toolpath, r.voxelSize, r.toolpathBand);
+  checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
+
+  auto last = std::chrono::steady_clock::now();
+  auto stop = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    r.timings.push_back({stage, std::chrono::duration<double>(now - last).count()});
+    last = now;
+  };
+  // Layered: voxel rows halfway between the drawn planes. Each wall is a sawtooth with the
+  // layer period, discontinuous at the planes; rows on a plane would sit on the step itself.
+  const double zOffset =
+      o.layerThickness > 0 ? std::fmod(o.firstLayer + 0.5 * r.voxelSize, r.voxelSize) : 0.0;
+  r.toolpathGrid = voxelizeMesh(toolpath, r.voxelSize, r.toolpathBand, o.progress, zOffset);
+  r.toolpathGrid->setName("toolpath");
+  stop("voxelize");
+
+  ErodeOptions eo;
+  eo.halfWidth = o.halfWidth;
+  eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
+  eo.progress = o.progress;
+  r.predictedGrid =
+      o.layerThickness > 0
+          ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness, o.firstLayer, eo, &r.dilate)
+          : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
+  stop("dilate");
+
+  if (o.extractMesh) {
+    ExtractOptions xo;
+    xo.adaptivity = o.adaptivity;
+    xo.projectionSteps = o.projectionSteps;
+    xo.progress = o.progress;
+    r.predicted = extractSurface(*r.predictedGrid, xo);
+    stop("mesh");
+    if (r.predicted.triangles.empty())
+      throw BadInput("the simulated part is empty: the toolpath cures nothing");
+  }
+  return r;
+}
+
+}  // namespace nuoffset

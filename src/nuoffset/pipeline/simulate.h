@@ -1,0 +1,62 @@
+/// @file simulate.h
+/// @brief Forward cure simulation of a toolpath: the part the machine will build.
+///
+/// @code
+///   auto shape = nuoffset::makeCureShape(machine, /*uniform=*/false);  // the true beam
+///   nuoffset::SimulateOptions so;
+///   so.voxelSize = 0.002;  // world units
+///   nuoffset::SimulateResult p = nuoffset::simulate(toolpathMesh, *shape, so);
+/// @endcode
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+#include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/progress.h"
+#include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/volume/erode.h"
+#include "nuoffset/volume/level_set.h"
+
+namespace nuoffset {
+
+/// Options of simulate(). Lengths in world units.
+struct SimulateOptions {
+  double voxelSize = 0;  ///< world units, > 0
+  double halfWidth = 4;  ///< output band half-width, voxels
+  /// 0 = continuous dilation; > 0 = only the planes z = firstLayer + k * layerThickness are
+  /// drawn (world units), see dilateLayered.
+  double layerThickness = 0;
+  double firstLayer = 0;
+  double adaptivity = 0;
+  int projectionSteps = 3;
+  bool extractMesh = true;  ///< also mesh the prediction
+  size_t memoryBudget = 0;  ///< bytes; 0 = 90% of the memory available now
+  ProgressFn progress;      ///< stages: voxelize, dilate, mesh
+};
+
+/// Output of simulate().
+struct SimulateResult {
+  TriangleMesh predicted;                ///< if extractMesh: watertight, outward, world units
+  openvdb::FloatGrid::Ptr predictedGrid;  ///< level set "predicted" (zero set exact, not a
+                                          ///< distance field away from faces)
+  openvdb::FloatGrid::Ptr toolpathGrid;   ///< signed distance of the toolpath, wide exterior band
+  double voxelSize = 0;
+  BandWidths toolpathBand;  ///< voxels
+  size_t estimatedPeakBytes = 0;
+  ErodeStats dilate;
+  std::vector<StageTiming> timings;
+};
+
+/// Band widths (voxels) of a toolpath's level set for simulating it: the exterior reaches
+/// the shape's extent plus the output band and one voxel.
+BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
+                           double voxelSize, double halfWidth);
+
+/// Simulate the cure of a closed, outward toolpath mesh (world units, platform coordinates)
+/// with @a shape, the true cure-shape model. Throws BadInput, ResourceLimit, Cancelled.
+SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
+                        const SimulateOptions& options);
+
+}  // namespace nuoffset
