@@ -80,7 +80,8 @@ INSTANTIATE_TEST_SUITE_P(
 // drawn plane inside H and the top is the highest drawn plane inside H, so a box not aligned
 // to the layers comes out stepped; each wall reaches, at height z, as far as the farthest
 // slice of the bullets drawn on the planes above z within the cure depth: a sawtooth with
-// the layer period (0.7 voxel deep at the corner, where the beam leans 32 degrees). The
+// the layer period (0.7 voxel deep at the corner, where the beam leans 32 degrees; 0.47
+// voxel between the rows sampled halfway between planes). The
 // sawtooth is discontinuous at each plane, so the walls are checked on the field's zero
 // crossings along x and y at voxel rows (exact there: the field is linear across a wall),
 // the bottom and top on the mesh.
@@ -110,7 +111,8 @@ TEST(DilateLayered, BoxMatchesExactLayeredCure) {
   openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> field(
       *r.predictedGrid);
   const auto n = b.normals();
-  double worst = 0, deepest = 0;
+  double worst = 0, deepest = 0;  // deepest: the sawtooth, max - min reach over the rows
+  double reachLo[4] = {1, 1, 1, 1}, reachHi[4] = {-1, -1, -1, -1};
   int rows = 0;
   // Voxel rows sit halfway between the layer planes (simulate() shifts the lattice).
   const double z0 = r.predictedGrid->transform().indexToWorld(openvdb::Vec3d(0, 0, 0)).z();
@@ -119,12 +121,11 @@ TEST(DilateLayered, BoxMatchesExactLayeredCure) {
     const double z = iz * kVoxel + z0;
     for (int i = 0; i < 4; ++i) {
       const Vec3 v = b.centre + n[i] * (0.5 * b.size.x) + Vec3{0, 0, z - b.centre.z};
-      double reach = -1, shallow = 1;  // farthest and nearest slice over the layers above
+      double reach = -1;  // the farthest slice over the layers above
       for (double zk = firstDrawn; zk <= lastDrawn + 1e-9; zk += T)
         if (zk >= z - 1e-9) {
           const double s = oracle::sliceSupport(m, v, n[i], std::max(0.0, zk - z));
           reach = std::max(reach, s);
-          shallow = std::min(shallow, s);
         }
       // The zero of the field along n[i] (bisection; outward is positive).
       double lo = -0.01, hi = 0.02;
@@ -134,7 +135,9 @@ TEST(DilateLayered, BoxMatchesExactLayeredCure) {
         (field.wsSample(openvdb::Vec3d(q.x, q.y, q.z)) > 0 ? hi : lo) = t;
       }
       worst = std::max(worst, std::fabs(lo - reach) / kVoxel);
-      deepest = std::max(deepest, reach - shallow);
+      reachLo[i] = std::min(reachLo[i], reach);
+      reachHi[i] = std::max(reachHi[i], reach);
+      deepest = std::max(deepest, reachHi[i] - reachLo[i]);
       ++rows;
     }
   }
@@ -142,7 +145,7 @@ TEST(DilateLayered, BoxMatchesExactLayeredCure) {
               rows, worst, deepest / kVoxel);
   EXPECT_GT(rows, 400);
   EXPECT_LE(worst, 0.1);
-  EXPECT_GT(deepest, 0.5 * kVoxel);  // the steps are really there
+  EXPECT_GT(deepest, 0.3 * kVoxel);  // the steps are really there
 }
 
 }  // namespace
