@@ -19,6 +19,9 @@ add_library(nuoffset STATIC
   nuoffset/volume/renormalize.cpp
   nuoffset/pipeline/compensate.cpp
   nuoffset/pipeline/simulate.cpp
+  nuoffset/pipeline/evaluate.cpp
+  nuoffset/volume/probe.cpp
+  nuoffset/mesh/surface_samples.cpp
   nuoffset/io/read_vdb.cpp
 )
 target_include_directories(nuoffset PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,32 @@
+/// @file probe.h
+/// @brief Point queries of a level set: zero crossings along normals, inside tests and
+/// differences of two fields (OpenVDB core and the trilinear sampler only).
+#pragma once
+
+#include <vector>
+
+#include "nuoffset/geometry.h"
+#include "nuoffset/volume/level_set.h"
+
+namespace nuoffset {
+
+/// For each point p_i with unit direction n_i: the signed distance t (world units) along n_i
+/// to the zero crossing of @a grid (trilinear) nearest to p_i that goes from inside to
+/// outside, searched within |t| <= reach (world units). Positive t: the surface lies beyond
+/// p_i along n_i. NaN where no crossing lies within reach. Parallel; deterministic.
+std::vector<double> zeroCrossingsAlong(const openvdb::FloatGrid& grid,
+                                       const std::vector<Vec3>& points,
+                                       const std::vector<Vec3>& directions, double reach);
+
+/// Whether the ray p + t d, 0 < t0 <= t <= t1 (world units), enters the inside of @a grid
+/// (phi < 0, by the sign of active and inactive values). Steps by |phi|, at least one voxel.
+bool rayEntersInside(const openvdb::FloatGrid& grid, const Vec3& p, const Vec3& d, double t0,
+                     double t1);
+
+/// A float grid "deviation" with @a a's topology restricted to |phi_a| < band (world units):
+/// phi_a - phi_b, i.e. how far b's surface lies beyond a's (world units, positive where b is
+/// bigger), exact for parallel planar surfaces and first-order elsewhere.
+openvdb::FloatGrid::Ptr fieldDifference(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b,
+                                        double band);
+
+}  // namespace nuoffset
