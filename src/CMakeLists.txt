@@ -14,6 +14,10 @@ add_library(nuoffset STATIC
   nuoffset/io/write_vdb.cpp
   nuoffset/report/metrics.cpp
   nuoffset/report/report.cpp
+  nuoffset/report/evaluation_report.cpp
+  nuoffset/report/image.cpp
+  nuoffset/report/accuracy_map.cpp
+  nuoffset/io/write_png.cpp
   nuoffset/volume/mesh_volume.cpp
   nuoffset/volume/erode.cpp
   nuoffset/volume/renormalize.cpp
@@ -30,6 +34,6 @@ target_compile_definitions(nuoffset
   PRIVATE NUOFFSET_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(nuoffset
   PUBLIC OpenVDB::openvdb TBB::tbb
-  PRIVATE OpenMeshCore nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE OpenMeshCore nlohmann_json::nlohmann_json PNG::PNG Threads::Threads)
 # OpenMesh's headers trip GCC 12's -Wmaybe-uninitialized; the warning is not ours.
 set_source_files_properties(nuoffset/mesh/read_mesh.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -12,13 +12,15 @@
 
 namespace checks {
 
-std::string watertightOutward(const nuoffset::TriangleMesh& mesh) {
+std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells) {
   const auto topo = nuoffset::analyzeTopology(mesh);
   std::ostringstream os;
   if (mesh.triangles.empty()) os << "empty mesh; ";
   if (topo.boundaryEdges) os << topo.boundaryEdges << " boundary edges; ";
   if (topo.nonManifoldEdges) os << topo.nonManifoldEdges << " non-manifold edges; ";
   if (topo.misorientedEdges) os << topo.misorientedEdges << " misoriented edges; ";
+  if (shells && topo.components != shells)
+    os << topo.components << " shells, expected " << shells << "; ";
   const double v = mesh.signedVolume();
   if (!(v > 0)) os << "signed volume " << v << " not positive; ";
   return os.str();

@@ -8,8 +8,9 @@
 namespace checks {
 
 /// Closed and 2-manifold (every edge in exactly two triangles), consistently oriented,
-/// with positive signed volume. Returns an empty string when all hold, else what failed.
-std::string watertightOutward(const nuoffset::TriangleMesh& mesh);
+/// with positive signed volume and @a shells edge-connected shells (0: any number; stray
+/// bubbles inside a part are separate shells). Returns "" when all hold, else what failed.
+std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells = 1);
 
 /// A fresh build folder for one test's files (removed and recreated).
 std::string scratchDir(const std::string& name);

@@ -36,6 +36,16 @@ checks::ErrorStats faceErrors(const TriangleMesh& mesh,
       });
 }
 
+/// Exact signed distance to a (rotated) box (world units, negative inside).
+double boxDistance(const oracle::Box& b, const Vec3& p) {
+  const auto n = b.normals();
+  const Vec3 d = p - b.centre;
+  const Vec3 q{std::fabs(dot(d, n[0])) - 0.5 * b.size.x, std::fabs(dot(d, n[2])) - 0.5 * b.size.y,
+               std::fabs(d.z) - 0.5 * b.size.z};
+  const Vec3 o{std::max(q.x, 0.0), std::max(q.y, 0.0), std::max(q.z, 0.0)};
+  return length(o) + std::min(std::max({q.x, q.y, q.z}), 0.0);
+}
+
 struct SimCase {
   const char* name;
   oracle::Box box;
@@ -61,6 +71,22 @@ TEST_P(DilateOracle, BoxToolpathGivesExactDilation) {
   EXPECT_LE(s.faceRms, 0.02);
   EXPECT_LE(s.faceMax, 0.1);
   EXPECT_EQ(checks::watertightOutward(r.predicted), "");
+  // Every vertex, edges and corners included, lies within a voxel of the exact dilation:
+  // phi_P(p) = min over e in E_p of phi_H(p - e) with the box's exact signed distance,
+  // maximised densely over the shape (every 50th vertex).
+  double worstAll = 0;
+  for (size_t i = 0; i < r.predicted.vertices.size(); i += 50) {
+    const Vec3 p = r.predicted.vertices[i];
+    const double phi = -oracle::maximizeOverShape(m, p, [&](const Vec3& y) {
+      return -boxDistance(c.box, p * 2.0 - y);
+    }, 24);
+    if (std::fabs(phi) / kVoxel > worstAll && std::getenv("NUOFFSET_DEBUG"))
+      std::printf("    vertex (%.4f %.4f %.4f): exact phi %.3f voxel\n", p.x, p.y, p.z,
+                  phi / kVoxel);
+    worstAll = std::max(worstAll, std::fabs(phi) / kVoxel);
+  }
+  std::printf("  every vertex within %.3f voxel of the exact dilation\n", worstAll);
+  EXPECT_LE(worstAll, 1.0);
   // The dilation contains the toolpath and reaches at most the shape's extent beyond it.
   const Box3 in = makeBox(c.box.centre, c.box.size, c.box.rotateDegrees).bounds();
   const Box3 out = r.predicted.bounds();

@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <string>
 
 #include "nuoffset/errors.h"
+#include "nuoffset/mesh/read_mesh.h"
 
 namespace cli {
 
@@ -50,6 +52,45 @@ nuoffset::Placement PlacementFlags::placement() const {
 
 nuoffset::Unit PlacementFlags::meshUnit(const nuoffset::MachineProfile& p) const {
   return units.empty() ? p.unit : nuoffset::parseUnit(units);
+}
+
+size_t GlobalFlags::memoryBudgetBytes() const {
+  return memoryBudgetGiB > 0 ? size_t(memoryBudgetGiB * double(size_t(1) << 30)) : 0;
+}
+
+LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
+                    const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
+                    bool countSelfIntersections) {
+  using namespace nuoffset;
+  reportProgress(progress, "read", 0);
+  TriangleMesh raw = readMesh(path);
+  reportProgress(progress, "read", 1);
+  ValidateOptions vo;
+  vo.countSelfIntersections = countSelfIntersections;
+  LoadedPart p;
+  p.validation = validateMesh(raw, path, vo);
+  for (const auto& w : p.validation.warnings) warn(path + ": " + w);
+  p.meshUnit = placement.meshUnit(machine);
+  p.mesh = placeOnPlatform(std::move(raw), p.meshUnit, placement.placement(), machine, path);
+  return p;
+}
+
+std::map<std::string, std::string> vdbMetadata(const nuoffset::MachineProfile& machine,
+                                               const nuoffset::CureShape& shape,
+                                               nuoffset::Unit meshUnit, double voxelSize,
+                                               const std::string& source) {
+  using nuoffset::unitName;
+  const double back = nuoffset::unitScale(machine.unit, meshUnit);
+  return {{"vdb_nuoffset_version", NUOFFSET_VERSION},
+          {"units", unitName(meshUnit)},
+          {"machine", machine.name},
+          {"cure_model", shape.name()},
+          {"mirror_height", std::to_string(machine.mirrorHeight * back)},
+          {"beam_radius", std::to_string(machine.beamRadius * back)},
+          {"cure_depth", std::to_string(machine.cureDepth * back)},
+          {"refraction_index", std::to_string(machine.refractionIndex)},
+          {"voxel_size", std::to_string(voxelSize * back)},
+          {"source_mesh", std::filesystem::path(source).filename().string()}};
 }
 
 void warn(const std::string& what) {

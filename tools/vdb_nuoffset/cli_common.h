@@ -2,13 +2,16 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/progress.h"
+#include "nuoffset/shape/cure_shape.h"
 
 namespace cli {
 
@@ -35,7 +38,26 @@ struct GlobalFlags {
   bool quiet = false;
   int threads = 0;
   double memoryBudgetGiB = 0;
+  /// --memory-budget in bytes; 0 = the library's default (90% of free memory).
+  size_t memoryBudgetBytes() const;
 };
+
+/// A part read, validated (warnings printed) and placed on the platform (profile units).
+struct LoadedPart {
+  nuoffset::TriangleMesh mesh;
+  nuoffset::MeshValidation validation;
+  nuoffset::Unit meshUnit;
+};
+LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
+                    const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
+                    bool countSelfIntersections = true);
+
+/// String metadata stating the machine, model and resolution, in the mesh unit (@a back
+/// converts profile lengths to it), for every `.vdb` this tool writes.
+std::map<std::string, std::string> vdbMetadata(const nuoffset::MachineProfile& machine,
+                                               const nuoffset::CureShape& shape,
+                                               nuoffset::Unit meshUnit, double voxelSize,
+                                               const std::string& source);
 
 /// A progress printer on stderr (carriage-return updates on a terminal, one line per stage
 /// otherwise); silent when quiet.

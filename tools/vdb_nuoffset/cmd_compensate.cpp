@@ -1,13 +1,10 @@
 // vdb_nuoffset compensate PART -o TOOLPATH.stl [--vdb F] [--report R.json] ...
 #include <chrono>
-#include <filesystem>
 
 #include "commands.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_vdb.h"
-#include "nuoffset/mesh/read_mesh.h"
-#include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/report/report.h"
@@ -34,18 +31,11 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, f.uniform);
-  const Unit meshUnit = f.placement.meshUnit(machine);
   const ProgressFn progress = makeProgress(g.quiet);
-
-  reportProgress(progress, "read", 0);
-  TriangleMesh raw = readMesh(f.input);
-  reportProgress(progress, "read", 1);
-  ValidateOptions vo;
-  vo.countSelfIntersections = !f.skipSelfIntersections;
-  const MeshValidation validation = validateMesh(raw, f.input, vo);
-  for (const auto& w : validation.warnings) warn(f.input + ": " + w);
-  const TriangleMesh part =
-      placeOnPlatform(std::move(raw), meshUnit, f.placement.placement(), machine, f.input);
+  LoadedPart loaded = loadPart(f.input, machine, f.placement, progress, !f.skipSelfIntersections);
+  const TriangleMesh& part = loaded.mesh;
+  const Unit meshUnit = loaded.meshUnit;
+  const MeshValidation& validation = loaded.validation;
 
   CompensateOptions o;
   o.voxelSize = f.voxel;
@@ -53,7 +43,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = machine.beamRadius / 2.5;
   o.adaptivity = f.adaptivity;
   o.keepGrids = !f.vdb.empty();
-  o.memoryBudget = g.memoryBudgetGiB > 0 ? size_t(g.memoryBudgetGiB * double(size_t(1) << 30)) : 0;
+  o.memoryBudget = g.memoryBudgetBytes();
   o.progress = progress;
   CompensateResult r = compensate(part, *shape, o);
   if (r.toolpath.triangles.empty())
@@ -67,17 +57,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   writeStl(r.toolpath, f.output, back,
            "vdb_nuoffset " NUOFFSET_VERSION " toolpath, unit " + unitName(meshUnit));
   if (!f.vdb.empty()) {
-    std::map<std::string, std::string> meta = {
-        {"vdb_nuoffset_version", NUOFFSET_VERSION},
-        {"units", unitName(meshUnit)},
-        {"machine", machine.name},
-        {"cure_model", shape->name()},
-        {"mirror_height", std::to_string(machine.mirrorHeight * back)},
-        {"beam_radius", std::to_string(machine.beamRadius * back)},
-        {"cure_depth", std::to_string(machine.cureDepth * back)},
-        {"refraction_index", std::to_string(machine.refractionIndex)},
-        {"voxel_size", std::to_string(r.voxelSize * back)},
-        {"source_mesh", std::filesystem::path(f.input).filename().string()}};
+    const auto meta = vdbMetadata(machine, *shape, meshUnit, r.voxelSize, f.input);
     r.part->insertMeta("description",
                        openvdb::StringMetadata("level set of the target part F (negative inside)"));
     r.toolpathGrid->insertMeta(

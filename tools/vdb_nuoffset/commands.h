@@ -12,5 +12,7 @@ using Runner = std::function<int()>;
 
 Runner addCompensate(CLI::App& app, const GlobalFlags& global);
 Runner addMakeDemo(CLI::App& app, const GlobalFlags& global);
+Runner addSimulate(CLI::App& app, const GlobalFlags& global);
+Runner addEvaluate(CLI::App& app, const GlobalFlags& global);
 
 }  // namespace cli

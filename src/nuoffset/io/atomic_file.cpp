@@ -1,5 +1,7 @@
 #include "nuoffset/io/atomic_file.h"
 
+#include <fstream>
+
 #include <unistd.h>
 
 #include <atomic>
@@ -77,6 +79,17 @@ void writeAtomically(const std::string& path,
     throw;
   }
   unregisterTemp(slot);
+}
+
+void writeTextAtomically(const std::string& path, const std::string& text,
+                         const std::string& what) {
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(path + ": cannot create " + what + " file");
+    out << text;
+    out.close();
+    if (!out) throw IoError(path + ": write failed");
+  });
 }
 
 }  // namespace nuoffset

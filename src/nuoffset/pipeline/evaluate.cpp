@@ -22,6 +22,18 @@ void DeviationStats::add(double v, double w) {
   maxAbs = std::max(maxAbs, std::fabs(v));
 }
 
+void DeviationStats::merge(const DeviationStats& o) {
+  if (o.count == 0) return;
+  if (count == 0) min = o.min, max = o.max;
+  count += o.count;
+  area += o.area;
+  sum_ += o.sum_;
+  sum2_ += o.sum2_;
+  min = std::min(min, o.min);
+  max = std::max(max, o.max);
+  maxAbs = std::max(maxAbs, o.maxAbs);
+}
+
 void DeviationStats::finish() {
   if (area > 0) {
     mean = sum_ / area;

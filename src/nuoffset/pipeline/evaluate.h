@@ -22,6 +22,8 @@ struct DeviationStats {
   double area = 0;  ///< squared world units
   double mean = 0, rms = 0, maxAbs = 0, min = 0, max = 0;
   void add(double value, double weight);
+  /// Add another set's samples (before finish() on either).
+  void merge(const DeviationStats& other);
   void finish();
 
  private:

@@ -92,14 +92,7 @@ std::string toJson(const CompensationReport& r) {
 }
 
 void writeReport(const CompensationReport& r, const std::string& path) {
-  const std::string text = toJson(r);
-  writeAtomically(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot create report file");
-    out << text;
-    out.close();
-    if (!out) throw IoError(path + ": write failed");
-  });
+  writeTextAtomically(path, toJson(r), "report");
 }
 
 }  // namespace nuoffset

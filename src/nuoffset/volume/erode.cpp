@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "nuoffset/detail/progress_relay.h"
@@ -150,9 +151,47 @@ struct VoxelMaximizer {
   double best = 0;
   Vec3 bestU{}, bestDir{};
 
-  void consider(const Vec3& dir) {
-    const Vec3 u = E.supportPoint(dir);
-    const double val = block.value(v + u);
+  void consider(const Vec3& dir) { considerPoint(E.supportPoint(dir), dir); }
+
+  /// Distinct gradient directions of the field seen at the seeds (kinked leaves), with the
+  /// points where they were seen. Near a kink they are the normals of the planes that meet
+  /// there. Where the field is concave across the kink (a min of planes: (g_i - g_j) . (u_i -
+  /// u_j) < 0), the optimum's direction lies between two of them and the support-point
+  /// iteration can stall on the kink (see searchPairs); where it is convex (a max of planes)
+  /// the optimum is an extreme point, which the seeds find.
+  bool collectNormals = false;
+  std::array<Vec3, 6> normals{}, normalAt{};
+  int normalCount = 0;
+  bool concaveKink = false;
+  void addNormal(const Vec3& g, const Vec3& u) {
+    const Vec3 n = normalize(g);
+    if (dot(n, n) == 0 || normalCount == int(normals.size())) return;
+    for (int i = 0; i < normalCount; ++i)
+      if (dot(normals[i], n) > 0.95) return;
+    normals[normalCount] = n;
+    normalAt[normalCount++] = u;
+  }
+  /// Golden-section searches between every concave pair of collected normals.
+  void searchPairs() {
+    for (int i = 0; i < normalCount; ++i)
+      for (int j = i + 1; j < normalCount; ++j)
+        if (dot(normals[i] - normals[j], normalAt[i] - normalAt[j]) < 0) {
+          concaveKink = true;
+          searchBetween(normals[i], normals[j]);
+        }
+  }
+
+  /// Evaluate point u of the shape; @a dir is a direction whose support point it is (or
+  /// nearly), where the refinement starts its direction search.
+  void considerPoint(const Vec3& u, const Vec3& dir) {
+    double val;
+    if (collectNormals) {
+      Vec3 g;
+      val = block.valueGrad(v + u, g);
+      addNormal(g, u);
+    } else {
+      val = block.value(v + u);
+    }
     ++samples;
     if (val > best) {
       best = val;
@@ -194,17 +233,96 @@ struct VoxelMaximizer {
     }
   }
 
-  void refine(int maxIterations) {
+  /// Pattern search over directions around bestDir: steps along two tangents, halved when
+  /// no neighbour beats the current direction, from 0.4 rad down to 0.002 rad. It climbs
+  /// from the current direction's own value, which may lie below the best found so far.
+  void searchAround() {
+    const Vec3 d = normalize(bestDir);
+    if (dot(d, d) == 0) return;
+    const Vec3 t1 = normalize(std::fabs(d.x) < 0.9 ? cross(d, {1, 0, 0}) : cross(d, {0, 1, 0}));
+    const Vec3 t2 = cross(d, t1);
+    auto valueAt = [&](double x, double y) {
+      const Vec3 dir = normalize(d + t1 * x + t2 * y);
+      const Vec3 u = E.supportPoint(dir);
+      const double val = block.value(v + u);
+      ++samples;
+      if (val > best) best = val, bestU = u, bestDir = dir;
+      return val;
+    };
+    double a = 0, b = 0, cur = valueAt(0, 0);
+    const size_t budget = samples + 160;
+    for (double step = 0.4; step > 0.002 && samples < budget;) {
+      bool moved = false;
+      for (int k = 0; k < 4 && !moved; ++k) {
+        const double x = a + (k == 0 ? step : k == 1 ? -step : 0);
+        const double y = b + (k == 2 ? step : k == 3 ? -step : 0);
+        const double val = valueAt(x, y);
+        if (val > cur + 1e-12) a = x, b = y, cur = val, moved = true;
+      }
+      if (!moved) step *= 0.5;
+    }
+  }
+
+  /// Frank-Wolfe steps from bestU: toward the support point of the gradient, with a golden-
+  /// section line search on the segment (inside the convex shape). Converges to the global
+  /// maximum where the field is concave over the shape (near convex features of a
+  /// toolpath, for the dilation), where the support-point iteration can stall on a kink.
+  void frankWolfe(int iterations) {
+    const double r = 0.5 * (std::sqrt(5.0) - 1);
+    Vec3 previous{};
+    for (int it = 0; it < iterations; ++it) {
+      Vec3 g;
+      block.valueGrad(v + bestU, g);
+      ++samples;
+      if (dot(g, g) == 0) return;
+      // The gradient flipped: bestU sits on a kink (two planes of the field meet), where
+      // Frank-Wolfe zig-zags; the optimum's direction lies between the two gradients.
+      g = normalize(g);
+      if (dot(previous, previous) > 0 && dot(previous, g) < 0.95) searchBetween(previous, g);
+      previous = g;
+      const Vec3 x = bestU, d = E.supportPoint(g) - x;
+      if (dot(d, d) < 1e-10) return;
+      auto f = [&](double t) {
+        const Vec3 u = x + d * t;
+        const double val = block.value(v + u);
+        ++samples;
+        return val;
+      };
+      double lo = 0, hi = 1, t1 = hi - r, t2 = r, f1 = f(t1), f2 = f(t2);
+      for (int i = 0; i < 10; ++i) {
+        if (f1 < f2) {
+          lo = t1, t1 = t2, f1 = f2, t2 = lo + r * (hi - lo), f2 = f(t2);
+        } else {
+          hi = t2, t2 = t1, f2 = f1, t1 = hi - r * (hi - lo), f1 = f(t1);
+        }
+      }
+      const double t = f1 > f2 ? t1 : t2, ft = std::max(f1, f2), f1end = f(1.0);
+      const double tb = f1end > ft ? 1.0 : t, fb = std::max(f1end, ft);
+      if (!(fb > best + 1e-9)) return;
+      best = fb;
+      bestU = x + d * tb;
+    }
+  }
+
+  /// The support-point iteration u <- u*(grad f(v + u)) from the best seed; then, when it
+  /// stalls (no ascent, or a flat field) or when @a thorough (leaves with kinks, where a
+  /// fixed point on a kink of the interpolated field need not be optimal), Frank-Wolfe steps
+  /// and a pattern search over directions.
+  void refine(int maxIterations, bool thorough) {
     Vec3 u = bestU, dir = normalize(bestDir);
+    bool stalled = false;
     for (int it = 0; it < maxIterations; ++it) {
       Vec3 g;
       block.valueGrad(v + u, g);
       ++samples;
       const Vec3 gn = normalize(g);
-      if (dot(gn, gn) == 0) return;
+      if (dot(gn, gn) == 0) {  // flat (clamped) field here
+        stalled = true;
+        break;
+      }
       const Vec3 u2 = E.supportPoint(gn);
       const Vec3 du = u2 - u;
-      if (dot(du, du) < 1e-8) return;  // optimality: u is the support point of its gradient
+      if (dot(du, du) < 1e-8) break;  // optimality: u is the support point of its gradient
       const double val = block.value(v + u2);
       ++samples;
       if (val > best + 1e-9) {
@@ -215,10 +333,29 @@ struct VoxelMaximizer {
       }
       // No ascent along the fixed-point step: the optimum lies between the two directions.
       if (dot(dir, gn) < 1 - 1e-12) searchBetween(dir, gn);
-      return;
+      stalled = true;
+      break;
     }
+    if (!stalled && !thorough) return;
+    frankWolfe(8);
+    // Near a vertex of the field (three or more planes meet) the optimal direction is a
+    // two-parameter family: finish with a pattern search on the sphere of directions.
+    if constexpr (std::is_same_v<Shape, ClippedEllipsoid>) searchAround();
   }
 };
+
+/// A value within rounding of zero (voxel units) as exactly zero, so that a surface lying on
+/// a voxel row (a face at a multiple of the voxel size) has one sign there (zero counts as
+/// outside for the mesher) instead of rounding noise, which makes ambiguous cells and pinched,
+/// non-manifold vertices.
+inline float snapToZero(double v) {
+  return std::fabs(v) < 1e-6 ? 0.0f : float(v);
+}
+
+const Vec3 kRimDirections[8] = {{1, 0, 0},          {M_SQRT1_2, M_SQRT1_2, 0},
+                                 {0, 1, 0},          {-M_SQRT1_2, M_SQRT1_2, 0},
+                                 {-1, 0, 0},         {-M_SQRT1_2, -M_SQRT1_2, 0},
+                                 {0, -1, 0},         {M_SQRT1_2, -M_SQRT1_2, 0}};
 
 struct LeafReach {
   int xm, xp, ym, yp, zm, zp;  // voxels E_v reaches toward -x, +x, -y, +y, -z, +z
@@ -345,22 +482,32 @@ struct LeafEroder {
       const ClippedEllipsoid& E = columnShape[col];
       VoxelMaximizer<ClippedEllipsoid> m{B, E, Vec3(c.x(), c.y(), c.z())};
       m.best = f0;
+      m.bestDir = g;  // where the searches start if no seed beats v itself
       m.consider(g);
       if (m.best < wH && !smooth) {
+        m.collectNormals = true;
+        m.addNormal(g, {});
         static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
         for (const Vec3& d : kSeeds) m.consider(d);
         // The far end of the bullet: straight down and along the beam (up for -E).
         const double s = E.keepsAbove() ? 1 : -1;
         m.consider({0, 0, s});
         m.consider(E.axes()[2] * s);
+        // The rim (the drawn plane's level) in eight directions: near edges of the field
+        // at the path point's height (the top of a toolpath, for -E) every other seed's
+        // support point may lie far above or below them.
+        const ClippedEllipsoid::Slice rim = E.sliceAt(0);
+        for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
+        m.collectNormals = false;
+        if (m.best < wH) m.searchPairs();
       }
-      if (m.best < wH) m.refine(options.maxIterations);
+      if (m.best < wH) m.refine(options.maxIterations, m.concaveKink);
       st.samples += m.samples;
       st.lineSearches += m.lineSearched;
       if (m.best >= wH || m.best <= -wH) {
         settle(m.best > 0);
       } else {
-        it.setValue(float(sign * m.best * dx));
+        it.setValue(snapToZero(sign * m.best) * float(dx));
         ++st.exact;
       }
     }
@@ -463,7 +610,7 @@ struct LeafLayerDilator {
           static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
           for (const Vec3& d : kSeeds) m.consider(d);
         }
-        m.refine(options.maxIterations);
+        m.refine(options.maxIterations, !smooth);
         st.samples += m.samples;
         st.lineSearches += m.lineSearched;
         phi = std::min(phi, std::max(-m.best, gap));
@@ -471,7 +618,7 @@ struct LeafLayerDilator {
       if (phi >= wH || phi <= -wH) {
         settle(phi > 0);
       } else {
-        it.setValue(float(phi * dx));
+        it.setValue(snapToZero(phi) * float(dx));
         ++st.exact;
       }
     }

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
+#include <unordered_map>
 
 #include "nuoffset/detail/progress_relay.h"
 #include "nuoffset/detail/trilinear.h"
@@ -131,6 +133,35 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
                         out.vertices[i] = {w.x(), w.y(), w.z()};
                       }
                     });
+  // Projection may pull two vertices onto one point at a sharp crease; STL stores float32 and
+  // readers weld equal coordinates, which would make the mesh non-manifold. Such vertices go
+  // back to the mesher's own (distinct) positions.
+  for (int pass = 0; pass < 3; ++pass) {
+    std::unordered_map<uint64_t, std::vector<uint32_t>> byKey;
+    auto key = [](const Vec3& v) {
+      uint32_t b[3];
+      const float f[3] = {float(v.x), float(v.y), float(v.z)};
+      std::memcpy(b, f, sizeof b);
+      return (uint64_t(b[0]) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(b[1]) * 0xC2B2AE3D27D4EB4Full) ^
+             uint64_t(b[2]);
+    };
+    for (uint32_t i = 0; i < out.vertices.size(); ++i) byKey[key(out.vertices[i])].push_back(i);
+    size_t restored = 0;
+    for (auto& [k, ids] : byKey) {
+      if (ids.size() < 2) continue;
+      for (size_t a = 0; a < ids.size(); ++a)
+        for (size_t b = a + 1; b < ids.size(); ++b) {
+          const Vec3 &va = out.vertices[ids[a]], &vb = out.vertices[ids[b]];
+          if (float(va.x) != float(vb.x) || float(va.y) != float(vb.y) || float(va.z) != float(vb.z))
+            continue;
+          for (uint32_t id : {ids[a], ids[b]}) {
+            out.vertices[id] = {points[id].x(), points[id].y(), points[id].z()};
+            ++restored;
+          }
+        }
+    }
+    if (!restored) break;
+  }
   out.triangles.reserve(tris.size() + 2 * quads.size());
   // OpenVDB winds its polygons clockwise seen from outside; reverse for STL's convention.
   for (const auto& t : tris) out.triangles.push_back({t[0], t[2], t[1]});

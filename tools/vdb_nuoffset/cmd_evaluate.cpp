@@ -1,0 +1,182 @@
+// vdb_nuoffset evaluate PART [PART ...] --report R.json [--png MAP.png] [--vdb F]
+#include <chrono>
+#include <filesystem>
+
+#include "commands.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/io/write_png.h"
+#include "nuoffset/io/write_vdb.h"
+#include "nuoffset/pipeline/evaluate.h"
+#include "nuoffset/report/accuracy_map.h"
+#include "nuoffset/report/evaluation_report.h"
+#include "nuoffset/report/report.h"
+
+namespace cli {
+
+namespace {
+
+struct EvaluateFlags {
+  std::vector<std::string> inputs;
+  std::vector<std::string> at;   // "X,Y", one per part (or none)
+  std::vector<double> rotate;    // one per part, one for all, or none
+  std::string units, report, png, vdb;
+  double lift = 0, voxel = 0, tolerance = 0, edgeZone = 0;
+  MachineFlags machine;
+};
+
+/// Placement of part @a i from the repeated flags.
+PlacementFlags placementOf(const EvaluateFlags& f, size_t i) {
+  PlacementFlags p;
+  p.units = f.units;
+  p.lift = f.lift;
+  if (!f.rotate.empty()) p.rotate = f.rotate.size() == 1 ? f.rotate[0] : f.rotate.at(i);
+  if (!f.at.empty()) {
+    const std::string& s = f.at.at(i);
+    const size_t comma = s.find(',');
+    try {
+      size_t used = 0;
+      p.at = {std::stod(s.substr(0, comma), &used), std::stod(s.substr(comma + 1))};
+      if (comma == std::string::npos || used != comma) throw std::invalid_argument(s);
+    } catch (const std::exception&) {
+      throw nuoffset::BadInput("--at '" + s + "': expected X,Y");
+    }
+  }
+  return p;
+}
+
+int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
+  using namespace nuoffset;
+  const auto start = std::chrono::steady_clock::now();
+  const size_t n = f.inputs.size();
+  if (!f.at.empty() && f.at.size() != n)
+    throw BadInput("give one --at per part (" + std::to_string(n) + " parts, " +
+                   std::to_string(f.at.size()) + " --at)");
+  if (f.rotate.size() > 1 && f.rotate.size() != n)
+    throw BadInput("give one --rotate for all parts or one per part");
+  for (const std::string* out : {&f.report, &f.png, &f.vdb})
+    if (!out->empty()) checkOutputPath(*out, f.inputs);
+  ThreadLimit threads(g.threads);
+  const MachineProfile machine = f.machine.load();
+  auto truth = makeCureShape(machine, false), uniform = makeCureShape(machine, true);
+  const ProgressFn progress = makeProgress(g.quiet);
+
+  // Read and place every part first: a bad file or placement fails before any work.
+  std::vector<LoadedPart> loaded;
+  std::vector<PlacementFlags> placements;
+  for (size_t i = 0; i < n; ++i) {
+    placements.push_back(placementOf(f, i));
+    loaded.push_back(loadPart(f.inputs[i], machine, placements.back(), progress));
+  }
+
+  EvaluateOptions o;
+  o.compensate.voxelSize = f.voxel;
+  o.compensate.tolerance = f.tolerance;
+  if (f.voxel <= 0 && f.tolerance <= 0) o.compensate.voxelSize = machine.beamRadius / 2.5;
+  o.compensate.memoryBudget = g.memoryBudgetBytes();
+  o.compensate.progress = progress;
+  o.edgeZone = f.edgeZone;
+  o.keepDeviationGrids = !f.vdb.empty();
+
+  EvaluationReport rep;
+  rep.toolVersion = NUOFFSET_VERSION;
+  rep.machine = machine;
+  rep.model = truth->name();
+  rep.png = f.png;
+  rep.vdb = f.vdb;
+  std::vector<openvdb::FloatGrid::ConstPtr> grids;
+  for (size_t i = 0; i < n; ++i) {
+    EvaluatedPart p;
+    p.input = f.inputs[i];
+    p.meshUnit = unitName(loaded[i].meshUnit);
+    p.rotateDegrees = placements[i].rotate;
+    p.placed = !placements[i].at.empty();
+    if (p.placed) p.atX = placements[i].at[0], p.atY = placements[i].at[1];
+    p.bounds = loaded[i].mesh.bounds();
+    p.result = evaluate(loaded[i].mesh, *truth, *uniform, o);
+    const Vec3 c = p.bounds.center();
+    p.platformUniformError = largestUniformError(*truth, *uniform, c.x, c.y);
+    rep.voxelSize = p.result.voxelSize;
+    if (!f.vdb.empty()) {
+      const std::string suffix = n > 1 ? "_" + std::to_string(i + 1) : "";
+      for (ModelOutcome* m : {&p.result.uniform, &p.result.compensated}) {
+        const bool comp = m == &p.result.compensated;
+        m->deviationGrid->setName((comp ? "deviation" : "deviation_uniform") + suffix);
+        m->deviationGrid->insertMeta(
+            "description",
+            openvdb::StringMetadata(std::string("phi_target - phi_predicted on the target's "
+                                                "band, length units (+ = predicted part too "
+                                                "big), ") +
+                                    (comp ? "location-dependent" : "uniform") + " compensation"));
+        grids.push_back(m->deviationGrid);
+      }
+    }
+    if (!g.quiet)
+      std::fprintf(stderr, "%s: face error uniform %.5f, compensated %.5f %s\n",
+                   f.inputs[i].c_str(), p.result.uniform.deviation.faces.maxAbs,
+                   p.result.compensated.deviation.faces.maxAbs, unitName(machine.unit).c_str());
+    rep.parts.push_back(std::move(p));
+  }
+
+  if (!f.png.empty()) {
+    std::vector<AccuracyMapPart> panels;
+    for (const EvaluatedPart& p : rep.parts)
+      panels.push_back({std::filesystem::path(p.input).filename().string(), &p.result, p.bounds});
+    AccuracyMapSetting st;
+    st.unit = unitName(machine.unit);
+    st.platformX = machine.platformX;
+    st.platformY = machine.platformY;
+    writePng(f.png, renderAccuracyMap(panels, *truth, *uniform, st),
+             {{"Title", "vdb_nuoffset accuracy map"},
+              {"Software", "vdb_nuoffset " NUOFFSET_VERSION},
+              {"Description", "deviation of the predicted part from the target (" + st.unit +
+                                  "), uniform vs location-dependent compensation, machine " +
+                                  machine.name}});
+  }
+  if (!f.vdb.empty()) {
+    // Deviation grids are in profile units; write them in the first part's mesh unit.
+    const Unit unit = loaded.front().meshUnit;
+    writeVdb(f.vdb, grids, vdbMetadata(machine, *truth, unit, rep.voxelSize, f.inputs.front()),
+             unitScale(machine.unit, unit));
+  }
+  rep.peakRssBytes = peakRssBytes();
+  rep.totalSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  writeReport(rep, f.report);
+  if (!g.quiet) std::fprintf(stderr, "wrote %s\n", f.report.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Runner addEvaluate(CLI::App& app, const GlobalFlags& global) {
+  auto f = std::make_shared<EvaluateFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "evaluate",
+      "Compensate parts uniformly and location-dependently, simulate both with the true cure "
+      "shape, and report the deviation from the target (JSON, PNG, .vdb)");
+  sub->add_option("parts", f->inputs, "Part meshes (.stl, .obj, .ply, .off), closed")
+      ->required();
+  sub->add_option("--report", f->report, "JSON report to write")->required();
+  sub->add_option("--png", f->png, "Accuracy picture to write (PNG)");
+  sub->add_option("--vdb", f->vdb, "Also write 'deviation' grids on the target's band (.vdb)");
+  f->machine.add(*sub);
+  sub->add_option("--units", f->units, "Unit of the mesh files: mm or in (default: profile's)")
+      ->check(CLI::IsMember({"mm", "in"}));
+  sub->add_option("--at", f->at,
+                  "X,Y (profile unit) for each part in order: XY bounding-box centre there, "
+                  "lowest point at z = 0. Repeat once per part");
+  sub->add_option("--rotate", f->rotate,
+                  "Rotation about z, degrees: once for all parts, or A,B,... one per part")
+      ->delimiter(',');
+  sub->add_option("--lift", f->lift, "With --at: raise each part's lowest point by this");
+  auto* voxel =
+      sub->add_option("--voxel", f->voxel, "Voxel size (profile unit; default beam radius / 2.5)");
+  sub->add_option("--tolerance", f->tolerance, "Pick the voxel for this accuracy (profile unit)")
+      ->excludes(voxel);
+  sub->add_option("--edge-zone", f->edgeZone,
+                  "Width around convex edges left out of the face figures (profile unit; "
+                  "default: the cure shape's extent + 2 voxels)");
+  return [f, &global] { return runEvaluate(*f, global); };
+}
+
+}  // namespace cli
