@@ -25,6 +25,11 @@ add_library(nuoffset STATIC
   nuoffset/pipeline/simulate.cpp
   nuoffset/pipeline/evaluate.cpp
   nuoffset/volume/probe.cpp
+  nuoffset/volume/slice.cpp
+  nuoffset/layers/contour.cpp
+  nuoffset/layers/slice_layers.cpp
+  nuoffset/layers/cli_file.cpp
+  nuoffset/layers/svg.cpp
   nuoffset/mesh/surface_samples.cpp
   nuoffset/io/read_vdb.cpp
 )

@@ -1,7 +1,10 @@
 // vdb_nuoffset compensate PART -o TOOLPATH.stl [--vdb F] [--report R.json] ...
 #include <chrono>
+#include <filesystem>
 
 #include "commands.h"
+#include "layer_output.h"
+#include "nuoffset/volume/slice.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_vdb.h"
@@ -16,6 +19,7 @@ namespace {
 struct CompensateFlags {
   std::string input, output, vdb, report;
   MachineFlags machine;
+  LayerFlags layers;
   PlacementFlags placement;
   double voxel = 0, tolerance = 0, adaptivity = 0;
   bool uniform = false;
@@ -28,6 +32,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   // Check every output before any work, so a bad path fails fast and writes nothing.
   for (const std::string* out : {&f.output, &f.vdb, &f.report})
     if (!out->empty()) checkOutputPath(*out, {f.input});
+  f.layers.check({f.input});
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, f.uniform);
@@ -43,6 +48,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = machine.beamRadius / 2.5;
   o.adaptivity = f.adaptivity;
   o.keepGrids = !f.vdb.empty();
+  o.keepToolpathField = f.layers.wanted();
   o.memoryBudget = g.memoryBudgetBytes();
   o.progress = progress;
   CompensateResult r = compensate(part, *shape, o);
@@ -69,6 +75,16 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
                                 "units; surface moves inward by this much)"));
     writeVdb(f.vdb, {r.part, r.toolpathGrid, r.compensation}, meta, back);
   }
+  size_t layerCount = 0;
+  if (f.layers.wanted()) {
+    std::vector<Layer> layers = sliceToolpath(*r.toolpathField, f.layers, 1, progress);
+    std::vector<Layer> targets;
+    if (!f.layers.svgDir.empty())
+      for (const Layer& L : layers) targets.push_back({L.z, sliceLevelSet(*r.part, L.z)});
+    layerCount = layers.size();
+    writeLayerOutputs(f.layers, std::move(layers), std::move(targets),
+                      {{1, std::filesystem::path(f.input).stem().string()}}, machine, meshUnit);
+  }
   if (!f.report.empty()) {
     CompensationReport rep;
     rep.toolVersion = NUOFFSET_VERSION;
@@ -94,6 +110,9 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
     rep.beamAngle = beamAngleRange(part, *shape);
     rep.offsets = measureOffsets(r.toolpath, *r.part);
     rep.toolpathTriangles = r.toolpath.triangles.size();
+    rep.layers = f.layers.output;
+    rep.layerCount = layerCount;
+    rep.layerThickness = f.layers.thickness;
     rep.partVolume = std::fabs(part.signedVolume());
     rep.toolpathVolume = r.toolpath.signedVolume();
     rep.peakRssBytes = peakRssBytes();
@@ -132,6 +151,7 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
   sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
                 "Skip counting self-intersections (faster on large meshes)");
+  flags->layers.add(*sub, "--layers");
   return [flags, &global] { return runCompensate(*flags, global); };
 }
 

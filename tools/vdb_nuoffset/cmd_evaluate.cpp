@@ -45,6 +45,33 @@ PlacementFlags placementOf(const EvaluateFlags& f, size_t i) {
   return p;
 }
 
+/// The per-part table on stderr: toolpath offsets of the bottom and the left and right
+/// walls, and the largest face error with uniform and with location-dependent compensation.
+void printSummary(const nuoffset::EvaluationReport& rep) {
+  const std::string u = nuoffset::unitName(rep.machine.unit);
+  std::fprintf(stderr, "\n%-3s %-22s %-16s %9s %9s %9s   %9s %9s\n", "#", "part", "at", "bottom",
+               "left", "right", "err unif", "err comp");
+  auto mean = [](const nuoffset::GroupedStats& g, const char* d) {
+    auto it = g.directions.find(d);
+    return it == g.directions.end() ? std::nan("") : it->second.mean;
+  };
+  for (size_t i = 0; i < rep.parts.size(); ++i) {
+    const auto& p = rep.parts[i];
+    const auto& off = p.result.compensated.offset;
+    char at[40];
+    std::snprintf(at, sizeof at, p.placed ? "(%.2f, %.2f)" : "as modelled", p.atX, p.atY);
+    std::fprintf(stderr, "%-3zu %-22.22s %-16s %9.5f %9.5f %9.5f   %9.5f %9.5f\n", i + 1,
+                 std::filesystem::path(p.input).filename().string().c_str(), at,
+                 mean(off, "-z"), mean(off, "-x"), mean(off, "+x"),
+                 p.result.uniform.deviation.faces.maxAbs,
+                 p.result.compensated.deviation.faces.maxAbs);
+  }
+  std::fprintf(stderr,
+               "offsets: mean distance the compensated toolpath lies inside each face; errors: "
+               "largest face deviation of the predicted part (edge zone excluded); all in %s\n\n",
+               u.c_str());
+}
+
 int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
   using namespace nuoffset;
   const auto start = std::chrono::steady_clock::now();
@@ -111,12 +138,9 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
         grids.push_back(m->deviationGrid);
       }
     }
-    if (!g.quiet)
-      std::fprintf(stderr, "%s: face error uniform %.5f, compensated %.5f %s\n",
-                   f.inputs[i].c_str(), p.result.uniform.deviation.faces.maxAbs,
-                   p.result.compensated.deviation.faces.maxAbs, unitName(machine.unit).c_str());
     rep.parts.push_back(std::move(p));
   }
+  if (!g.quiet) printSummary(rep);
 
   if (!f.png.empty()) {
     std::vector<AccuracyMapPart> panels;

@@ -20,8 +20,11 @@ Runner addMakeDemo(CLI::App& app, const GlobalFlags& global) {
              "vdb_nuoffset demo: frame 1 x 0.8 x 0.4 in, 0.4 in hole");
     writeStl(makeBox({0, 0, 0.5}, {1, 1, 1}), path("cube_1in.stl"), 1.0,
              "vdb_nuoffset demo: 1 in cube");
+    writeStl(makeBox({0, 0, 0.5}, {4, 4, 1}), path("cube_4x4x1in.stl"), 1.0,
+             "vdb_nuoffset demo: 4 x 4 x 1 in block (the seed paper's corner part)");
     if (!global.quiet)
-      std::fprintf(stderr, "wrote frame.stl and cube_1in.stl in %s\n", dir->c_str());
+      std::fprintf(stderr, "wrote frame.stl, cube_1in.stl and cube_4x4x1in.stl in %s\n",
+                   dir->c_str());
     return 0;
   };
 }

@@ -14,5 +14,6 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global);
 Runner addMakeDemo(CLI::App& app, const GlobalFlags& global);
 Runner addSimulate(CLI::App& app, const GlobalFlags& global);
 Runner addEvaluate(CLI::App& app, const GlobalFlags& global);
+Runner addSlice(CLI::App& app, const GlobalFlags& global);
 
 }  // namespace cli

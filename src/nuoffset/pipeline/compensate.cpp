@@ -134,11 +134,13 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   if (o.keepGrids) {
     r.toolpathGrid = renormalizeLevelSet(*eroded, o.halfWidth, o.progress);
     r.toolpathGrid->setName("toolpath");
+    if (o.keepToolpathField) r.toolpathField = eroded;
     eroded.reset();
     clock.stop("renormalize");
     r.compensation = compensationField(*partGrid, shape, o.halfWidth);
     clock.stop("compensation");
   }
+  if (o.keepToolpathField && !r.toolpathField) r.toolpathField = eroded;
   r.part = partGrid;
   return r;
 }

@@ -35,6 +35,9 @@ struct CompensateOptions {
   int projectionSteps = 3;
   /// Also return the renormalized toolpath grid and the compensation field (for .vdb output).
   bool keepGrids = true;
+  /// Also return the eroded field itself (zero set = the toolpath, not a distance field):
+  /// what the layer slicer cuts.
+  bool keepToolpathField = false;
   /// Refuse (ResourceLimit) when the estimated peak memory exceeds this many bytes;
   /// 0 = 90% of the memory available now.
   size_t memoryBudget = 0;
@@ -53,6 +56,7 @@ struct CompensateResult {
   openvdb::FloatGrid::Ptr part;          ///< level set of F (always)
   openvdb::FloatGrid::Ptr toolpathGrid;  ///< renormalized level set of H (if keepGrids)
   openvdb::FloatGrid::Ptr compensation;  ///< local offset sigma_v(n), world units (if keepGrids)
+  openvdb::FloatGrid::Ptr toolpathField;  ///< the eroded field (if keepToolpathField)
   double voxelSize = 0;                  ///< world units
   BandWidths partBand;                   ///< voxels
   size_t partActiveVoxels = 0;

@@ -36,6 +36,9 @@ struct CompensationReport {
   AngleRange beamAngle;
   OffsetStats offsets;
   size_t toolpathTriangles = 0;
+  std::string layers;  ///< CLI file written, "" if none
+  size_t layerCount = 0;
+  double layerThickness = 0;
   double partVolume = 0, toolpathVolume = 0;  ///< cubed profile units
 };
 

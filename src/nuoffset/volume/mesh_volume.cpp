@@ -1,4 +1,6 @@
 // The OpenVDB-heavy unit: meshToVolume and volumeToMesh live here and only here.
+#include <tbb/parallel_sort.h>
+
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -7,7 +9,6 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
-#include <unordered_map>
 
 #include "nuoffset/detail/progress_relay.h"
 #include "nuoffset/detail/trilinear.h"
@@ -137,28 +138,26 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // readers weld equal coordinates, which would make the mesh non-manifold. Such vertices go
   // back to the mesher's own (distinct) positions.
   for (int pass = 0; pass < 3; ++pass) {
-    std::unordered_map<uint64_t, std::vector<uint32_t>> byKey;
-    auto key = [](const Vec3& v) {
-      uint32_t b[3];
-      const float f[3] = {float(v.x), float(v.y), float(v.z)};
-      std::memcpy(b, f, sizeof b);
-      return (uint64_t(b[0]) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(b[1]) * 0xC2B2AE3D27D4EB4Full) ^
-             uint64_t(b[2]);
+    struct Key {
+      float x, y, z;
+      uint32_t id;
     };
-    for (uint32_t i = 0; i < out.vertices.size(); ++i) byKey[key(out.vertices[i])].push_back(i);
+    std::vector<Key> keys(out.vertices.size());
+    for (uint32_t i = 0; i < keys.size(); ++i) {
+      const Vec3& v = out.vertices[i];
+      keys[i] = {float(v.x), float(v.y), float(v.z), i};
+    }
+    tbb::parallel_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+      return a.x != b.x ? a.x < b.x : a.y != b.y ? a.y < b.y : a.z != b.z ? a.z < b.z : a.id < b.id;
+    });
     size_t restored = 0;
-    for (auto& [k, ids] : byKey) {
-      if (ids.size() < 2) continue;
-      for (size_t a = 0; a < ids.size(); ++a)
-        for (size_t b = a + 1; b < ids.size(); ++b) {
-          const Vec3 &va = out.vertices[ids[a]], &vb = out.vertices[ids[b]];
-          if (float(va.x) != float(vb.x) || float(va.y) != float(vb.y) || float(va.z) != float(vb.z))
-            continue;
-          for (uint32_t id : {ids[a], ids[b]}) {
-            out.vertices[id] = {points[id].x(), points[id].y(), points[id].z()};
-            ++restored;
-          }
-        }
+    for (size_t i = 0; i + 1 < keys.size(); ++i) {
+      const Key &a = keys[i], &b = keys[i + 1];
+      if (a.x != b.x || a.y != b.y || a.z != b.z) continue;
+      for (uint32_t id : {a.id, b.id}) {
+        out.vertices[id] = {points[id].x(), points[id].y(), points[id].z()};
+        ++restored;
+      }
     }
     if (!restored) break;
   }

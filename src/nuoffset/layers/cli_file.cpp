@@ -1,0 +1,293 @@
+#include "nuoffset/layers/cli_file.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/io/atomic_file.h"
+
+namespace nuoffset {
+
+std::array<double, 6> layerBounds(const std::vector<Layer>& layers) {
+  std::array<double, 6> d{HUGE_VAL, HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  for (const Layer& L : layers) {
+    d[2] = std::min(d[2], L.z), d[5] = std::max(d[5], L.z);
+    for (const Contour& c : L.contours)
+      for (const Point2& p : c.points) {
+        d[0] = std::min(d[0], p.x), d[1] = std::min(d[1], p.y);
+        d[3] = std::max(d[3], p.x), d[4] = std::max(d[4], p.y);
+      }
+  }
+  if (layers.empty()) d = {0, 0, 0, 0, 0, 0};
+  return d;
+}
+
+namespace {
+
+std::string header(const LayerFile& f) {
+  std::ostringstream os;
+  os << std::setprecision(9);
+  char date[16];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof date, "%d%m%y", std::gmtime(&now));
+  os << "$$HEADERSTART\n" << (f.binary ? "$$BINARY\n" : "$$ASCII\n");
+  os << "$$UNITS/" << std::fixed << std::setprecision(6) << f.unitsMm << "\n"
+     << std::defaultfloat << std::setprecision(9);
+  os << "$$VERSION/200\n";
+  for (const auto& [id, text] : f.labels) os << "$$LABEL/" << id << "," << text << "\n";
+  os << "$$DATE/" << date << "\n";
+  const auto d = layerBounds(f.layers);
+  os << "$$DIMENSION/" << d[0] << "," << d[1] << "," << d[2] << "," << d[3] << "," << d[4]
+     << "," << d[5] << "\n";
+  os << "$$LAYERS/" << f.layers.size() << "\n$$HEADEREND";
+  return os.str();
+}
+
+int direction(const Contour& c) {
+  return signedArea(c) > 0 ? 1 : 0;
+}
+
+template <class T>
+void put(std::string& out, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));  // x86-64 and every Debian target we build for: little-endian
+  out.append(b, sizeof(T));
+}
+
+std::string encode(const LayerFile& f) {
+  std::string out = header(f);
+  if (!f.binary) {
+    std::ostringstream os;
+    os << std::setprecision(9);
+    os << "\n$$GEOMETRYSTART\n";
+    for (const Layer& L : f.layers) {
+      os << "$$LAYER/" << L.z << "\n";
+      for (const Contour& c : L.contours) {
+        os << "$$POLYLINE/" << c.part << "," << direction(c) << "," << c.points.size() + 1;
+        for (size_t i = 0; i <= c.points.size(); ++i) {
+          const Point2& p = c.points[i % c.points.size()];
+          os << "," << p.x << "," << p.y;
+        }
+        os << "\n";
+      }
+    }
+    os << "$$GEOMETRYEND\n";
+    return out + os.str();
+  }
+  for (const Layer& L : f.layers) {
+    put<uint16_t>(out, 127);
+    put<float>(out, float(L.z));
+    for (const Contour& c : L.contours) {
+      put<uint16_t>(out, 130);
+      put<int32_t>(out, c.part);
+      put<int32_t>(out, direction(c));
+      put<int32_t>(out, int32_t(c.points.size() + 1));
+      for (size_t i = 0; i <= c.points.size(); ++i) {
+        const Point2& p = c.points[i % c.points.size()];
+        put<float>(out, float(p.x));
+        put<float>(out, float(p.y));
+      }
+    }
+  }
+  return out;
+}
+
+// ---- reading ----
+
+[[noreturn]] void bad(const std::string& origin, const std::string& what) {
+  throw BadInput(origin + ": not a valid CLI file: " + what);
+}
+
+double number(const std::string& s, const std::string& origin, const char* what) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s.c_str(), &end);
+  size_t used = size_t(end - s.c_str());
+  while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
+  if (s.empty() || used != s.size() || !std::isfinite(v))
+    bad(origin, std::string("bad number '") + s.substr(0, 40) + "' in " + what);
+  return v;
+}
+
+std::vector<std::string> splitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (;;) {
+    const size_t c = s.find(',', start);
+    out.push_back(s.substr(start, c == std::string::npos ? std::string::npos : c - start));
+    if (c == std::string::npos) return out;
+    start = c + 1;
+  }
+}
+
+/// Add a polyline read from the file (closing point dropped) to the current layer.
+void addPolyline(LayerFile& f, const std::string& origin, int id, int dir,
+                 std::vector<Point2> pts) {
+  if (f.layers.empty()) bad(origin, "polyline before the first $$LAYER");
+  if (dir < 0 || dir > 2) bad(origin, "polyline direction " + std::to_string(dir));
+  if (dir == 2) {
+    ++f.openPolylines;
+    return;
+  }
+  if (pts.size() >= 2 && pts.front().x == pts.back().x && pts.front().y == pts.back().y)
+    pts.pop_back();
+  Contour c;
+  c.part = id;
+  c.points = std::move(pts);
+  f.layers.back().contours.push_back(std::move(c));
+}
+
+template <class T>
+T take(const std::string& b, size_t& pos, const std::string& origin) {
+  if (pos + sizeof(T) > b.size()) bad(origin, "truncated binary geometry");
+  T v;
+  std::memcpy(&v, b.data() + pos, sizeof(T));
+  pos += sizeof(T);
+  return v;
+}
+
+void parseBinary(LayerFile& f, const std::string& b, size_t pos, const std::string& origin) {
+  while (pos < b.size()) {
+    const uint16_t cmd = take<uint16_t>(b, pos, origin);
+    if (cmd == 127 || cmd == 128) {  // layer: long (float z) or short (uint16 z)
+      Layer L;
+      L.z = cmd == 127 ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
+      if (!std::isfinite(L.z)) bad(origin, "layer height is not finite");
+      f.layers.push_back(std::move(L));
+    } else if (cmd == 130 || cmd == 129) {  // polyline: long (float) or short (uint16)
+      const bool lng = cmd == 130;
+      const int id = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
+      const int dir = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
+      const int64_t n = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
+      const size_t each = lng ? 8 : 4;
+      if (n < 0 || size_t(n) > (b.size() - pos) / each) bad(origin, "polyline point count beyond the file");
+      std::vector<Point2> pts(static_cast<size_t>(n));
+      for (auto& p : pts) {
+        p.x = lng ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
+        p.y = lng ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
+        if (!std::isfinite(p.x) || !std::isfinite(p.y)) bad(origin, "coordinate is not finite");
+      }
+      addPolyline(f, origin, id, dir, std::move(pts));
+    } else if (cmd == 131 || cmd == 132) {  // hatches: skipped (long: id, n, 4n floats)
+      const bool lng = cmd == 132;
+      if (lng) take<int32_t>(b, pos, origin); else take<uint16_t>(b, pos, origin);
+      const int64_t n = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
+      const size_t each = lng ? 16 : 8;
+      if (n < 0 || size_t(n) > (b.size() - pos) / each) bad(origin, "hatch count beyond the file");
+      pos += size_t(n) * each;
+    } else {
+      bad(origin, "unknown binary command " + std::to_string(cmd));
+    }
+  }
+}
+
+}  // namespace
+
+void writeCliFile(const std::string& path, const LayerFile& file) {
+  writeTextAtomically(path, encode(file), "CLI");
+}
+
+LayerFile parseCli(const std::string& b, const std::string& origin) {
+  LayerFile f;
+  const std::string hs = "$$HEADERSTART", he = "$$HEADEREND";
+  const size_t start = b.find(hs);
+  if (start == std::string::npos || start > 1024) bad(origin, "no $$HEADERSTART");
+  const size_t end = b.find(he, start);
+  if (end == std::string::npos) bad(origin, "no $$HEADEREND");
+  std::istringstream head(b.substr(start + hs.size(), end - start - hs.size()));
+  bool haveFormat = false, haveUnits = false;
+  long declaredLayers = -1;
+  std::string line;
+  while (std::getline(head, line)) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty()) continue;
+    if (line == "$$ASCII") f.binary = false, haveFormat = true;
+    else if (line == "$$BINARY") f.binary = true, haveFormat = true;
+    else if (line.rfind("$$UNITS/", 0) == 0) {
+      f.unitsMm = number(line.substr(8), origin, "$$UNITS");
+      if (!(f.unitsMm > 0)) bad(origin, "$$UNITS must be positive");
+      haveUnits = true;
+    } else if (line.rfind("$$LABEL/", 0) == 0) {
+      const std::string v = line.substr(8);
+      const size_t c = v.find(',');
+      if (c == std::string::npos) bad(origin, "$$LABEL needs id,text");
+      f.labels.push_back({int(number(v.substr(0, c), origin, "$$LABEL")), v.substr(c + 1)});
+    } else if (line.rfind("$$DIMENSION/", 0) == 0) {
+      const auto parts = splitCommas(line.substr(12));
+      if (parts.size() != 6) bad(origin, "$$DIMENSION needs six numbers");
+      for (int i = 0; i < 6; ++i) f.dimension[size_t(i)] = number(parts[size_t(i)], origin, "$$DIMENSION");
+    } else if (line.rfind("$$LAYERS/", 0) == 0) {
+      const double n = number(line.substr(9), origin, "$$LAYERS");
+      if (n < 0 || n != std::floor(n) || n > 1e9) bad(origin, "$$LAYERS must be a count");
+      declaredLayers = long(n);
+    }
+  }
+  if (!haveFormat) bad(origin, "no $$ASCII or $$BINARY in the header");
+  if (!haveUnits) bad(origin, "no $$UNITS in the header");
+  if (f.binary) {
+    size_t pos = end + he.size();
+    // Some writers end the header line; a newline is not a binary command.
+    while (pos < b.size() && (b[pos] == '\n' || b[pos] == '\r')) ++pos;
+    parseBinary(f, b, pos, origin);
+  } else {
+    std::istringstream body(b.substr(end + he.size()));
+    bool ended = false;
+    while (std::getline(body, line)) {
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+      if (line.empty() || line == "$$GEOMETRYSTART") continue;
+      if (line == "$$GEOMETRYEND") {
+        ended = true;
+        break;
+      }
+      if (line.rfind("$$LAYER/", 0) == 0) {
+        Layer L;
+        L.z = number(line.substr(8), origin, "$$LAYER");
+        f.layers.push_back(std::move(L));
+      } else if (line.rfind("$$POLYLINE/", 0) == 0) {
+        const auto v = splitCommas(line.substr(11));
+        if (v.size() < 3) bad(origin, "$$POLYLINE needs id,dir,n");
+        const double n = number(v[2], origin, "$$POLYLINE count");
+        if (n < 0 || n != std::floor(n) || v.size() != 3 + 2 * size_t(n))
+          bad(origin, "$$POLYLINE point count " + v[2] + " does not match its " +
+                          std::to_string((v.size() - 3) / 2) + " points");
+        std::vector<Point2> pts(static_cast<size_t>(n));
+        for (size_t i = 0; i < pts.size(); ++i)
+          pts[i] = {number(v[3 + 2 * i], origin, "$$POLYLINE"),
+                    number(v[4 + 2 * i], origin, "$$POLYLINE")};
+        addPolyline(f, origin, int(number(v[0], origin, "$$POLYLINE id")),
+                    int(number(v[1], origin, "$$POLYLINE dir")), std::move(pts));
+      } else if (line.rfind("$$HATCHES/", 0) == 0) {
+        continue;  // hatches are not ours to check
+      } else {
+        bad(origin, "unexpected line '" + line.substr(0, 40) + "'");
+      }
+    }
+    if (!ended) bad(origin, "no $$GEOMETRYEND (truncated?)");
+  }
+  if (declaredLayers >= 0 && size_t(declaredLayers) != f.layers.size())
+    bad(origin, "$$LAYERS says " + std::to_string(declaredLayers) + " but the file has " +
+                    std::to_string(f.layers.size()));
+  return f;
+}
+
+LayerFile readCliFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BadInput(path + ": cannot open the file");
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size > (std::streamoff(4) << 30)) throw BadInput(path + ": larger than 4 GiB");
+  in.seekg(0);
+  std::string bytes(size_t(std::max<std::streamoff>(size, 0)), '\0');
+  in.read(bytes.data(), std::streamsize(bytes.size()));
+  if (!in) throw IoError(path + ": read failed");
+  return parseCli(bytes, path);
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,44 @@
+/// @file contour.h
+/// @brief Closed laser contours of one layer, and their measures.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace nuoffset {
+
+/// A point in a layer plane (world units).
+struct Point2 {
+  double x = 0, y = 0;
+};
+
+/// A closed polyline (the last point connects back to the first; it is not repeated).
+/// Orientation seen from +z: counter-clockwise = outer boundary, clockwise = hole.
+struct Contour {
+  std::vector<Point2> points;
+  int part = 1;  ///< label id of the part it belongs to (the CLI file's $$LABEL id)
+};
+
+/// One layer: the plane z (world units) and its contours.
+struct Layer {
+  double z = 0;
+  std::vector<Contour> contours;
+};
+
+/// Signed area (squared world units): positive for counter-clockwise.
+double signedArea(const Contour& c);
+/// Sum of signed areas: the layer's solid cross-section area.
+double layerArea(const Layer& layer);
+/// Whether @a p lies inside the closed polyline @a c (even-odd rule).
+bool contains(const Contour& c, const Point2& p);
+
+/// Douglas-Peucker simplification of a closed polyline: every removed point lies within
+/// @a tolerance (world units) of the kept polyline; points closer than 1e-12 to their
+/// predecessor (zero-length segments) are dropped first.
+Contour simplifyContour(const Contour& c, double tolerance);
+
+/// Whether two non-adjacent segments of @a c cross or touch (O(n log n) sweep over x).
+bool selfIntersects(const Contour& c);
+
+}  // namespace nuoffset
