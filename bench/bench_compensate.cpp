@@ -17,7 +17,9 @@
 
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
+#include "nuoffset/layers/slice_layers.h"
 #include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/pipeline/simulate.h"
 #include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/voxelize.h"
@@ -85,9 +87,34 @@ int main(int argc, char** argv) {
   CompensateOptions co;
   co.voxelSize = voxel;
   co.keepGrids = false;
+  co.keepToolpathField = true;
   t = Clock::now();
-  const CompensateResult r = compensate(part, *shape, co);
+  CompensateResult r = compensate(part, *shape, co);
   const double tEnd = since(t);
+
+  // Laser layers: 250 layers over the part's height, cut from the eroded field.
+  SliceOptions so;
+  so.layerThickness = 1.0 / 250;
+  t = Clock::now();
+  const std::vector<Layer> layers = sliceLayers(*r.toolpathField, so);
+  const double tSlice = since(t);
+  size_t points = 0;
+  for (const Layer& L : layers)
+    for (const Contour& c : L.contours) points += c.points.size();
+  r.toolpathField.reset();
+  r.part.reset();
+
+  // Forward simulation of the toolpath mesh with the true shape (voxelize + dilate).
+  SimulateOptions sim;
+  sim.voxelSize = voxel;
+  sim.halfWidth = 3;
+  sim.extractMesh = false;
+  t = Clock::now();
+  const SimulateResult p = simulate(r.toolpath, *shape, sim);
+  const double tSim = since(t);
+  double tSimVox = 0, tDilate = 0;
+  for (const auto& st2 : p.timings)
+    (st2.stage == "voxelize" ? tSimVox : tDilate) += st2.seconds;
 
   const double baseline = tVox + tMesh;
   std::printf("active voxels          %.4g\n", active);
@@ -101,11 +128,20 @@ int main(int argc, char** argv) {
   std::printf("volumeToMesh (toolpath)%7.2f s  (%zu triangles)\n", tMeshH,
               toolpath.triangles.size());
   std::printf("compensate end to end  %7.2f s\n", tEnd);
+  std::printf("slice 250 layers       %7.2f s  (%zu layers, %zu contour points)\n", tSlice,
+              layers.size(), points);
+  std::printf("simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
+              "dilate %.2f s, %.3g active voxels)\n",
+              tSim, tSimVox, p.toolpathBand.exterior, tDilate,
+              double(p.toolpathGrid->activeVoxelCount()));
   std::printf("peak memory            %7.2f GiB\n", peakGiB());
   std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n",
               tErode / tVox);
   std::printf("ratio end-to-end / (meshToLevelSet+volumeToMesh) %.3f  (goal <= 1.5)\n",
               tEnd / baseline);
+  std::printf("ratio slicing / compensate                       %.3f\n", tSlice / tEnd);
+  std::printf("ratio dilation / erosion                         %.3f\n", tDilate / tErode);
+  std::printf("ratio simulate / compensate                      %.3f\n", tSim / tEnd);
   (void)r;
   (void)partMesh;
   return 0;

@@ -1,5 +1,9 @@
 #include "nuoffset/io/atomic_file.h"
 
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
 #include <fstream>
 
 #include <unistd.h>
@@ -69,6 +73,10 @@ void writeAtomically(const std::string& path,
   const int slot = registerTemp(tmp);
   try {
     write(tmp);
+    // Test hook: hold the finished temporary file before the rename, so that tests can
+    // interrupt a run at the worst moment and check that nothing partial is left.
+    if (const char* pause = std::getenv("NUOFFSET_TEST_PAUSE_BEFORE_RENAME"))
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(pause)));
     std::error_code ec;
     fs::rename(tmp, p, ec);
     if (ec) throw IoError(path + ": cannot move the finished file into place: " + ec.message());

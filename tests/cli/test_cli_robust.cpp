@@ -1,0 +1,83 @@
+// Deterministic and atomic outputs: byte-identical files with 1 and 2 threads and across
+// runs; an interrupted run (SIGINT, SIGTERM) exits 130 / 143 and leaves nothing behind.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "helpers/mesh_checks.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/write_stl.h"
+
+#ifndef NUOFFSET_CLI
+#define NUOFFSET_CLI "vdb_nuoffset"
+#endif
+
+using namespace nuoffset;
+namespace fs = std::filesystem;
+
+namespace {
+
+int shell(const std::string& cmd) {
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(CliRobust, OutputsAreByteIdenticalAcrossThreadCountsAndRuns) {
+  const std::string d = checks::scratchDir("cli_determinism");
+  writeStl(makeFrame({0, 0, 0.2}, {1.0, 0.8, 0.4}, 0.4), d + "/part.stl");
+  const std::string runs[3][2] = {{"1", "a"}, {"2", "b"}, {"2", "c"}};
+  for (const auto& [threads, tag] : runs) {
+    ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q --threads " + threads + " compensate " + d +
+                    "/part.stl --at 12,9 --voxel 0.004 -o " + d + "/tp_" + tag + ".stl --vdb " +
+                    d + "/tp_" + tag + ".vdb"),
+              0);
+    ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q --threads " + threads + " simulate " + d +
+                    "/tp_" + tag + ".stl --voxel 0.004 -o " + d + "/p_" + tag + ".stl"),
+              0);
+  }
+  for (const char* kind : {"/tp_%s.stl", "/tp_%s.vdb", "/p_%s.stl"}) {
+    auto name = [&](const char* tag) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, kind, tag);
+      return d + buf;
+    };
+    const std::string a = bytes(name("a"));
+    ASSERT_GT(a.size(), 1000u) << name("a");
+    EXPECT_TRUE(a == bytes(name("b"))) << name("a") << " differs with 2 threads";
+    EXPECT_TRUE(a == bytes(name("c"))) << name("a") << " differs on a repeated run";
+  }
+}
+
+bool leftovers(const std::string& d, const std::string& keep) {
+  for (const auto& e : fs::directory_iterator(d))
+    if (e.path().filename() != keep) return true;
+  return false;
+}
+
+TEST(CliRobust, InterruptedRunsExitWithTheSignalAndLeaveNoFiles) {
+  const std::string d = checks::scratchDir("cli_interrupt");
+  writeStl(makeBox({0, 0, 0.5}, {2, 2, 1}), d + "/part.stl");
+  const std::string job = std::string(NUOFFSET_CLI) + " -q compensate " + d +
+                          "/part.stl --at 5,5 --voxel 0.002 -o " + d + "/tp.stl --vdb " + d +
+                          "/tp.vdb --report " + d + "/r.json";
+  // SIGINT while computing.
+  EXPECT_EQ(shell("timeout --preserve-status -s INT 2 " + job), 130);
+  EXPECT_FALSE(leftovers(d, "part.stl"));
+  // SIGTERM while a finished temporary file waits to be renamed (test hook): the handler
+  // removes it.
+  EXPECT_EQ(shell("NUOFFSET_TEST_PAUSE_BEFORE_RENAME=60 timeout --preserve-status -s TERM 8 " +
+                  std::string(NUOFFSET_CLI) + " -q compensate " + d +
+                  "/part.stl --at 5,5 --voxel 0.01 -o " + d + "/tp.stl"),
+            143);
+  EXPECT_FALSE(leftovers(d, "part.stl"));
+}
+
+}  // namespace
