@@ -10,11 +10,23 @@ endif()
 
 option(NUOFFSET_BUILD_TESTS "Build the test suite" ON)
 option(NUOFFSET_BUILD_BENCH "Build the benchmark program" ON)
+option(NUOFFSET_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NUOFFSET_FUZZ "Build only the libFuzzer targets of the parsers (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(NuoffsetDependencies)
 
 add_compile_options(-Wall -Wextra)
+if(NUOFFSET_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(NUOFFSET_FUZZ)
+  # A separate, small build: the parsers and the fuzz targets, instrumented for libFuzzer.
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 add_subdirectory(src)
 add_subdirectory(tools/vdb_nuoffset)

@@ -139,6 +139,41 @@ TEST(ReadMesh, BadFilesAreRefusedWithTheirName) {
   EXPECT_NE(errorOf(writeText("bad.xyz", "1 2 3")).find("unsupported"), std::string::npos);
 }
 
+TEST(ReadMesh, ObjPlyOffDefectsAreRefusedWithTheDefectNamed) {
+  const std::string v = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+  const std::string plyHead =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string plyBody = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::pair<std::string, std::string> files[][2] = {
+      {{"zero.obj", v + "f 0 1 2\n"}, {"index 0", ""}},
+      {{"neg.obj", v + "f -1 -2 -9\n"}, {"out of range", ""}},
+      {{"range.obj", v + "f 1 2 9\n"}, {"index 9 is out of range", ""}},
+      {{"word.obj", v + "f 1 x 2\n"}, {"not an integer", ""}},
+      {{"few.ply", plyHead + "0 0 0\n1 0 0\n3 0 2 1\n"}, {"ends before the declared 4 vertices", ""}},
+      {{"many.ply", "ply\nformat ascii 1.0\nelement vertex 400000000\nproperty float x\n"
+                    "property float y\nproperty float z\nelement face 1\nproperty list uchar "
+                    "int vertex_indices\nend_header\n0 0 0\n"},
+       {"more than the file", ""}},
+      {{"idx.ply", plyHead + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 7\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"},
+       {"out of range", ""}},
+      {{"nul.ply", std::string("ply\nformat ascii \0 1.0\n", 24) + plyHead.substr(21) + plyBody},
+       {"control characters", ""}},
+      {{"count.off", "OFF\n9 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"}, {"declares 9 vertices", ""}},
+      {{"range.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 4\n"}, {"out of range", ""}},
+  };
+  for (const auto& f : files) {
+    const std::string err = errorOf(writeText(f[0].first, f[0].second));
+    EXPECT_NE(err.find(f[0].first), std::string::npos) << err;
+    EXPECT_NE(err.find(f[1].first), std::string::npos) << f[0].first << ": " << err;
+  }
+  // Negative OBJ indices count back from the last vertex and are accepted.
+  EXPECT_EQ(readMesh(writeText("rel.obj", v + "f -4 -2 -3\nf -4 -3 -1\nf -4 -1 -2\nf -3 -2 -1\n"))
+                .triangles.size(),
+            4u);
+  EXPECT_EQ(readMesh(writeText("ok.ply", plyHead + plyBody)).triangles.size(), 4u);
+}
+
 TEST(ValidateMesh, OpenMeshIsRefusedWithCounts) {
   TriangleMesh open = kBox;
   open.triangles.pop_back();

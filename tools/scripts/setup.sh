@@ -10,6 +10,7 @@ PACKAGES=(
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libblosc-dev
   libopenmesh-dev libgtest-dev googletest libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

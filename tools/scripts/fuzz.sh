@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Build the libFuzzer targets of every parser with clang (AddressSanitizer and UBSan on) and
+# run each for RUNS executions (default 20000; a thorough local run: tools/scripts/fuzz.sh
+# 1000000). Corpora live in build-fuzz/corpus/<target>, seeded with small valid files.
+# Exits non-zero on the first crash, leak or sanitizer report (libFuzzer writes the input
+# to build-fuzz/crash-*).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+RUNS="${1:-20000}"
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DNUOFFSET_FUZZ=ON \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build build-fuzz -j"$(nproc)"
+C=build-fuzz/corpus
+mkdir -p $C/fuzz_stl $C/fuzz_obj $C/fuzz_ply $C/fuzz_off $C/fuzz_machine_profile $C/fuzz_cli_file
+TET_V="0 0 0
+1 0 0
+0 1 0
+0 0 1"
+printf 'solid t\nfacet normal 0 0 -1\n outer loop\n  vertex 0 0 0\n  vertex 0 1 0\n  vertex 1 0 0\n endloop\nendfacet\nfacet normal 0 -1 0\n outer loop\n  vertex 0 0 0\n  vertex 1 0 0\n  vertex 0 0 1\n endloop\nendfacet\nfacet normal -1 0 0\n outer loop\n  vertex 0 0 0\n  vertex 0 0 1\n  vertex 0 1 0\n endloop\nendfacet\nfacet normal 1 1 1\n outer loop\n  vertex 1 0 0\n  vertex 0 1 0\n  vertex 0 0 1\n endloop\nendfacet\nendsolid t\n' > $C/fuzz_stl/tet_ascii.stl
+# Binary STL of the same tetrahedron: 80-byte header, count, 4 x 50 bytes.
+python3 - "$C/fuzz_stl/tet_binary.stl" <<'PY' 2>/dev/null || true
+import struct, sys
+t = [((0,0,0),(0,1,0),(1,0,0)), ((0,0,0),(1,0,0),(0,0,1)), ((0,0,0),(0,0,1),(0,1,0)), ((1,0,0),(0,1,0),(0,0,1))]
+with open(sys.argv[1], "wb") as f:
+    f.write(b"solid binary header".ljust(80, b" ")); f.write(struct.pack("<I", len(t)))
+    for tri in t:
+        f.write(struct.pack("<3f", 0, 0, 0))
+        for v in tri: f.write(struct.pack("<3f", *v))
+        f.write(b"\0\0")
+PY
+printf "%s\n" "$(echo "$TET_V" | sed 's/^/v /')" "f 1 3 2" "f 1 2 4" "f 1 4 3" "f 2 3 4" > $C/fuzz_obj/tet.obj
+printf "OFF\n4 4 0\n%s\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" "$TET_V" > $C/fuzz_off/tet.off
+printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n%s\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" "$TET_V" > $C/fuzz_ply/tet.ply
+cp assets/machines/*.json $C/fuzz_machine_profile/
+printf '$$HEADERSTART\n$$ASCII\n$$UNITS/25.4\n$$VERSION/200\n$$LABEL/1,part\n$$LAYERS/1\n$$HEADEREND\n$$GEOMETRYSTART\n$$LAYER/0.004\n$$POLYLINE/1,1,5,0,0,1,0,1,1,0,1,0,0\n$$GEOMETRYEND\n' > $C/fuzz_cli_file/square.cli
+for t in fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file; do
+  echo "fuzz: $t, $RUNS runs"
+  (cd build-fuzz && ./fuzz/$t -runs="$RUNS" -max_len=16384 -timeout=20 -rss_limit_mb=4096 \
+     -print_final_stats=1 corpus/$t 2>&1 | grep -E "Done|stat::number_of_executed_units|ERROR|SUMMARY" )
+done
