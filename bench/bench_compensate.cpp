@@ -2,9 +2,14 @@
 // one process so that the ratios hold on a noisy machine.
 //
 //   build/bench/bench_compensate [--size S] [--voxel V] [--threads N]
+//       [--part FILE --part-height H --at X,Y] [--vdb-tool] [--threads-compare] [--scaling]
 //
 // Default: the 4 x 4 x 1 in cube at the viper-pro-like corner at 0.002 in voxels (the paper's
-// case). Prints active voxels, stage times, voxels per second, peak memory and the ratios.
+// case). --part benchmarks a mesh instead, scaled to H in tall and placed at (X, Y).
+// Prints active voxels, stage times, voxels per second, peak memory and the ratios;
+// --vdb-tool also times OpenVDB's own uniform erosion (vdb_tool -mesh2ls -erode -ls2mesh)
+// at the same voxel and cure depth; --threads-compare runs compensate with 1 and 2 threads;
+// --scaling runs compensate at three voxel sizes to show time against active voxels.
 #include <sys/resource.h>
 #include <tbb/global_control.h>
 
@@ -15,9 +20,12 @@
 #include <memory>
 #include <string>
 
-#include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/primitives.h"
 #include "nuoffset/layers/slice_layers.h"
+#include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/read_mesh.h"
+#include "nuoffset/mesh/write_stl.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/pipeline/simulate.h"
 #include "nuoffset/volume/erode.h"
@@ -36,18 +44,48 @@ static double peakGiB() {
   return double(u.ru_maxrss) / (1024.0 * 1024.0);
 }
 
+double timeCompensate(const TriangleMesh& part, const CureShape& shape, double voxel,
+                      size_t* active = nullptr) {
+  CompensateOptions co;
+  co.voxelSize = voxel;
+  co.keepGrids = false;
+  const auto t = Clock::now();
+  const CompensateResult r = compensate(part, shape, co);
+  if (active) *active = r.partActiveVoxels;
+  return since(t);
+}
+
 int main(int argc, char** argv) {
-  double size = 4, voxel = 0.002;
+  double size = 4, voxel = 0.002, partHeight = 3;
   int threads = 0;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--size"))
-      size = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--voxel"))
-      voxel = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads"))
-      threads = std::atoi(argv[i + 1]);
+  std::string partFile;
+  double atX = 10, atY = 8;
+  bool vdbTool = false, threadsCompare = false, scaling = false;
+  for (int i = 1; i < argc; ++i) {
+    const bool hasValue = i + 1 < argc;
+    if (!std::strcmp(argv[i], "--size") && hasValue)
+      size = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--voxel") && hasValue)
+      voxel = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--threads") && hasValue)
+      threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--part") && hasValue)
+      partFile = argv[++i];
+    else if (!std::strcmp(argv[i], "--part-height") && hasValue)
+      partHeight = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--at") && hasValue)
+      std::sscanf(argv[++i], "%lf,%lf", &atX, &atY);
+    else if (!std::strcmp(argv[i], "--vdb-tool"))
+      vdbTool = true;
+    else if (!std::strcmp(argv[i], "--threads-compare"))
+      threadsCompare = true;
+    else if (!std::strcmp(argv[i], "--scaling"))
+      scaling = true;
     else {
-      std::fprintf(stderr, "usage: %s [--size S] [--voxel V] [--threads N]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--size S] [--voxel V] [--threads N] [--part FILE --part-height H "
+                   "--at X,Y] [--vdb-tool] [--threads-compare] [--scaling]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -57,14 +95,23 @@ int main(int argc, char** argv) {
                                                   threads);
   const MachineProfile machine = loadMachineProfile("viper-pro-like");
   auto shape = makeCureShape(machine, false);
-  // Cube of S x S x 1 in with its far corner at the platform corner (15, 12.5).
-  const TriangleMesh part = makeBox({15 - size / 2, 12.5 - size / 2, 0.5}, {size, size, 1});
+  // Cube of S x S x 1 in with its far corner at the platform corner (15, 12.5), or a mesh.
+  TriangleMesh part = makeBox({15 - size / 2, 12.5 - size / 2, 0.5}, {size, size, 1});
+  std::string what = std::to_string(size).substr(0, 4) + " x " + std::to_string(size).substr(0, 4) +
+                     " x 1 in cube at the viper-pro-like corner";
+  if (!partFile.empty()) {
+    TriangleMesh m = readMesh(partFile);
+    const Box3 b = m.bounds();
+    m.scale(partHeight / (b.max.z - b.min.z));
+    Placement pl;
+    pl.at = std::array<double, 2>{atX, atY};
+    part = placeOnPlatform(std::move(m), machine.unit, pl, machine, partFile);
+    what = partFile + " scaled to " + std::to_string(partHeight).substr(0, 4) + " in tall at (" +
+           std::to_string(atX).substr(0, 5) + ", " + std::to_string(atY).substr(0, 5) + ")";
+  }
   const BandWidths band = partBandFor(*shape, part, voxel, 3.0);
-  std::printf(
-      "case: %.3g x %.3g x 1 in cube at the viper-pro-like corner, voxel %.4g in, band %.1f/%.1f "
-      "voxels, %s threads\n",
-      size, size, voxel, band.exterior, band.interior,
-      threads ? std::to_string(threads).c_str() : "all");
+  std::printf("case: %s, voxel %.4g in, band %.1f/%.1f voxels, %s threads\n", what.c_str(), voxel,
+              band.exterior, band.interior, threads ? std::to_string(threads).c_str() : "all");
 
   auto t = Clock::now();
   auto grid = voxelizeMesh(part, voxel, band);
@@ -113,8 +160,7 @@ int main(int argc, char** argv) {
   const SimulateResult p = simulate(r.toolpath, *shape, sim);
   const double tSim = since(t);
   double tSimVox = 0, tDilate = 0;
-  for (const auto& st2 : p.timings)
-    (st2.stage == "voxelize" ? tSimVox : tDilate) += st2.seconds;
+  for (const auto& st2 : p.timings) (st2.stage == "voxelize" ? tSimVox : tDilate) += st2.seconds;
 
   const double baseline = tVox + tMesh;
   std::printf("active voxels          %.4g\n", active);
@@ -130,10 +176,10 @@ int main(int argc, char** argv) {
   std::printf("compensate end to end  %7.2f s\n", tEnd);
   std::printf("slice 250 layers       %7.2f s  (%zu layers, %zu contour points)\n", tSlice,
               layers.size(), points);
-  std::printf("simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
-              "dilate %.2f s, %.3g active voxels)\n",
-              tSim, tSimVox, p.toolpathBand.exterior, tDilate,
-              double(p.toolpathGrid->activeVoxelCount()));
+  std::printf(
+      "simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
+      "dilate %.2f s, %.3g active voxels)\n",
+      tSim, tSimVox, p.toolpathBand.exterior, tDilate, double(p.toolpathGrid->activeVoxelCount()));
   std::printf("peak memory            %7.2f GiB\n", peakGiB());
   std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n",
               tErode / tVox);
@@ -142,6 +188,59 @@ int main(int argc, char** argv) {
   std::printf("ratio slicing / compensate                       %.3f\n", tSlice / tEnd);
   std::printf("ratio dilation / erosion                         %.3f\n", tDilate / tErode);
   std::printf("ratio simulate / compensate                      %.3f\n", tSim / tEnd);
+  // Memory: peak against one narrow-band float grid of the part plus the output mesh.
+  const double gridBytes = active * 4.0 * 1.1;  // float values + ~10% tree overhead
+  const double meshBytes =
+      double(toolpath.vertices.size()) * 24 + double(toolpath.triangles.size()) * 12;
+  std::printf(
+      "memory / (one band grid + output mesh)           %.2f  (grid %.2f GiB, mesh %.2f GiB)\n",
+      peakGiB() * double(1 << 30) / (gridBytes + meshBytes), gridBytes / double(1 << 30),
+      meshBytes / double(1 << 30));
+
+  if (threadsCompare) {
+    double t1, t2;
+    {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      t1 = timeCompensate(part, *shape, voxel);
+    }
+    {
+      tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+      t2 = timeCompensate(part, *shape, voxel);
+    }
+    std::printf("compensate 1 thread %.2f s, 2 threads %.2f s: speed-up %.2f  (goal >= 1.8)\n", t1,
+                t2, t1 / t2);
+  }
+  if (scaling) {
+    std::printf("scaling: voxel, active voxels, seconds, ns per active voxel\n");
+    for (double f : {1.0, 1.26, 1.59}) {
+      size_t n = 0;
+      const double tt = timeCompensate(part, *shape, voxel * f, &n);
+      std::printf("  %.5f  %.4g  %7.2f  %.1f\n", voxel * f, double(n), tt, tt * 1e9 / double(n));
+    }
+  }
+  if (vdbTool) {
+    // OpenVDB's own uniform erosion by the cure depth, same voxel, in the same run.
+    const std::string in = "/tmp/nuoffset_bench_part.stl", out = "/tmp/nuoffset_bench_vdbtool.ply";
+    writeStl(part, in);
+    const double radius = machine.cureDepth / voxel;
+    char cmd[512];
+    std::snprintf(cmd, sizeof cmd,
+                  "vdb_tool -read %s -mesh2ls voxel=%g width=%g -erode radius=%g -ls2mesh "
+                  "-write %s >/dev/null 2>&1",
+                  in.c_str(), voxel, 3.0, radius, out.c_str());
+    t = Clock::now();
+    const int rc = std::system(cmd);
+    const double tTool = since(t);
+    if (rc != 0) {
+      std::printf("vdb_tool failed (exit %d): is libopenvdb-tools installed?\n", rc);
+    } else {
+      std::printf("vdb_tool mesh2ls + erode radius %.1f voxels + ls2mesh  %.2f s\n", radius, tTool);
+      std::printf("ratio vdb_tool / compensate                      %.2f  (goal >= 10)\n",
+                  tTool / tEnd);
+    }
+    std::remove(in.c_str());
+    std::remove(out.c_str());
+  }
   (void)r;
   (void)partMesh;
   return 0;

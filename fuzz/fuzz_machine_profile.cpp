@@ -7,8 +7,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
-    const nuoffset::MachineProfile p =
-        nuoffset::parseMachineProfile(std::string(reinterpret_cast<const char*>(data), size), "fuzz.json");
+    const nuoffset::MachineProfile p = nuoffset::parseMachineProfile(
+        std::string(reinterpret_cast<const char*>(data), size), "fuzz.json");
     auto shape = nuoffset::makeCureShape(p, false);
     (void)shape->at({p.platformX / 2, p.platformY / 2, 0}).support({1, 0, 0});
   } catch (const nuoffset::BadInput&) {

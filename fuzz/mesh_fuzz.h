@@ -15,8 +15,7 @@
 #include "nuoffset/mesh/validate_mesh.h"
 
 inline int fuzzMesh(const uint8_t* data, size_t size, const char* ext) {
-  static const std::string path =
-      "/tmp/nuoffset_fuzz_" + std::to_string(::getpid()) + "." + ext;
+  static const std::string path = "/tmp/nuoffset_fuzz_" + std::to_string(::getpid()) + "." + ext;
   if (FILE* f = std::fopen(path.c_str(), "wb")) {
     std::fwrite(data, 1, size, f);
     std::fclose(f);

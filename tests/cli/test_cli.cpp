@@ -1,5 +1,6 @@
 // The CLI as a user runs it: exit codes, messages, atomic outputs, real and bad parts.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
@@ -31,7 +32,8 @@ struct CliRun {
 };
 
 CliRun run(const std::string& args) {
-  const std::string errFile = checks::scratchDir("cli_stderr") + "/err.txt";
+  const std::string errFile =
+      checks::scratchDir("cli_stderr_" + std::to_string(::getpid())) + "/err.txt";
   const std::string cmd = std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null";
   const int status = std::system(cmd.c_str());
   std::ifstream in(errFile);

@@ -36,8 +36,8 @@ TEST(CliRobust, OutputsAreByteIdenticalAcrossThreadCountsAndRuns) {
   const std::string runs[3][2] = {{"1", "a"}, {"2", "b"}, {"2", "c"}};
   for (const auto& [threads, tag] : runs) {
     ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q --threads " + threads + " compensate " + d +
-                    "/part.stl --at 12,9 --voxel 0.004 -o " + d + "/tp_" + tag + ".stl --vdb " +
-                    d + "/tp_" + tag + ".vdb"),
+                    "/part.stl --at 12,9 --voxel 0.004 -o " + d + "/tp_" + tag + ".stl --vdb " + d +
+                    "/tp_" + tag + ".vdb"),
               0);
     ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q --threads " + threads + " simulate " + d +
                     "/tp_" + tag + ".stl --voxel 0.004 -o " + d + "/p_" + tag + ".stl"),

@@ -1,6 +1,7 @@
 // simulate and evaluate as a user runs them: outputs, the accuracy picture, bad inputs.
 #include <gtest/gtest.h>
 #include <png.h>
+#include <unistd.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
@@ -25,9 +26,10 @@ namespace fs = std::filesystem;
 namespace {
 
 int runCli(const std::string& args, std::string* err = nullptr) {
-  const std::string errFile = checks::scratchDir("cli_sim_stderr") + "/err.txt";
-  const int status =
-      std::system((std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null").c_str());
+  const std::string errFile =
+      checks::scratchDir("cli_stderr_" + std::to_string(::getpid())) + "/err.txt";
+  const int status = std::system(
+      (std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null").c_str());
   if (err) {
     std::ifstream in(errFile);
     err->assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -47,10 +49,11 @@ TEST(CliSimulate, ToolpathOfACubePredictsTheCube) {
   // From the STL and from the .vdb's toolpath grid: the predicted part is the target again
   // (rounded along convex edges, so its bounds are the cube's).
   for (const std::string in : {"/tp.stl", "/tp.vdb"}) {
-    ASSERT_EQ(runCli("-q simulate " + d + in + " -o " + d + "/pred.stl --vdb " + d + "/pred.vdb",
-                     &err),
-              0)
-        << in << "\n" << err;
+    ASSERT_EQ(
+        runCli("-q simulate " + d + in + " -o " + d + "/pred.stl --vdb " + d + "/pred.vdb", &err),
+        0)
+        << in << "\n"
+        << err;
     const TriangleMesh p = readMesh(d + "/pred.stl");
     EXPECT_EQ(checks::watertightOutward(p), "") << in;
     const Box3 b = p.bounds();
@@ -135,8 +138,7 @@ TEST(CliEvaluate, ReportPictureAndGrids) {
     ink |= r < 40 && g < 40 && b < 40;
   }
   EXPECT_GT(colours.size(), 200u);
-  EXPECT_TRUE(red && blue && dark && yellow && ink)
-      << red << blue << dark << yellow << ink;
+  EXPECT_TRUE(red && blue && dark && yellow && ink) << red << blue << dark << yellow << ink;
 
   openvdb::initialize();
   openvdb::io::File file(d + "/dev.vdb");

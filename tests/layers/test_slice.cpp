@@ -81,8 +81,8 @@ TEST_P(LayerOracle, AreasAndVerticesMatchExactCrossSection) {
   const std::vector<Layer> layers = slice(*r.toolpathField);
   const oracle::Machine m = oracle::viperPro();
   // Layers: every plane k T inside the toolpath (bottom raised by the cure depth, top kept).
-  const double bottom = b.centre.z - 0.5 * b.size.z +
-                        oracle::support(m, {b.centre.x, b.centre.y, 0}, {0, 0, -1});
+  const double bottom =
+      b.centre.z - 0.5 * b.size.z + oracle::support(m, {b.centre.x, b.centre.y, 0}, {0, 0, -1});
   ASSERT_FALSE(layers.empty());
   EXPECT_NEAR(layers.front().z, std::ceil(bottom / kLayer + 0.01) * kLayer, 1.01 * kLayer);
   EXPECT_NEAR(layers.back().z, b.centre.z + 0.5 * b.size.z, 1e-9);
@@ -119,10 +119,11 @@ TEST_P(LayerOracle, AreasAndVerticesMatchExactCrossSection) {
   EXPECT_GT(checked, 1000u);
 }
 
-INSTANTIATE_TEST_SUITE_P(ViperProCorner, LayerOracle,
-                         ::testing::Values(SliceCase{"box", {{14.5, 12.0, 0.25}, {0.6, 0.6, 0.5}, 0}},
-                                           SliceCase{"rotated", {{14.3, 11.8, 0.25}, {0.6, 0.6, 0.5}, 25}}),
-                         [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    ViperProCorner, LayerOracle,
+    ::testing::Values(SliceCase{"box", {{14.5, 12.0, 0.25}, {0.6, 0.6, 0.5}, 0}},
+                      SliceCase{"rotated", {{14.3, 11.8, 0.25}, {0.6, 0.6, 0.5}, 25}}),
+    [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Layers, FrameHoleIsClockwiseInsideItsOuterContour) {
   const CompensateResult r =
@@ -163,13 +164,15 @@ std::vector<double> meshSectionLoops(const TriangleMesh& mesh, double z) {
       if (ba != bb) crossings.push_back(cut(a, b));
     }
     if (crossings.size() != 2) continue;
-    const Vec3 n = cross(mesh.vertices[t[1]] - mesh.vertices[t[0]],
-                         mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const Vec3 n =
+        cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]);
     const Point2 p = at[crossings[0]], q = at[crossings[1]];
     // Direction with the inside (against n) on the left: d = (-n_y, n_x).
     const double along = (q.x - p.x) * -n.y + (q.y - p.y) * n.x;
-    if (along >= 0) next[crossings[0]] = crossings[1];
-    else next[crossings[1]] = crossings[0];
+    if (along >= 0)
+      next[crossings[0]] = crossings[1];
+    else
+      next[crossings[1]] = crossings[0];
   }
   std::vector<double> areas;
   std::map<std::pair<uint32_t, uint32_t>, bool> used;
@@ -205,7 +208,8 @@ TEST(Layers, PlateHolesEveryHoleClockwiseInsideItsOuter) {
   for (const Layer& L : layers) {
     if (L.z < b.min.z + 0.02 || L.z > b.max.z - 0.02) continue;  // clear of the plate faces
     const std::vector<double> loops = meshSectionLoops(part, L.z);
-    const size_t holes = size_t(std::count_if(loops.begin(), loops.end(), [](double a) { return a < 0; }));
+    const size_t holes =
+        size_t(std::count_if(loops.begin(), loops.end(), [](double a) { return a < 0; }));
     size_t cw = 0;
     for (const Contour& c : L.contours) {
       if (signedArea(c) >= 0) continue;

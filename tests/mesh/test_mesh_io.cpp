@@ -1,5 +1,6 @@
 // Mesh reading (all formats, bad files) and validation (defects refused or counted).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <filesystem>
@@ -18,7 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string dir() {
-  static const std::string d = checks::scratchDir("mesh_io");
+  // One folder per process: CTest runs the tests of this file in parallel processes.
+  static const std::string d = checks::scratchDir("mesh_io_" + std::to_string(::getpid()));
   return d;
 }
 std::string writeText(const std::string& name, const std::string& text) {
@@ -150,10 +152,12 @@ TEST(ReadMesh, ObjPlyOffDefectsAreRefusedWithTheDefectNamed) {
       {{"neg.obj", v + "f -1 -2 -9\n"}, {"out of range", ""}},
       {{"range.obj", v + "f 1 2 9\n"}, {"index 9 is out of range", ""}},
       {{"word.obj", v + "f 1 x 2\n"}, {"not an integer", ""}},
-      {{"few.ply", plyHead + "0 0 0\n1 0 0\n3 0 2 1\n"}, {"ends before the declared 4 vertices", ""}},
-      {{"many.ply", "ply\nformat ascii 1.0\nelement vertex 400000000\nproperty float x\n"
-                    "property float y\nproperty float z\nelement face 1\nproperty list uchar "
-                    "int vertex_indices\nend_header\n0 0 0\n"},
+      {{"few.ply", plyHead + "0 0 0\n1 0 0\n3 0 2 1\n"},
+       {"ends before the declared 4 vertices", ""}},
+      {{"many.ply",
+        "ply\nformat ascii 1.0\nelement vertex 400000000\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 1\nproperty list uchar "
+        "int vertex_indices\nend_header\n0 0 0\n"},
        {"more than the file", ""}},
       {{"idx.ply", plyHead + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 7\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"},
        {"out of range", ""}},

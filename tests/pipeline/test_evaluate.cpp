@@ -46,15 +46,19 @@ TEST(Evaluate, UniformErrorAtCornerIsSupportDifference) {
   oracle::Machine truth = oracle::viperPro(), centre = oracle::viperPro();
   centre.uniform = true;
   size_t used = 0;
-  const double worstUniform = worstAgainst(r, r.uniform.sampleDeviation, [&](const SurfacePoint& s) {
-    return oracle::support(truth, s.position, s.normal) -
-           oracle::support(centre, s.position, s.normal);
-  }, used);
+  const double worstUniform = worstAgainst(
+      r, r.uniform.sampleDeviation,
+      [&](const SurfacePoint& s) {
+        return oracle::support(truth, s.position, s.normal) -
+               oracle::support(centre, s.position, s.normal);
+      },
+      used);
   const auto& d = r.uniform.deviation.directions;
-  std::printf("uniform at the corner: +x %+.5f, -x %+.5f, +y %+.5f, -y %+.5f, bottom %+.5f, "
-              "top %+.5f in; worst vs formula %.3f voxel over %zu samples\n",
-              d.at("+x").mean, d.at("-x").mean, d.at("+y").mean, d.at("-y").mean,
-              d.at("-z").mean, d.at("+z").mean, worstUniform, used);
+  std::printf(
+      "uniform at the corner: +x %+.5f, -x %+.5f, +y %+.5f, -y %+.5f, bottom %+.5f, "
+      "top %+.5f in; worst vs formula %.3f voxel over %zu samples\n",
+      d.at("+x").mean, d.at("-x").mean, d.at("+y").mean, d.at("-y").mean, d.at("-z").mean,
+      d.at("+z").mean, worstUniform, used);
   EXPECT_GT(used, 50000u);
   EXPECT_LE(worstUniform, 0.1);
   // The example figures, as a sanity check on the formula itself.
@@ -62,8 +66,8 @@ TEST(Evaluate, UniformErrorAtCornerIsSupportDifference) {
   EXPECT_NEAR(d.at("-z").mean, -0.0021, 0.0003);
   EXPECT_EQ(r.uniform.unresolved, 0u);
   // The compensated part has no face error to speak of.
-  const double worstCompensated =
-      worstAgainst(r, r.compensated.sampleDeviation, [](const SurfacePoint&) { return 0.0; }, used);
+  const double worstCompensated = worstAgainst(
+      r, r.compensated.sampleDeviation, [](const SurfacePoint&) { return 0.0; }, used);
   std::printf("compensated at the corner: max |deviation| %.3f voxel\n", worstCompensated);
   EXPECT_LE(worstCompensated, 0.1);
   EXPECT_LE(r.compensated.deviation.faces.maxAbs, 0.1 * kVoxel);
@@ -85,8 +89,8 @@ class EvaluateCompensated : public ::testing::TestWithParam<Place> {};
 TEST_P(EvaluateCompensated, FaceDeviationWithinATenthOfAVoxel) {
   const EvaluateResult r = evaluateBox(GetParam().box);
   size_t used = 0;
-  const double worst =
-      worstAgainst(r, r.compensated.sampleDeviation, [](const SurfacePoint&) { return 0.0; }, used);
+  const double worst = worstAgainst(
+      r, r.compensated.sampleDeviation, [](const SurfacePoint&) { return 0.0; }, used);
   std::printf("[%s] compensated max |deviation| %.3f voxel (uniform %.5f in) over %zu samples\n",
               GetParam().name, worst, r.uniform.deviation.faces.maxAbs, used);
   EXPECT_GT(used, 10000u);

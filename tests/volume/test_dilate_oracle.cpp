@@ -58,12 +58,11 @@ TEST_P(DilateOracle, BoxToolpathGivesExactDilation) {
   auto shape = makeCureShape(p, false);
   SimulateOptions o;
   o.voxelSize = kVoxel;
-  const SimulateResult r = simulate(makeBox(c.box.centre, c.box.size, c.box.rotateDegrees),
-                                    *shape, o);
+  const SimulateResult r =
+      simulate(makeBox(c.box.centre, c.box.size, c.box.rotateDegrees), *shape, o);
   const oracle::Machine m = oracle::viperPro();
-  const auto s = faceErrors(r.predicted, [&](const Vec3& v) {
-    return oracle::boxDilationFaces(m, c.box, v);
-  });
+  const auto s =
+      faceErrors(r.predicted, [&](const Vec3& v) { return oracle::boxDilationFaces(m, c.box, v); });
   std::printf("[dilate %s] active %zu, faces: %zu vertices, RMS %.4f, max %.4f voxel\n", c.name,
               r.toolpathGrid->activeVoxelCount(), s.faceVertices, s.faceRms, s.faceMax);
   for (const auto& t : r.timings) std::printf("  %s %.2f s\n", t.stage.c_str(), t.seconds);
@@ -77,9 +76,8 @@ TEST_P(DilateOracle, BoxToolpathGivesExactDilation) {
   double worstAll = 0;
   for (size_t i = 0; i < r.predicted.vertices.size(); i += 50) {
     const Vec3 p = r.predicted.vertices[i];
-    const double phi = -oracle::maximizeOverShape(m, p, [&](const Vec3& y) {
-      return -boxDistance(c.box, p * 2.0 - y);
-    }, 24);
+    const double phi = -oracle::maximizeOverShape(
+        m, p, [&](const Vec3& y) { return -boxDistance(c.box, p * 2.0 - y); }, 24);
     if (std::fabs(phi) / kVoxel > worstAll && std::getenv("NUOFFSET_DEBUG"))
       std::printf("    vertex (%.4f %.4f %.4f): exact phi %.3f voxel\n", p.x, p.y, p.z,
                   phi / kVoxel);
@@ -167,8 +165,8 @@ TEST(DilateLayered, BoxMatchesExactLayeredCure) {
       ++rows;
     }
   }
-  std::printf("[layered] walls: %d rows, max error %.4f voxel, sawtooth up to %.3f voxel\n",
-              rows, worst, deepest / kVoxel);
+  std::printf("[layered] walls: %d rows, max error %.4f voxel, sawtooth up to %.3f voxel\n", rows,
+              worst, deepest / kVoxel);
   EXPECT_GT(rows, 400);
   EXPECT_LE(worst, 0.1);
   EXPECT_GT(deepest, 0.3 * kVoxel);  // the steps are really there

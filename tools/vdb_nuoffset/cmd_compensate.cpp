@@ -4,13 +4,13 @@
 
 #include "commands.h"
 #include "layer_output.h"
-#include "nuoffset/volume/slice.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_vdb.h"
 #include "nuoffset/mesh/write_stl.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/report/report.h"
+#include "nuoffset/volume/slice.h"
 
 namespace cli {
 

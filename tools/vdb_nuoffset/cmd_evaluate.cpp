@@ -18,8 +18,8 @@ namespace {
 
 struct EvaluateFlags {
   std::vector<std::string> inputs;
-  std::vector<std::string> at;   // "X,Y", one per part (or none)
-  std::vector<double> rotate;    // one per part, one for all, or none
+  std::vector<std::string> at;  // "X,Y", one per part (or none)
+  std::vector<double> rotate;   // one per part, one for all, or none
   std::string units, report, png, vdb;
   double lift = 0, voxel = 0, tolerance = 0, edgeZone = 0;
   MachineFlags machine;
@@ -61,9 +61,8 @@ void printSummary(const nuoffset::EvaluationReport& rep) {
     char at[40];
     std::snprintf(at, sizeof at, p.placed ? "(%.2f, %.2f)" : "as modelled", p.atX, p.atY);
     std::fprintf(stderr, "%-3zu %-22.22s %-16s %9.5f %9.5f %9.5f   %9.5f %9.5f\n", i + 1,
-                 std::filesystem::path(p.input).filename().string().c_str(), at,
-                 mean(off, "-z"), mean(off, "-x"), mean(off, "+x"),
-                 p.result.uniform.deviation.faces.maxAbs,
+                 std::filesystem::path(p.input).filename().string().c_str(), at, mean(off, "-z"),
+                 mean(off, "-x"), mean(off, "+x"), p.result.uniform.deviation.faces.maxAbs,
                  p.result.compensated.deviation.faces.maxAbs);
   }
   std::fprintf(stderr,
@@ -164,7 +163,8 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
              unitScale(machine.unit, unit));
   }
   rep.peakRssBytes = peakRssBytes();
-  rep.totalSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  rep.totalSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   writeReport(rep, f.report);
   if (!g.quiet) std::fprintf(stderr, "wrote %s\n", f.report.c_str());
   return 0;
@@ -178,8 +178,7 @@ Runner addEvaluate(CLI::App& app, const GlobalFlags& global) {
       "evaluate",
       "Compensate parts uniformly and location-dependently, simulate both with the true cure "
       "shape, and report the deviation from the target (JSON, PNG, .vdb)");
-  sub->add_option("parts", f->inputs, "Part meshes (.stl, .obj, .ply, .off), closed")
-      ->required();
+  sub->add_option("parts", f->inputs, "Part meshes (.stl, .obj, .ply, .off), closed")->required();
   sub->add_option("--report", f->report, "JSON report to write")->required();
   sub->add_option("--png", f->png, "Accuracy picture to write (PNG)");
   sub->add_option("--vdb", f->vdb, "Also write 'deviation' grids on the target's band (.vdb)");

@@ -37,9 +37,8 @@ void LayerFlags::check(const std::vector<std::string>& inputs) const {
     throw nuoffset::BadInput(svgDir + ": --svg folder does not exist");
 }
 
-std::vector<nuoffset::Layer> sliceToolpath(const openvdb::FloatGrid& toolpath,
-                                           const LayerFlags& f, int part,
-                                           const nuoffset::ProgressFn& progress) {
+std::vector<nuoffset::Layer> sliceToolpath(const openvdb::FloatGrid& toolpath, const LayerFlags& f,
+                                           int part, const nuoffset::ProgressFn& progress) {
   nuoffset::SliceOptions o;
   o.layerThickness = f.thickness;
   o.firstLayer = f.firstLayer;

@@ -19,8 +19,7 @@ void checkOutputPath(const std::string& path, const std::vector<std::string>& in
 void writeAtomically(const std::string& path, const std::function<void(const std::string&)>& write);
 
 /// Write @a text to @a path atomically; @a what names the file kind in errors ("report").
-void writeTextAtomically(const std::string& path, const std::string& text,
-                         const std::string& what);
+void writeTextAtomically(const std::string& path, const std::string& text, const std::string& what);
 
 /// Remove every temporary file still pending (async-signal-safe: unlink only).
 void removePendingTemporaries() noexcept;

@@ -44,8 +44,8 @@ std::string header(const LayerFile& f) {
   for (const auto& [id, text] : f.labels) os << "$$LABEL/" << id << "," << text << "\n";
   os << "$$DATE/" << date << "\n";
   const auto d = layerBounds(f.layers);
-  os << "$$DIMENSION/" << d[0] << "," << d[1] << "," << d[2] << "," << d[3] << "," << d[4]
-     << "," << d[5] << "\n";
+  os << "$$DIMENSION/" << d[0] << "," << d[1] << "," << d[2] << "," << d[3] << "," << d[4] << ","
+     << d[5] << "\n";
   os << "$$LAYERS/" << f.layers.size() << "\n$$HEADEREND";
   return os.str();
 }
@@ -158,7 +158,8 @@ void parseBinary(LayerFile& f, const std::string& b, size_t pos, const std::stri
     const uint16_t cmd = take<uint16_t>(b, pos, origin);
     if (cmd == 127 || cmd == 128) {  // layer: long (float z) or short (uint16 z)
       Layer L;
-      L.z = cmd == 127 ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
+      L.z =
+          cmd == 127 ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
       if (!std::isfinite(L.z)) bad(origin, "layer height is not finite");
       f.layers.push_back(std::move(L));
     } else if (cmd == 130 || cmd == 129) {  // polyline: long (float) or short (uint16)
@@ -167,7 +168,8 @@ void parseBinary(LayerFile& f, const std::string& b, size_t pos, const std::stri
       const int dir = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
       const int64_t n = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
       const size_t each = lng ? 8 : 4;
-      if (n < 0 || size_t(n) > (b.size() - pos) / each) bad(origin, "polyline point count beyond the file");
+      if (n < 0 || size_t(n) > (b.size() - pos) / each)
+        bad(origin, "polyline point count beyond the file");
       std::vector<Point2> pts(static_cast<size_t>(n));
       for (auto& p : pts) {
         p.x = lng ? double(take<float>(b, pos, origin)) : double(take<uint16_t>(b, pos, origin));
@@ -177,7 +179,10 @@ void parseBinary(LayerFile& f, const std::string& b, size_t pos, const std::stri
       addPolyline(f, origin, id, dir, std::move(pts));
     } else if (cmd == 131 || cmd == 132) {  // hatches: skipped (long: id, n, 4n floats)
       const bool lng = cmd == 132;
-      if (lng) take<int32_t>(b, pos, origin); else take<uint16_t>(b, pos, origin);
+      if (lng)
+        take<int32_t>(b, pos, origin);
+      else
+        take<uint16_t>(b, pos, origin);
       const int64_t n = lng ? take<int32_t>(b, pos, origin) : take<uint16_t>(b, pos, origin);
       const size_t each = lng ? 16 : 8;
       if (n < 0 || size_t(n) > (b.size() - pos) / each) bad(origin, "hatch count beyond the file");
@@ -208,8 +213,10 @@ LayerFile parseCli(const std::string& b, const std::string& origin) {
   while (std::getline(head, line)) {
     while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
     if (line.empty()) continue;
-    if (line == "$$ASCII") f.binary = false, haveFormat = true;
-    else if (line == "$$BINARY") f.binary = true, haveFormat = true;
+    if (line == "$$ASCII")
+      f.binary = false, haveFormat = true;
+    else if (line == "$$BINARY")
+      f.binary = true, haveFormat = true;
     else if (line.rfind("$$UNITS/", 0) == 0) {
       f.unitsMm = number(line.substr(8), origin, "$$UNITS");
       if (!(f.unitsMm > 0)) bad(origin, "$$UNITS must be positive");
@@ -222,7 +229,8 @@ LayerFile parseCli(const std::string& b, const std::string& origin) {
     } else if (line.rfind("$$DIMENSION/", 0) == 0) {
       const auto parts = splitCommas(line.substr(12));
       if (parts.size() != 6) bad(origin, "$$DIMENSION needs six numbers");
-      for (int i = 0; i < 6; ++i) f.dimension[size_t(i)] = number(parts[size_t(i)], origin, "$$DIMENSION");
+      for (int i = 0; i < 6; ++i)
+        f.dimension[size_t(i)] = number(parts[size_t(i)], origin, "$$DIMENSION");
     } else if (line.rfind("$$LAYERS/", 0) == 0) {
       const double n = number(line.substr(9), origin, "$$LAYERS");
       if (n < 0 || n != std::floor(n) || n > 1e9) bad(origin, "$$LAYERS must be a count");

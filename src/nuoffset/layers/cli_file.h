@@ -21,7 +21,7 @@ namespace nuoffset {
 
 /// A CLI file's content. Coordinates and z in the file's coordinate unit.
 struct LayerFile {
-  double unitsMm = 1.0;  ///< millimetres per coordinate unit ($$UNITS)
+  double unitsMm = 1.0;                             ///< millimetres per coordinate unit ($$UNITS)
   std::vector<std::pair<int, std::string>> labels;  ///< $$LABEL id, text
   std::vector<Layer> layers;                        ///< ascending z
   std::array<double, 6> dimension{};                ///< x1, y1, z1, x2, y2, z2

@@ -28,8 +28,7 @@ bool contains(const Contour& c, const Point2& p) {
   const size_t n = c.points.size();
   for (size_t i = 0, j = n - 1; i < n; j = i++) {
     const Point2 &a = c.points[i], &b = c.points[j];
-    if ((a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x)
-      in = !in;
+    if ((a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x) in = !in;
   }
   return in;
 }
@@ -127,7 +126,8 @@ bool selfIntersects(const Contour& c) {
   // Sweep in x: compare each segment with those whose x-range overlaps it.
   std::vector<size_t> order(n);
   for (size_t i = 0; i < n; ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return segs[a].a.x < segs[b].a.x; });
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return segs[a].a.x < segs[b].a.x; });
   for (size_t oi = 0; oi < n; ++oi) {
     const Seg& s = segs[order[oi]];
     for (size_t oj = oi + 1; oj < n && segs[order[oj]].a.x <= s.b.x; ++oj) {

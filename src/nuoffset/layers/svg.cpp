@@ -49,8 +49,10 @@ void writeLayerSvg(const std::string& path, const Layer& layer, const Layer* tar
   }
   // Scale bar: a round length near a quarter of the width.
   double bar = std::pow(10.0, std::floor(std::log10(0.25 * std::max(spanX, spanY))));
-  if (bar * 5 <= 0.25 * std::max(spanX, spanY)) bar *= 5;
-  else if (bar * 2 <= 0.25 * std::max(spanX, spanY)) bar *= 2;
+  if (bar * 5 <= 0.25 * std::max(spanX, spanY))
+    bar *= 5;
+  else if (bar * 2 <= 0.25 * std::max(spanX, spanY))
+    bar *= 2;
   const double by = h - 25;
   os << "<g stroke=\"black\" stroke-width=\"2\"><line x1=\"" << margin << "\" y1=\"" << by
      << "\" x2=\"" << margin + bar * s << "\" y2=\"" << by << "\"/></g>\n"

@@ -5,9 +5,9 @@
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <cmath>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -172,6 +172,14 @@ void checkAsciiStlStructure(const std::string& path) {
   if (facets == 0) throw BadInput(path + ": ASCII STL holds no facets");
 }
 
+/// The value of type T stored (in host byte order) at @a b.
+template <class T>
+double loadAs(const unsigned char* b) {
+  T v;
+  std::memcpy(&v, b, sizeof(T));
+  return double(v);
+}
+
 /// PLY, read here (ASCII and binary, either byte order): OpenMesh 9 crashes or hangs on some
 /// malformed PLY headers (found by fuzz_ply) and trusts declared counts. The vertex element
 /// must have x, y, z; the face element's first list property holds the vertex indices;
@@ -193,15 +201,17 @@ TriangleMesh readPly(const std::string& path, uintmax_t size) {
   enum Type { None, I8, U8, I16, U16, I32, U32, F32, F64 };
   auto typeOf = [](const std::string& t) {
     static const std::pair<const char*, Type> types[] = {
-        {"char", I8},   {"uchar", U8},   {"short", I16},  {"ushort", U16},   {"int", I32},
-        {"uint", U32},  {"float", F32},  {"double", F64}, {"int8", I8},      {"uint8", U8},
-        {"int16", I16}, {"uint16", U16}, {"int32", I32},  {"uint32", U32},   {"float32", F32},
-        {"float64", F64}};
+        {"char", I8},   {"uchar", U8},   {"short", I16},   {"ushort", U16},
+        {"int", I32},   {"uint", U32},   {"float", F32},   {"double", F64},
+        {"int8", I8},   {"uint8", U8},   {"int16", I16},   {"uint16", U16},
+        {"int32", I32}, {"uint32", U32}, {"float32", F32}, {"float64", F64}};
     for (const auto& [n, ty] : types)
       if (t == n) return ty;
     return None;
   };
-  auto sizeOf = [](Type t) { return t == I8 || t == U8 ? 1 : t == I16 || t == U16 ? 2 : t == F64 ? 8 : 4; };
+  auto sizeOf = [](Type t) {
+    return t == I8 || t == U8 ? 1 : t == I16 || t == U16 ? 2 : t == F64 ? 8 : 4;
+  };
   struct Property {
     std::string name;
     Type type = None, countType = None;  // countType != None: a list
@@ -314,15 +324,24 @@ TriangleMesh readPly(const std::string& path, uintmax_t size) {
            " vertices and " + std::to_string(face->count) + " faces (truncated?)");
     if (swap) std::reverse(b, b + n);
     switch (t) {
-      case I8: return double(int8_t(b[0]));
-      case U8: return double(b[0]);
-      case I16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-      case U16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case I32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-      case U32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case F32: { float v; std::memcpy(&v, b, 4); return v; }
-      case F64: { double v; std::memcpy(&v, b, 8); return v; }
-      default: return 0;
+      case I8:
+        return double(int8_t(b[0]));
+      case U8:
+        return double(b[0]);
+      case I16:
+        return loadAs<int16_t>(b);
+      case U16:
+        return loadAs<uint16_t>(b);
+      case I32:
+        return loadAs<int32_t>(b);
+      case U32:
+        return loadAs<uint32_t>(b);
+      case F32:
+        return loadAs<float>(b);
+      case F64:
+        return loadAs<double>(b);
+      default:
+        return 0;
     }
   };
   TriangleMesh m;
@@ -336,9 +355,12 @@ TriangleMesh readPly(const std::string& path, uintmax_t size) {
         if (p.countType == None) {
           const double x = readValue(p.type);
           if (&e == vertex) {
-            if (int(k) == vx) v.x = x;
-            else if (int(k) == vy) v.y = x;
-            else if (int(k) == vz) v.z = x;
+            if (int(k) == vx)
+              v.x = x;
+            else if (int(k) == vy)
+              v.y = x;
+            else if (int(k) == vz)
+              v.z = x;
           }
           continue;
         }
@@ -356,7 +378,8 @@ TriangleMesh readPly(const std::string& path, uintmax_t size) {
         }
         if (indices) {
           if (idx.size() < 3) fail("a face needs at least 3 vertices");
-          for (size_t q = 2; q < idx.size(); ++q) m.triangles.push_back({idx[0], idx[q - 1], idx[q]});
+          for (size_t q = 2; q < idx.size(); ++q)
+            m.triangles.push_back({idx[0], idx[q - 1], idx[q]});
         }
       }
       if (&e == vertex) m.vertices.push_back(v);
@@ -375,7 +398,8 @@ void addFan(TriangleMesh& m, const std::vector<uint32_t>& idx) {
 double parseNumber(const std::string& tok, const std::function<void(const std::string&)>& fail) {
   char* end = nullptr;
   const double v = std::strtod(tok.c_str(), &end);
-  if (tok.empty() || end != tok.c_str() + tok.size()) fail("'" + tok.substr(0, 30) + "' is not a number");
+  if (tok.empty() || end != tok.c_str() + tok.size())
+    fail("'" + tok.substr(0, 30) + "' is not a number");
   return v;  // NaN and Inf are refused by validation, with the count
 }
 
@@ -452,7 +476,8 @@ TriangleMesh readOff(const std::string& path) {
   if (magic.find('4') != std::string::npos || magic.find('n') != std::string::npos)
     fail("only 3D OFF is supported");
   std::string tok;
-  if (head >> tok && tok == "BINARY") fail("binary OFF is not supported; use ASCII OFF, PLY or STL");
+  if (head >> tok && tok == "BINARY")
+    fail("binary OFF is not supported; use ASCII OFF, PLY or STL");
   std::istringstream counts;
   if (!tok.empty()) {
     counts.str(tok + " " + std::string(std::istreambuf_iterator<char>(head), {}));

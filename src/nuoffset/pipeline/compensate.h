@@ -53,12 +53,12 @@ struct StageTiming {
 /// Output of compensate().
 struct CompensateResult {
   TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
-  openvdb::FloatGrid::Ptr part;          ///< level set of F (always)
-  openvdb::FloatGrid::Ptr toolpathGrid;  ///< renormalized level set of H (if keepGrids)
-  openvdb::FloatGrid::Ptr compensation;  ///< local offset sigma_v(n), world units (if keepGrids)
+  openvdb::FloatGrid::Ptr part;           ///< level set of F (always)
+  openvdb::FloatGrid::Ptr toolpathGrid;   ///< renormalized level set of H (if keepGrids)
+  openvdb::FloatGrid::Ptr compensation;   ///< local offset sigma_v(n), world units (if keepGrids)
   openvdb::FloatGrid::Ptr toolpathField;  ///< the eroded field (if keepToolpathField)
-  double voxelSize = 0;                  ///< world units
-  BandWidths partBand;                   ///< voxels
+  double voxelSize = 0;                   ///< world units
+  BandWidths partBand;                    ///< voxels
   size_t partActiveVoxels = 0;
   size_t toolpathActiveVoxels = 0;
   size_t estimatedPeakBytes = 0;

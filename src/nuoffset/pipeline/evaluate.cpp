@@ -43,10 +43,14 @@ void DeviationStats::finish() {
 
 const char* surfaceGroupName(SurfaceGroup g) {
   switch (g) {
-    case SurfaceGroup::UpFacing: return "up_facing";
-    case SurfaceGroup::DownFacing: return "down_facing";
-    case SurfaceGroup::Walls: return "walls";
-    case SurfaceGroup::Holes: return "holes";
+    case SurfaceGroup::UpFacing:
+      return "up_facing";
+    case SurfaceGroup::DownFacing:
+      return "down_facing";
+    case SurfaceGroup::Walls:
+      return "walls";
+    case SurfaceGroup::Holes:
+      return "holes";
   }
   return "?";
 }
@@ -107,8 +111,8 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
   const openvdb::FloatGrid& target = *uni.part;
 
   const double dx = r.voxelSize;
-  r.edgeZoneWidth = o.edgeZone > 0 ? o.edgeZone : trueShape.at(part.bounds().center()).extent() +
-                                                      2 * dx;
+  r.edgeZoneWidth =
+      o.edgeZone > 0 ? o.edgeZone : trueShape.at(part.bounds().center()).extent() + 2 * dx;
   r.samples = sampleSurface(part, o.sampleSpacing > 0 ? o.sampleSpacing : dx, o.maxSamples);
   if (r.samples.empty()) throw BadInput("the part has no surface to sample");
   const std::vector<double> edgeDist = distanceToConvexEdges(part, r.samples, r.edgeZoneWidth);

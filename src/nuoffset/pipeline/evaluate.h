@@ -49,14 +49,14 @@ struct GroupedStats {
 
 /// One compensation model's outcome.
 struct ModelOutcome {
-  std::string model;         ///< "uniform" or the true model's name
-  GroupedStats deviation;    ///< predicted surface beyond the target (+ = too big), world units
-  GroupedStats offset;       ///< toolpath surface inside the target (+ = moved in), world units
-  size_t unresolved = 0;          ///< face samples with no predicted surface within reach
+  std::string model;       ///< "uniform" or the true model's name
+  GroupedStats deviation;  ///< predicted surface beyond the target (+ = too big), world units
+  GroupedStats offset;     ///< toolpath surface inside the target (+ = moved in), world units
+  size_t unresolved = 0;   ///< face samples with no predicted surface within reach
   size_t unresolvedEdgeZone = 0;  ///< the same in the edge zone (rounding deeper than reach)
-  double toolpathVolume = 0;  ///< cubed world units
+  double toolpathVolume = 0;      ///< cubed world units
   TriangleMesh toolpath;
-  std::vector<double> sampleDeviation;  ///< per sample (NaN if unresolved)
+  std::vector<double> sampleDeviation;    ///< per sample (NaN if unresolved)
   openvdb::FloatGrid::Ptr deviationGrid;  ///< "deviation" on the target's band (if kept)
 };
 

@@ -10,8 +10,8 @@
 
 namespace nuoffset {
 
-BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
-                           double voxelSize, double halfWidth) {
+BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath, double voxelSize,
+                           double halfWidth) {
   const BandWidths part = partBandFor(shape, toolpath, voxelSize, halfWidth);
   return {part.interior, part.exterior};  // the shape reaches outward now
 }
@@ -47,10 +47,9 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
   eo.halfWidth = o.halfWidth;
   eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
   eo.progress = o.progress;
-  r.predictedGrid =
-      o.layerThickness > 0
-          ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness, o.firstLayer, eo, &r.dilate)
-          : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
+  r.predictedGrid = o.layerThickness > 0 ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness,
+                                                         o.firstLayer, eo, &r.dilate)
+                                         : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
   stop("dilate");
 
   if (o.extractMesh) {

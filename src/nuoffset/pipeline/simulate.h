@@ -38,7 +38,7 @@ struct SimulateOptions {
 
 /// Output of simulate().
 struct SimulateResult {
-  TriangleMesh predicted;                ///< if extractMesh: watertight, outward, world units
+  TriangleMesh predicted;                 ///< if extractMesh: watertight, outward, world units
   openvdb::FloatGrid::Ptr predictedGrid;  ///< level set "predicted" (zero set exact, not a
                                           ///< distance field away from faces)
   openvdb::FloatGrid::Ptr toolpathGrid;   ///< signed distance of the toolpath, wide exterior band
@@ -51,8 +51,8 @@ struct SimulateResult {
 
 /// Band widths (voxels) of a toolpath's level set for simulating it: the exterior reaches
 /// the shape's extent plus the output band and one voxel.
-BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
-                           double voxelSize, double halfWidth);
+BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath, double voxelSize,
+                           double halfWidth);
 
 /// Simulate the cure of a closed, outward toolpath mesh (world units, platform coordinates)
 /// with @a shape, the true cure-shape model. Throws BadInput, ResourceLimit, Cancelled.

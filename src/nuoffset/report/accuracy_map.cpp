@@ -133,8 +133,10 @@ RgbImage renderAccuracyMap(const std::vector<AccuracyMapPart>& parts, const Cure
   const int width = partsW + heatW + 2 * margin;
   const int height = std::max(partsH, 40 + heatH + 90);
   RgbImage img(width, height, kPaper);
-  img.text(margin, 12, "VDB_NUOFFSET: PREDICTED PART VS TARGET, UNIFORM AND LOCATION-DEPENDENT "
-                       "COMPENSATION", kInk);
+  img.text(margin, 12,
+           "VDB_NUOFFSET: PREDICTED PART VS TARGET, UNIFORM AND LOCATION-DEPENDENT "
+           "COMPENSATION",
+           kInk);
 
   // One colour scale for every part panel: the largest uniform face error.
   double scale = 0;
@@ -156,10 +158,13 @@ RgbImage renderAccuracyMap(const std::vector<AccuracyMapPart>& parts, const Cure
       img.text(x, y + 13, cap, kInk);
     }
   }
-  colourBar(img, margin, 40 + int(parts.size()) * rowH + 4, 2 * panel + margin, -scale, scale,
-            [](double t) { return divergingColour(2 * t - 1); },
-            "DEVIATION (" + st.unit + "), + = PART TOO BIG. SEEN FROM ABOVE: INSIDE, WORST "
-            "UP/DOWN FACE; RING, WALLS; GREY, EDGE ZONE", true);
+  colourBar(
+      img, margin, 40 + int(parts.size()) * rowH + 4, 2 * panel + margin, -scale, scale,
+      [](double t) { return divergingColour(2 * t - 1); },
+      "DEVIATION (" + st.unit +
+          "), + = PART TOO BIG. SEEN FROM ABOVE: INSIDE, WORST "
+          "UP/DOWN FACE; RING, WALLS; GREY, EDGE ZONE",
+      true);
 
   // The platform heat map, +y up.
   const int hx = partsW + margin, hy = 40 + 26;
@@ -195,9 +200,9 @@ RgbImage renderAccuracyMap(const std::vector<AccuracyMapPart>& parts, const Cure
   toPx(0, 0, cx, cy);
   img.line(cx - 4, cy, cx + 4, cy, kPaper);
   img.line(cx, cy - 4, cx, cy + 4, kPaper);
-  colourBar(img, hx, hy + heatH + 8, heatW, 0, hmax,
-            [](double t) { return sequentialColour(t); },
-            "MAX |SIGMA_TRUE - SIGMA_CENTRE| (" + st.unit + ")", false);
+  colourBar(
+      img, hx, hy + heatH + 8, heatW, 0, hmax, [](double t) { return sequentialColour(t); },
+      "MAX |SIGMA_TRUE - SIGMA_CENTRE| (" + st.unit + ")", false);
   return img;
 }
 

@@ -28,7 +28,7 @@ struct AccuracyMapPart {
 
 /// What the picture states besides the parts. Lengths in world units.
 struct AccuracyMapSetting {
-  std::string unit = "in";       ///< the unit named on colour bars
+  std::string unit = "in";              ///< the unit named on colour bars
   double platformX = 0, platformY = 0;  ///< platform size (centred at the origin)
 };
 

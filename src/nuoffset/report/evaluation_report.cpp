@@ -11,8 +11,8 @@ namespace {
 using nlohmann::json;
 
 json stats(const DeviationStats& s) {
-  return {{"samples", s.count}, {"area", s.area}, {"mean", s.mean}, {"rms", s.rms},
-          {"max_abs", s.maxAbs}, {"min", s.min}, {"max", s.max}};
+  return {{"samples", s.count},  {"area", s.area}, {"mean", s.mean}, {"rms", s.rms},
+          {"max_abs", s.maxAbs}, {"min", s.min},   {"max", s.max}};
 }
 
 json grouped(const GroupedStats& g) {
@@ -114,8 +114,9 @@ std::string toJson(const EvaluationReport& r) {
       {"uniform", grouped(mergeAll(uni))},
       {"compensated", grouped(mergeAll(comp))},
       {"parts", parts},
-      {"outputs", {{"png", r.png.empty() ? json(nullptr) : json(r.png)},
-                   {"vdb", r.vdb.empty() ? json(nullptr) : json(r.vdb)}}},
+      {"outputs",
+       {{"png", r.png.empty() ? json(nullptr) : json(r.png)},
+        {"vdb", r.vdb.empty() ? json(nullptr) : json(r.vdb)}}},
       {"total_seconds", r.totalSeconds},
       {"memory_bytes", {{"peak_rss", r.peakRssBytes}}}};
   return j.dump(2) + "\n";

@@ -87,10 +87,10 @@ std::string toJson(const CompensationReport& r) {
         {"walls", range(r.offsets.walls)}}},
       {"output",
        {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
-      {"layers", r.layers.empty() ? json(nullptr)
-                                  : json{{"file", r.layers},
-                                         {"count", r.layerCount},
-                                         {"thickness", r.layerThickness}}},
+      {"layers",
+       r.layers.empty()
+           ? json(nullptr)
+           : json{{"file", r.layers}, {"count", r.layerCount}, {"thickness", r.layerThickness}}},
   };
   return j.dump(2) + "\n";
 }

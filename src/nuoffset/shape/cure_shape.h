@@ -92,8 +92,8 @@ class ClippedEllipsoid {
   /// simulation, where a layer's cure at depth h below the drawn plane is this slice.
   struct Slice {
     bool empty = true;
-    Vec3 centre{};                 ///< world units, relative to the path point; centre.z == h
-    std::array<Vec3, 2> axes{};    ///< semi-axis vectors in the plane (z components 0)
+    Vec3 centre{};               ///< world units, relative to the path point; centre.z == h
+    std::array<Vec3, 2> axes{};  ///< semi-axis vectors in the plane (z components 0)
     /// Point of the slice maximising n.u for a horizontal direction n (n_z ignored).
     Vec3 supportPoint(const Vec3& n) const;
   };

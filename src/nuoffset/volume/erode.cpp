@@ -144,7 +144,7 @@ template <class Shape>
 struct VoxelMaximizer {
   const Block& block;
   const Shape& E;  // voxel units
-  Vec3 v;                     // index-space position of the voxel
+  Vec3 v;          // index-space position of the voxel
   size_t samples = 0;
   bool lineSearched = false;
 
@@ -352,10 +352,9 @@ inline float snapToZero(double v) {
   return std::fabs(v) < 1e-6 ? 0.0f : float(v);
 }
 
-const Vec3 kRimDirections[8] = {{1, 0, 0},          {M_SQRT1_2, M_SQRT1_2, 0},
-                                 {0, 1, 0},          {-M_SQRT1_2, M_SQRT1_2, 0},
-                                 {-1, 0, 0},         {-M_SQRT1_2, -M_SQRT1_2, 0},
-                                 {0, -1, 0},         {M_SQRT1_2, -M_SQRT1_2, 0}};
+const Vec3 kRimDirections[8] = {
+    {1, 0, 0},  {M_SQRT1_2, M_SQRT1_2, 0},   {0, 1, 0},  {-M_SQRT1_2, M_SQRT1_2, 0},
+    {-1, 0, 0}, {-M_SQRT1_2, -M_SQRT1_2, 0}, {0, -1, 0}, {M_SQRT1_2, -M_SQRT1_2, 0}};
 
 struct LeafReach {
   int xm, xp, ym, yp, zm, zp;  // voxels E_v reaches toward -x, +x, -y, +y, -z, +z
@@ -363,8 +362,8 @@ struct LeafReach {
 
 LeafReach reachOf(const ClippedEllipsoid& E) {
   auto up = [](double s) { return s > 1e-9 ? int(std::ceil(s + 0.05)) : 0; };
-  return {up(E.support({-1, 0, 0})), up(E.support({1, 0, 0})), up(E.support({0, -1, 0})),
-          up(E.support({0, 1, 0})), up(E.support({0, 0, -1})), up(E.support({0, 0, 1}))};
+  return {up(E.support({-1, 0, 0})), up(E.support({1, 0, 0})),  up(E.support({0, -1, 0})),
+          up(E.support({0, 1, 0})),  up(E.support({0, 0, -1})), up(E.support({0, 0, 1}))};
 }
 
 /// The block around leaf origin @a o that a shape with reach @a r needs: +1 for trilinear
@@ -493,11 +492,13 @@ struct LeafEroder {
         const double s = E.keepsAbove() ? 1 : -1;
         m.consider({0, 0, s});
         m.consider(E.axes()[2] * s);
-        // The rim (the drawn plane's level) in eight directions: near edges of the field
-        // at the path point's height (the top of a toolpath, for -E) every other seed's
-        // support point may lie far above or below them.
-        const ClippedEllipsoid::Slice rim = E.sliceAt(0);
-        for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
+        // The rim (the drawn plane's level) in eight directions, for -E: at the top edges of
+        // a toolpath every other seed's support point lies above the toolpath. (For E the
+        // lateral seeds already reach the rim's region, and the erosion tests hold without.)
+        if (E.keepsAbove()) {
+          const ClippedEllipsoid::Slice rim = E.sliceAt(0);
+          for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
+        }
         m.collectNormals = false;
         if (m.best < wH) m.searchPairs();
       }
@@ -539,9 +540,7 @@ struct LeafLayerDilator {
   float clampLo, clampHi;
   bool perVoxelShape;
 
-  ClippedEllipsoid shapeAt(const Vec3& p) const {
-    return shape.at(p).scaled(invDx).reflected();
-  }
+  ClippedEllipsoid shapeAt(const Vec3& p) const { return shape.at(p).scaled(invDx).reflected(); }
 
   void operator()(LeafT& leaf, const openvdb::tree::ValueAccessor<const FloatTree>& acc,
                   Block& block, ErodeStats& st) const {
@@ -678,8 +677,7 @@ FloatGrid::Ptr runOverLeaves(const FloatGrid& input, const Body& body, const Pro
 
 /// Clamp values of the input band in block units (with a margin of a quarter voxel): the
 /// side the shape reaches into (options.interiorBand deep) and the grid's background.
-void inputClamps(const FloatGrid& input, const ErodeOptions& options, float& reach,
-                 float& far) {
+void inputClamps(const FloatGrid& input, const ErodeOptions& options, float& reach, float& far) {
   reach = options.interiorBand > 0 ? -float(options.interiorBand) + 0.25f
                                    : -std::numeric_limits<float>::max();
   far = float(input.background() / input.voxelSize()[0]) - 0.25f;

@@ -11,8 +11,8 @@
 namespace nuoffset {
 
 namespace {
-using Sampler = openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor,
-                                            openvdb::tools::BoxSampler>;
+using Sampler =
+    openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>;
 
 double sampleAt(const Sampler& s, const Vec3& p) {
   return s.wsSample(toVdb(p));

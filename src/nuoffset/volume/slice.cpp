@@ -76,8 +76,10 @@ std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
           if (a == b) continue;
           crossing(keys[i], cx[i], cy[i], f[i], cx[j], cy[j], f[j]);
           // Inside before outside (counter-clockwise): the contour enters the cell here.
-          if (a) entries[ne++] = i;
-          else exits[nx++] = i;
+          if (a)
+            entries[ne++] = i;
+          else
+            exits[nx++] = i;
         }
         if (ne == 1) {
           next[keys[entries[0]]] = keys[exits[0]];

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Build the library, the CLI and the tests with AddressSanitizer and UndefinedBehaviorSanitizer
+# (build-asan, GCC) and run the unit tests and a few small whole-pipeline tests under them.
+# Any sanitizer report fails the run.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DNUOFFSET_SANITIZE=ON \
+  -DNUOFFSET_BUILD_BENCH=OFF >/dev/null
+cmake --build build-asan -j"$(nproc)"
+export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+cd build-asan/tests
+./test_shape
+./test_machine
+./test_mesh
+./test_layers --gtest_filter='CliFile*:Layers.Frame*'
+./test_volume --gtest_filter='*DilateOracle*corner:DilateLayered*'
+./test_pipeline --gtest_filter='Evaluate.UniformErrorAtCornerIsSupportDifference'
+./test_cli --gtest_filter='Cli.BadInputs*:CliEvaluate.Bad*:Cli.HelpVersionAndUsage'
+echo "sanitize: clean"
