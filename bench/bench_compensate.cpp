@@ -180,6 +180,10 @@ int main(int argc, char** argv) {
       "simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
       "dilate %.2f s, %.3g active voxels)\n",
       tSim, tSimVox, p.toolpathBand.exterior, tDilate, double(p.toolpathGrid->activeVoxelCount()));
+  std::printf("  dilation: %zu exact, %.2f samples each, %zu/%zu leaves kink-free, %zu searches\n",
+              p.dilate.exact,
+              p.dilate.exact ? double(p.dilate.samples) / double(p.dilate.exact) : 0.0,
+              p.dilate.smoothLeaves, p.dilate.leaves, p.dilate.lineSearches);
   std::printf("peak memory            %7.2f GiB\n", peakGiB());
   std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n",
               tErode / tVox);

@@ -80,21 +80,34 @@ class Block {
   /// Stencils touching the band's clamp values (>= hi or <= lo) are skipped: the clamp is
   /// not a feature of F, and values there never win the maximum for an unclamped voxel.
   bool smooth(float tol, float lo, float hi) const {
+    bool convexFree = true;
+    return classify(tol, lo, hi, convexFree);
+  }
+
+  /// As smooth(), and also whether no second difference exceeds +tol (@a convexFree): the
+  /// field may bend down (concave: the support-point iteration's fixed point is the global
+  /// maximum) but has no convex kink, where several local maxima need the extra seeds.
+  bool classify(float tol, float lo, float hi, bool& convexFree) const {
     const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
-    auto ok = [&](float a, float b, float c) {
-      if (a >= hi || b >= hi || c >= hi || a <= lo || b <= lo || c <= lo) return true;
-      return std::fabs(a + c - 2 * b) <= tol;
+    bool flat = true;
+    convexFree = true;
+    auto check = [&](float a, float b, float c) {
+      if (a >= hi || b >= hi || c >= hi || a <= lo || b <= lo || c <= lo) return;
+      const float d2 = a + c - 2 * b;
+      if (std::fabs(d2) > tol) flat = false;
+      if (d2 > tol) convexFree = false;
     };
     for (int x = 1; x + 1 < nx_; ++x)
       for (int y = 1; y + 1 < ny_; ++y) {
         const float* c = &data_[size_t(x) * sx + size_t(y) * sy];
         for (int z = 1; z + 1 < nz_; ++z) {
-          if (!ok(c[z - 1], c[z], c[z + 1]) || !ok(c[z - sy], c[z], c[z + sy]) ||
-              !ok(c[z - sx], c[z], c[z + sx]))
-            return false;
+          check(c[z - 1], c[z], c[z + 1]);
+          check(c[z - sy], c[z], c[z + sy]);
+          check(c[z - sx], c[z], c[z + sx]);
+          if (!flat && !convexFree) return false;
         }
       }
-    return true;
+    return flat;
   }
 
   /// Trilinear value at index-space point p (must lie inside the block).
@@ -160,6 +173,7 @@ struct VoxelMaximizer {
   /// iteration can stall on the kink (see searchPairs); where it is convex (a max of planes)
   /// the optimum is an extreme point, which the seeds find.
   bool collectNormals = false;
+  bool pairsPending = false;  ///< normals collected: searchPairs when the iteration stalls
   std::array<Vec3, 6> normals{}, normalAt{};
   int normalCount = 0;
   bool concaveKink = false;
@@ -305,9 +319,11 @@ struct VoxelMaximizer {
   }
 
   /// The support-point iteration u <- u*(grad f(v + u)) from the best seed; then, when it
-  /// stalls (no ascent, or a flat field) or when @a thorough (leaves with kinks, where a
-  /// fixed point on a kink of the interpolated field need not be optimal), Frank-Wolfe steps
-  /// and a pattern search over directions.
+  /// stalls (no ascent, or a flat field: it sits on a kink) or when @a thorough, the pair
+  /// searches between the seeds' normals (if collected), Frank-Wolfe steps and a pattern
+  /// search over directions. A fixed point that is reached is kept: where the field is
+  /// concave over the shape it is the global maximum, and where it is convex the seeds have
+  /// started the iteration at the best extreme point.
   void refine(int maxIterations, bool thorough) {
     Vec3 u = bestU, dir = normalize(bestDir);
     bool stalled = false;
@@ -337,6 +353,7 @@ struct VoxelMaximizer {
       break;
     }
     if (!stalled && !thorough) return;
+    if (pairsPending) searchPairs();
     frankWolfe(8);
     // Near a vertex of the field (three or more planes meet) the optimal direction is a
     // two-parameter family: finish with a pattern search on the sphere of directions.
@@ -434,7 +451,8 @@ struct LeafEroder {
     const Block& B = block;
     std::array<ClippedEllipsoid, 64> columnShape;
     std::array<bool, 64> haveColumn{};
-    const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
+    bool convexFree = true;
+    const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
     // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
     // the shape's variation across the leaf and rounding.
     const double ext = centre.extent();
@@ -483,7 +501,7 @@ struct LeafEroder {
       m.best = f0;
       m.bestDir = g;  // where the searches start if no seed beats v itself
       m.consider(g);
-      if (m.best < wH && !smooth) {
+      if (m.best < wH && !convexFree) {
         m.collectNormals = true;
         m.addNormal(g, {});
         static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
@@ -500,9 +518,9 @@ struct LeafEroder {
           for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
         }
         m.collectNormals = false;
-        if (m.best < wH) m.searchPairs();
+        m.pairsPending = true;
       }
-      if (m.best < wH) m.refine(options.maxIterations, m.concaveKink);
+      if (m.best < wH) m.refine(options.maxIterations, false);
       st.samples += m.samples;
       st.lineSearches += m.lineSearched;
       if (m.best >= wH || m.best <= -wH) {
