@@ -148,6 +148,13 @@ int main(int argc, char** argv) {
   size_t points = 0;
   for (const Layer& L : layers)
     for (const Contour& c : L.contours) points += c.points.size();
+  // Forward simulation from the erosion's field (what evaluate does): widen + dilate.
+  SimulateOptions simField;
+  simField.halfWidth = 3;
+  simField.extractMesh = false;
+  t = Clock::now();
+  const SimulateResult pf = simulateLevelSet(*r.toolpathField, *shape, simField);
+  const double tSimField = since(t);
   r.toolpathField.reset();
   r.part.reset();
 
@@ -192,6 +199,9 @@ int main(int argc, char** argv) {
   std::printf("ratio slicing / compensate                       %.3f\n", tSlice / tEnd);
   std::printf("ratio dilation / erosion                         %.3f\n", tDilate / tErode);
   std::printf("ratio simulate / compensate                      %.3f\n", tSim / tEnd);
+  std::printf("simulate from the field (widen + dilate) %.2f s: ratio to compensate %.3f\n",
+              tSimField, tSimField / tEnd);
+  (void)pf;
   // Memory: peak against one narrow-band float grid of the part plus the output mesh.
   const double gridBytes = active * 4.0 * 1.1;  // float values + ~10% tree overhead
   const double meshBytes =

@@ -101,6 +101,7 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
 
   CompensateOptions co = o.compensate;
   co.keepGrids = false;
+  co.keepToolpathField = true;  // simulated straight from the erosion's field
   // The target's level set comes with the first compensation (same lattice for both).
   CompensateResult uni = compensate(part, uniformShape, co);
   stop("compensate uniform");
@@ -159,7 +160,8 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
   auto outcome = [&](CompensateResult& c, const std::string& model) {
     ModelOutcome m;
     m.model = model;
-    SimulateResult sim = simulate(c.toolpath, trueShape, so);
+    SimulateResult sim = simulateLevelSet(*c.toolpathField, trueShape, so);
+    c.toolpathField.reset();
     m.toolpath = std::move(c.toolpath);
     // Deviation: the predicted surface along the target's normal (+ = beyond the target).
     m.sampleDeviation = zeroCrossingsAlong(*sim.predictedGrid, points, normals, so.halfWidth * dx);

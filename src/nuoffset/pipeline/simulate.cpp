@@ -6,6 +6,7 @@
 #include "nuoffset/errors.h"
 #include "nuoffset/volume/dilate.h"
 #include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/renormalize.h"
 #include "nuoffset/volume/voxelize.h"
 
 namespace nuoffset {
@@ -15,6 +16,37 @@ BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
   const BandWidths part = partBandFor(shape, toolpath, voxelSize, halfWidth);
   return {part.interior, part.exterior};  // the shape reaches outward now
 }
+
+namespace {
+/// The dilation of r.toolpathGrid and the optional mesh: the common tail of both entries.
+void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOptions& o) {
+  auto last = std::chrono::steady_clock::now();
+  auto stop = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    r.timings.push_back({stage, std::chrono::duration<double>(now - last).count()});
+    last = now;
+  };
+  ErodeOptions eo;
+  eo.halfWidth = o.halfWidth;
+  eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
+  eo.progress = o.progress;
+  r.predictedGrid = o.layerThickness > 0 ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness,
+                                                         o.firstLayer, eo, &r.dilate)
+                                         : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
+  stop("dilate");
+
+  if (o.extractMesh) {
+    ExtractOptions xo;
+    xo.adaptivity = o.adaptivity;
+    xo.projectionSteps = o.projectionSteps;
+    xo.progress = o.progress;
+    r.predicted = extractSurface(*r.predictedGrid, xo);
+    stop("mesh");
+    if (r.predicted.triangles.empty())
+      throw BadInput("the simulated part is empty: the toolpath cures nothing");
+  }
+}
+}  // namespace
 
 SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
                         const SimulateOptions& o) {
@@ -43,25 +75,32 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
   r.toolpathGrid->setName("toolpath");
   stop("voxelize");
 
-  ErodeOptions eo;
-  eo.halfWidth = o.halfWidth;
-  eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
-  eo.progress = o.progress;
-  r.predictedGrid = o.layerThickness > 0 ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness,
-                                                         o.firstLayer, eo, &r.dilate)
-                                         : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
-  stop("dilate");
+  dilateAndMesh(r, shape, o);
+  return r;
+}
 
-  if (o.extractMesh) {
-    ExtractOptions xo;
-    xo.adaptivity = o.adaptivity;
-    xo.projectionSteps = o.projectionSteps;
-    xo.progress = o.progress;
-    r.predicted = extractSurface(*r.predictedGrid, xo);
-    stop("mesh");
-    if (r.predicted.triangles.empty())
-      throw BadInput("the simulated part is empty: the toolpath cures nothing");
-  }
+SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureShape& shape,
+                                const SimulateOptions& o) {
+  initializeOpenVdb();
+  if (o.layerThickness > 0)
+    throw BadInput("layered simulation needs the toolpath mesh (layer planes between voxel rows)");
+  SimulateResult r;
+  r.voxelSize = toolpath.voxelSize()[0];
+  const auto start = std::chrono::steady_clock::now();
+  const double extent = shape
+                            .at(Vec3FromVdb(toolpath.transform().indexToWorld(
+                                toolpath.evalActiveVoxelBoundingBox().getCenter())))
+                            .extent();
+  r.toolpathBand = {std::ceil(extent / r.voxelSize) + o.halfWidth + 1.0, o.halfWidth + 1.0};
+  const double band = std::max(1.0, 2 * toolpath.background() / r.voxelSize);
+  r.estimatedPeakBytes = size_t(double(toolpath.activeVoxelCount()) *
+                                (r.toolpathBand.exterior + r.toolpathBand.interior) / band * 24.0);
+  checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
+  r.toolpathGrid = widenExteriorBand(toolpath, r.toolpathBand.exterior);
+  r.toolpathGrid->setName("toolpath");
+  r.timings.push_back(
+      {"widen", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+  dilateAndMesh(r, shape, o);
   return r;
 }
 

@@ -59,4 +59,12 @@ BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
 SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
                         const SimulateOptions& options);
 
+/// The same from a level set of the toolpath (world units, negative inside; e.g. the
+/// erosion's field, CompensateResult::toolpathField): its exterior band is widened by fast
+/// sweeping instead of voxelizing a mesh, which is several times faster for fine toolpath
+/// meshes. The voxel size is the grid's; layered mode needs the mesh entry point (the layer
+/// planes must fall between voxel rows).
+SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureShape& shape,
+                                const SimulateOptions& options);
+
 }  // namespace nuoffset

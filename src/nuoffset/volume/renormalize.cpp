@@ -3,6 +3,8 @@
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/Prune.h>
+#include <algorithm>
+#include <cmath>
 
 #include "nuoffset/errors.h"
 
@@ -28,6 +30,28 @@ openvdb::FloatGrid::Ptr renormalizeLevelSet(const openvdb::FloatGrid& grid, doub
   sdf->setName(grid.getName());
   reportProgress(progress, "renormalize", 1.0);
   return sdf;
+}
+
+openvdb::FloatGrid::Ptr widenExteriorBand(const openvdb::FloatGrid& grid, double exteriorVoxels) {
+  const double dx = grid.voxelSize()[0];
+  const double have = grid.background() / dx;
+  const int more = std::max(1, int(std::ceil(exteriorVoxels - have)) + 1);
+  openvdb::FloatGrid::Ptr wide =
+      openvdb::tools::dilateSdf(grid, more, openvdb::tools::NN_FACE_EDGE_VERTEX, 1,
+                                openvdb::tools::FastSweepingDomain::SWEEP_GREATER_THAN_ISOVALUE);
+  if (!wide) throw BadInput("widenExteriorBand: the level set has no zero crossing");
+  const float bg = float(exteriorVoxels * dx);
+  for (auto it = wide->tree().beginValueOn(); it; ++it) {
+    const float v = *it;
+    if (!std::isfinite(v) || std::fabs(v) >= bg) {
+      it.setValue(v < 0 ? -bg : bg);
+      it.setValueOff();
+    }
+  }
+  openvdb::tools::changeLevelSetBackground(wide->tree(), bg);
+  wide->setGridClass(openvdb::GRID_LEVEL_SET);
+  wide->setName(grid.getName());
+  return wide;
 }
 
 }  // namespace nuoffset

@@ -14,4 +14,11 @@ namespace nuoffset {
 openvdb::FloatGrid::Ptr renormalizeLevelSet(const openvdb::FloatGrid& grid, double halfWidth,
                                             const ProgressFn& progress = {});
 
+/// Widen the exterior band of @a grid (a level set, negative inside, whose band values are
+/// kept as they are) to @a exteriorVoxels by fast sweeping outward (OpenVDB's dilateSdf):
+/// the new voxels get eikonal distances from the existing band. Inactive values become
+/// +-exteriorVoxels voxels (world units). Used to simulate a toolpath straight from the
+/// erosion's field instead of re-voxelizing its mesh.
+openvdb::FloatGrid::Ptr widenExteriorBand(const openvdb::FloatGrid& grid, double exteriorVoxels);
+
 }  // namespace nuoffset
