@@ -12,33 +12,20 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "cli/cli_run.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
-
-#ifndef NUOFFSET_CLI
-#define NUOFFSET_CLI "vdb_nuoffset"
-#endif
 
 using namespace nuoffset;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int code;
-  std::string err;
-};
-
+using checks::CliRun;
 CliRun run(const std::string& args) {
-  const std::string errFile =
-      checks::scratchDir("cli_stderr_" + std::to_string(::getpid())) + "/err.txt";
-  const std::string cmd = std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(errFile);
-  std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, err};
+  return checks::runCli(args);
 }
 
 bool onlyExpectedFiles(const std::string& d, size_t n) {

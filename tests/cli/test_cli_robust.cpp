@@ -7,23 +7,17 @@
 #include <iterator>
 #include <string>
 
+#include "cli/cli_run.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/write_stl.h"
-
-#ifndef NUOFFSET_CLI
-#define NUOFFSET_CLI "vdb_nuoffset"
-#endif
 
 using namespace nuoffset;
 namespace fs = std::filesystem;
 
 namespace {
 
-int shell(const std::string& cmd) {
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using checks::shell;
 
 std::string bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

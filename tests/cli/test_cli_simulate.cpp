@@ -11,14 +11,11 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "cli/cli_run.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
-
-#ifndef NUOFFSET_CLI
-#define NUOFFSET_CLI "vdb_nuoffset"
-#endif
 
 using namespace nuoffset;
 namespace fs = std::filesystem;
@@ -26,15 +23,9 @@ namespace fs = std::filesystem;
 namespace {
 
 int runCli(const std::string& args, std::string* err = nullptr) {
-  const std::string errFile =
-      checks::scratchDir("cli_stderr_" + std::to_string(::getpid())) + "/err.txt";
-  const int status = std::system(
-      (std::string(NUOFFSET_CLI) + " " + args + " 2>" + errFile + " >/dev/null").c_str());
-  if (err) {
-    std::ifstream in(errFile);
-    err->assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  checks::CliRun r = checks::runCli(args);
+  if (err) *err = r.err;
+  return r.code;
 }
 
 TEST(CliSimulate, ToolpathOfACubePredictsTheCube) {

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nuoffset/detail/placement_json.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/report/report.h"
 
@@ -69,14 +70,10 @@ std::string toJson(const EvaluationReport& r) {
     comp.push_back(&e.compensated.deviation);
     json timings = json::object();
     for (const auto& t : e.timings) timings[t.stage] = t.seconds;
-    parts.push_back(
+    json part =
+        detail::placementJson(p.meshUnit, p.rotateDegrees, p.placed, p.atX, p.atY, p.bounds);
+    part.update(
         {{"input", p.input},
-         {"mesh_unit", p.meshUnit},
-         {"rotate_degrees", p.rotateDegrees},
-         {"placed_at", p.placed ? json::array({p.atX, p.atY}) : json(nullptr)},
-         {"bounds",
-          {{"min", {p.bounds.min.x, p.bounds.min.y, p.bounds.min.z}},
-           {"max", {p.bounds.max.x, p.bounds.max.y, p.bounds.max.z}}}},
          {"volume", e.partVolume},
          {"samples", e.samples.size()},
          {"edge_zone_width", e.edgeZoneWidth},
@@ -93,6 +90,7 @@ std::string toJson(const EvaluationReport& r) {
          {"uniform", outcome(e.uniform)},
          {"compensated", outcome(e.compensated)},
          {"timings_seconds", timings}});
+    parts.push_back(std::move(part));
   }
   json j = {
       {"tool", {{"name", "vdb_nuoffset"}, {"version", r.toolVersion}}},

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "nuoffset/detail/placement_json.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 
@@ -34,12 +35,6 @@ std::string toJson(const CompensationReport& r) {
       {"units", u},
       {"input",
        {{"file", r.input},
-        {"mesh_unit", r.meshUnit},
-        {"rotate_degrees", r.rotateDegrees},
-        {"placed_at", r.placed ? json::array({r.atX, r.atY}) : json(nullptr)},
-        {"bounds",
-         {{"min", {r.partBounds.min.x, r.partBounds.min.y, r.partBounds.min.z}},
-          {"max", {r.partBounds.max.x, r.partBounds.max.y, r.partBounds.max.z}}}},
         {"volume", r.partVolume},
         {"validation",
          {{"misoriented_edges", r.validation.topology.misorientedEdges},
@@ -92,6 +87,8 @@ std::string toJson(const CompensationReport& r) {
            ? json(nullptr)
            : json{{"file", r.layers}, {"count", r.layerCount}, {"thickness", r.layerThickness}}},
   };
+  j["input"].update(
+      detail::placementJson(r.meshUnit, r.rotateDegrees, r.placed, r.atX, r.atY, r.partBounds));
   return j.dump(2) + "\n";
 }
 
