@@ -116,6 +116,17 @@ double number(const std::string& s, const std::string& origin, const char* what)
   return v;
 }
 
+/// An integer field within [lo, hi], checked before any conversion (a double out of an
+/// integer type's range is undefined behaviour to convert; found by fuzz_cli_file).
+long long integer(const std::string& s, const std::string& origin, const char* what, double lo,
+                  double hi) {
+  const double v = number(s, origin, what);
+  if (!(v >= lo && v <= hi) || v != std::floor(v))
+    bad(origin, std::string(what) + " must be an integer in [" + std::to_string((long long)lo) +
+                    ", " + std::to_string((long long)hi) + "], got '" + s.substr(0, 40) + "'");
+  return (long long)v;
+}
+
 std::vector<std::string> splitCommas(const std::string& s) {
   std::vector<std::string> out;
   size_t start = 0;
@@ -225,7 +236,8 @@ LayerFile parseCli(const std::string& b, const std::string& origin) {
       const std::string v = line.substr(8);
       const size_t c = v.find(',');
       if (c == std::string::npos) bad(origin, "$$LABEL needs id,text");
-      f.labels.push_back({int(number(v.substr(0, c), origin, "$$LABEL")), v.substr(c + 1)});
+      f.labels.push_back(
+          {int(integer(v.substr(0, c), origin, "$$LABEL id", -2e9, 2e9)), v.substr(c + 1)});
     } else if (line.rfind("$$DIMENSION/", 0) == 0) {
       const auto parts = splitCommas(line.substr(12));
       if (parts.size() != 6) bad(origin, "$$DIMENSION needs six numbers");
@@ -261,16 +273,16 @@ LayerFile parseCli(const std::string& b, const std::string& origin) {
       } else if (line.rfind("$$POLYLINE/", 0) == 0) {
         const auto v = splitCommas(line.substr(11));
         if (v.size() < 3) bad(origin, "$$POLYLINE needs id,dir,n");
-        const double n = number(v[2], origin, "$$POLYLINE count");
-        if (n < 0 || n != std::floor(n) || v.size() != 3 + 2 * size_t(n))
+        const long long n = integer(v[2], origin, "$$POLYLINE count", 0, 1e9);
+        if (v.size() != 3 + 2 * size_t(n))
           bad(origin, "$$POLYLINE point count " + v[2] + " does not match its " +
                           std::to_string((v.size() - 3) / 2) + " points");
         std::vector<Point2> pts(static_cast<size_t>(n));
         for (size_t i = 0; i < pts.size(); ++i)
           pts[i] = {number(v[3 + 2 * i], origin, "$$POLYLINE"),
                     number(v[4 + 2 * i], origin, "$$POLYLINE")};
-        addPolyline(f, origin, int(number(v[0], origin, "$$POLYLINE id")),
-                    int(number(v[1], origin, "$$POLYLINE dir")), std::move(pts));
+        addPolyline(f, origin, int(integer(v[0], origin, "$$POLYLINE id", -2e9, 2e9)),
+                    int(integer(v[1], origin, "$$POLYLINE dir", 0, 2)), std::move(pts));
       } else if (line.rfind("$$HATCHES/", 0) == 0) {
         continue;  // hatches are not ours to check
       } else {
