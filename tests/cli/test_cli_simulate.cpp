@@ -13,6 +13,7 @@
 
 #include "cli/cli_run.h"
 #include "helpers/mesh_checks.h"
+#include "nuoffset/layers/cli_file.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
@@ -163,6 +164,57 @@ TEST(CliEvaluate, BadInvocationsExitTwoAndWriteNothing) {
   size_t files = 0;
   for (const auto& e : fs::directory_iterator(d)) ++files, (void)e;
   EXPECT_EQ(files, 2u);  // cube.stl and junk.vdb only
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliLayers, CompensateLayersAndSliceAgree) {
+  const std::string d = checks::scratchDir("cli_layers");
+  writeStl(makeFrame({0, 0, 0.2}, {1.0, 0.8, 0.4}, 0.4), d + "/frame.stl");
+  fs::create_directory(d + "/svg");
+  std::string err;
+  ASSERT_EQ(runCli("-q compensate " + d + "/frame.stl --at 12,9 --voxel 0.004 -o " + d +
+                       "/tp.stl --vdb " + d + "/tp.vdb --layers " + d +
+                       "/a.cli --layer-thickness 0.004 --svg " + d + "/svg",
+                   &err),
+            0)
+      << err;
+  ASSERT_EQ(runCli("-q slice " + d + "/tp.vdb -o " + d +
+                       "/b.cli --layer-thickness 0.004 --cli-format binary",
+                   &err),
+            0)
+      << err;
+  const LayerFile a = readCliFile(d + "/a.cli"), b = readCliFile(d + "/b.cli");
+  EXPECT_FALSE(a.binary);
+  EXPECT_TRUE(b.binary);
+  EXPECT_DOUBLE_EQ(a.unitsMm, 25.4);
+  ASSERT_GT(a.layers.size(), 80u);
+  ASSERT_EQ(a.layers.size(), b.layers.size());
+  double worst = 0;
+  for (size_t i = 0; i < a.layers.size(); ++i) {
+    EXPECT_NEAR(a.layers[i].z, b.layers[i].z, 1e-6);
+    ASSERT_EQ(a.layers[i].contours.size(), 2u);  // the frame: outer contour and its hole
+    // The .vdb holds the renormalized toolpath (sdfToSdf), whose zero crossing moves a little
+    // against the eroded field that compensate slices (measured: up to 0.3% of the area).
+    const double rel =
+        std::fabs(layerArea(a.layers[i]) - layerArea(b.layers[i])) / layerArea(a.layers[i]);
+    worst = std::max(worst, rel);
+  }
+  std::printf("compensate --layers vs slice of the .vdb: worst layer area difference %.3f%%\n",
+              100 * worst);
+  EXPECT_LT(worst, 0.005);
+  size_t svgs = 0;
+  for (const auto& e : fs::directory_iterator(d + "/svg")) svgs += e.path().extension() == ".svg";
+  EXPECT_EQ(svgs, a.layers.size());
+  // --layers without a thickness is refused before any work.
+  EXPECT_EQ(
+      runCli("compensate " + d + "/frame.stl --at 12,9 -o " + d + "/x.stl --layers " + d + "/x.cli",
+             &err),
+      2);
+  EXPECT_NE(err.find("--layer-thickness"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d + "/x.stl"));
 }
 
 }  // namespace
