@@ -1,11 +1,13 @@
 /// @file placement_json.h
-/// @brief The part-placement fields both JSON reports share (internal; needs nlohmann-json).
+/// @brief The placement and machine fields both JSON reports share (internal; needs
+/// nlohmann-json).
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "nuoffset/geometry.h"
+#include "nuoffset/machine/machine_profile.h"
 
 namespace nuoffset::detail {
 
@@ -17,6 +19,18 @@ inline nlohmann::json placementJson(const std::string& meshUnit, double rotateDe
           {"rotate_degrees", rotateDegrees},
           {"placed_at", placed ? json::array({atX, atY}) : json(nullptr)},
           {"bounds", {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}}}};
+}
+
+/// The machine block: name, cure model, mirror height, beam radius, cure depth, refraction
+/// index and platform size (profile units).
+inline nlohmann::json machineJson(const MachineProfile& m, const std::string& model) {
+  return {{"name", m.name},
+          {"model", model},
+          {"mirror_height", m.mirrorHeight},
+          {"beam_radius", m.beamRadius},
+          {"cure_depth", m.cureDepth},
+          {"refraction_index", m.refractionIndex},
+          {"platform", {m.platformX, m.platformY}}};
 }
 
 }  // namespace nuoffset::detail

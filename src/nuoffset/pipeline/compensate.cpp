@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/renormalize.h"
@@ -62,19 +63,6 @@ size_t availableMemoryBytes() {
 }
 
 namespace {
-class StageClock {
- public:
-  explicit StageClock(std::vector<StageTiming>& out) : out_(out) {}
-  void stop(const char* stage) {
-    const auto now = std::chrono::steady_clock::now();
-    out_.push_back({stage, std::chrono::duration<double>(now - last_).count()});
-    last_ = now;
-  }
-
- private:
-  std::vector<StageTiming>& out_;
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 std::string gib(size_t bytes) {
   std::ostringstream os;
@@ -107,7 +95,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 
-  StageClock clock(r.timings);
+  detail::StageClock clock(r.timings);
   openvdb::FloatGrid::Ptr partGrid = voxelizeMesh(part, r.voxelSize, r.partBand, o.progress);
   r.partActiveVoxels = partGrid->activeVoxelCount();
   clock.stop("voxelize");

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/pipeline/simulate.h"
 #include "nuoffset/volume/probe.h"
@@ -91,12 +92,7 @@ GroupedStats group(const EvaluateResult& r, const std::vector<double>& values) {
 EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
                         const CureShape& uniformShape, const EvaluateOptions& o) {
   EvaluateResult r;
-  auto last = std::chrono::steady_clock::now();
-  auto stop = [&](const std::string& stage) {
-    const auto now = std::chrono::steady_clock::now();
-    r.timings.push_back({stage, std::chrono::duration<double>(now - last).count()});
-    last = now;
-  };
+  detail::StageClock clock(r.timings);
   r.partVolume = part.signedVolume();
 
   CompensateOptions co = o.compensate;
@@ -104,11 +100,11 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
   co.keepToolpathField = true;  // simulated straight from the erosion's field
   // The target's level set comes with the first compensation (same lattice for both).
   CompensateResult uni = compensate(part, uniformShape, co);
-  stop("compensate uniform");
+  clock.stop("compensate uniform");
   r.voxelSize = uni.voxelSize;
   co.voxelSize = r.voxelSize;
   CompensateResult loc = compensate(part, trueShape, co);
-  stop("compensate " + trueShape.name());
+  clock.stop("compensate " + trueShape.name());
   const openvdb::FloatGrid& target = *uni.part;
 
   const double dx = r.voxelSize;
@@ -142,7 +138,7 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
       r.sampleGroup[i] = hole ? SurfaceGroup::Holes : SurfaceGroup::Walls;
     }
   }
-  stop("sample");
+  clock.stop("sample");
 
   std::vector<Vec3> points, normals, inward;
   points.reserve(r.samples.size());
@@ -181,9 +177,9 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
     return m;
   };
   r.uniform = outcome(uni, "uniform");
-  stop("simulate uniform");
+  clock.stop("simulate uniform");
   r.compensated = outcome(loc, trueShape.name());
-  stop("simulate " + trueShape.name());
+  clock.stop("simulate " + trueShape.name());
   return r;
 }
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/volume/dilate.h"
 #include "nuoffset/volume/extract.h"
@@ -20,12 +21,7 @@ BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
 namespace {
 /// The dilation of r.toolpathGrid and the optional mesh: the common tail of both entries.
 void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOptions& o) {
-  auto last = std::chrono::steady_clock::now();
-  auto stop = [&](const char* stage) {
-    const auto now = std::chrono::steady_clock::now();
-    r.timings.push_back({stage, std::chrono::duration<double>(now - last).count()});
-    last = now;
-  };
+  detail::StageClock clock(r.timings);
   ErodeOptions eo;
   eo.halfWidth = o.halfWidth;
   eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
@@ -33,7 +29,7 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
   r.predictedGrid = o.layerThickness > 0 ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness,
                                                          o.firstLayer, eo, &r.dilate)
                                          : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
-  stop("dilate");
+  clock.stop("dilate");
 
   if (o.extractMesh) {
     ExtractOptions xo;
@@ -41,7 +37,7 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
     xo.projectionSteps = o.projectionSteps;
     xo.progress = o.progress;
     r.predicted = extractSurface(*r.predictedGrid, xo);
-    stop("mesh");
+    clock.stop("mesh");
     if (r.predicted.triangles.empty())
       throw BadInput("the simulated part is empty: the toolpath cures nothing");
   }
@@ -61,19 +57,14 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
   r.estimatedPeakBytes = estimatePeakBytes(toolpath, r.voxelSize, r.toolpathBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 
-  auto last = std::chrono::steady_clock::now();
-  auto stop = [&](const char* stage) {
-    const auto now = std::chrono::steady_clock::now();
-    r.timings.push_back({stage, std::chrono::duration<double>(now - last).count()});
-    last = now;
-  };
+  detail::StageClock clock(r.timings);
   // Layered: voxel rows halfway between the drawn planes. Each wall is a sawtooth with the
   // layer period, discontinuous at the planes; rows on a plane would sit on the step itself.
   const double zOffset =
       o.layerThickness > 0 ? std::fmod(o.firstLayer + 0.5 * r.voxelSize, r.voxelSize) : 0.0;
   r.toolpathGrid = voxelizeMesh(toolpath, r.voxelSize, r.toolpathBand, o.progress, zOffset);
   r.toolpathGrid->setName("toolpath");
-  stop("voxelize");
+  clock.stop("voxelize");
 
   dilateAndMesh(r, shape, o);
   return r;
@@ -86,7 +77,7 @@ SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureSh
     throw BadInput("layered simulation needs the toolpath mesh (layer planes between voxel rows)");
   SimulateResult r;
   r.voxelSize = toolpath.voxelSize()[0];
-  const auto start = std::chrono::steady_clock::now();
+  detail::StageClock clock(r.timings);
   const double extent = shape
                             .at(Vec3FromVdb(toolpath.transform().indexToWorld(
                                 toolpath.evalActiveVoxelBoundingBox().getCenter())))
@@ -98,8 +89,7 @@ SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureSh
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
   r.toolpathGrid = widenExteriorBand(toolpath, r.toolpathBand.exterior);
   r.toolpathGrid->setName("toolpath");
-  r.timings.push_back(
-      {"widen", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+  clock.stop("widen");
   dilateAndMesh(r, shape, o);
   return r;
 }

@@ -100,14 +100,7 @@ std::string toJson(const EvaluationReport& r) {
        "big); the edge zone (within edge_zone_width of a convex edge, where the cure shape "
        "rounds the part physically) is left out of faces/groups/directions and reported as "
        "edge_zone"},
-      {"machine",
-       {{"name", r.machine.name},
-        {"model", r.model},
-        {"mirror_height", r.machine.mirrorHeight},
-        {"beam_radius", r.machine.beamRadius},
-        {"cure_depth", r.machine.cureDepth},
-        {"refraction_index", r.machine.refractionIndex},
-        {"platform", {r.machine.platformX, r.machine.platformY}}}},
+      {"machine", detail::machineJson(r.machine, r.model)},
       {"voxel_size", r.voxelSize},
       {"uniform", grouped(mergeAll(uni))},
       {"compensated", grouped(mergeAll(comp))},
