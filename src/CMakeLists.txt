@@ -3,6 +3,8 @@ add_library(nuoffset STATIC
   nuoffset/progress.cpp
   nuoffset/shape/cure_shape.cpp
   nuoffset/shape/galvo_shape.cpp
+  nuoffset/shape/calibration_table.cpp
+  nuoffset/detail/csv.cpp
   nuoffset/machine/machine_profile.cpp
   nuoffset/mesh/triangle_mesh.cpp
   nuoffset/mesh/read_mesh.cpp

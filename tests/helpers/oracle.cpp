@@ -20,13 +20,20 @@ std::array<Vec3, 3> axes(const Machine& m, const Vec3& v) {
     if (h > 0)
       W = {W.x / h * std::sin(thetaResin), W.y / h * std::sin(thetaResin), std::cos(thetaResin)};
   }
+  return axesOf(m.a, m.b, m.c, W);
+}
+
+std::array<Vec3, 3> axesOf(double a, double b, double c, const Vec3& W) {
   const Vec3 V = normalize(cross(W, Vec3{1, 0, 0}));
   const Vec3 U = cross(V, W);
-  return {U * m.a, V * m.b, W * m.c};
+  return {U * a, V * b, W * c};
 }
 
 double support(const Machine& m, const Vec3& v, const Vec3& n) {
-  const auto A = axes(m, v);
+  return supportOfAxes(axes(m, v), n);
+}
+
+double supportOfAxes(const std::array<Vec3, 3>& A, const Vec3& n) {
   const Vec3 mm{dot(A[0], n), dot(A[1], n), dot(A[2], n)};
   const Vec3 k{A[0].z, A[1].z, A[2].z};
   const double mk = dot(mm, k);

@@ -30,8 +30,13 @@ inline Machine viperPro() {
 /// Columns aU, bV, cW of DESIGN section 2 at platform point v.
 std::array<Vec3, 3> axes(const Machine& m, const Vec3& v);
 
+/// Columns aU, bV, cW for a given unit beam axis W (DESIGN section 2's frame).
+std::array<Vec3, 3> axesOf(double a, double b, double c, const Vec3& W);
+
 /// sigma_v(n) by the closed form of DESIGN section 3.
 double support(const Machine& m, const Vec3& v, const Vec3& n);
+/// The same closed form for the clipped ellipsoid with columns @a A (kept part z <= 0).
+double supportOfAxes(const std::array<Vec3, 3>& A, const Vec3& n);
 
 /// max over E_v of f(y) by dense sampling of the lower surface and rim, then local
 /// refinement of the best samples in the (theta, phi) parametrisation.

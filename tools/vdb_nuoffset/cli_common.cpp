@@ -23,6 +23,12 @@ void MachineFlags::add(CLI::App& app) {
   app.add_option("--cure-depth", overrides.cureDepth, "Override the cure depth c (profile unit)");
   app.add_option("--refraction-index", overrides.refractionIndex,
                  "Resin refraction index for Snell refraction at the surface (default 1: none)");
+  app.add_option("--calibration-table", overrides.calibrationTable,
+                 "Measured cure shapes on a grid over the platform (CSV, see README), instead "
+                 "of the analytic galvo model");
+  app.add_option("--sampled-profiles", overrides.sampledProfiles,
+                 "Measured cure-profile boundary samples per grid location (CSV, see README), "
+                 "instead of the analytic galvo model");
 }
 
 nuoffset::MachineProfile MachineFlags::load() const {
@@ -60,7 +66,7 @@ size_t GlobalFlags::memoryBudgetBytes() const {
 
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
-                    bool countSelfIntersections) {
+                    bool countSelfIntersections, const nuoffset::CureShape* model) {
   using namespace nuoffset;
   reportProgress(progress, "read", 0);
   TriangleMesh raw = readMesh(path);
@@ -72,6 +78,7 @@ LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& mac
   for (const auto& w : p.validation.warnings) warn(path + ": " + w);
   p.meshUnit = placement.meshUnit(machine);
   p.mesh = placeOnPlatform(std::move(raw), p.meshUnit, placement.placement(), machine, path);
+  if (model) model->checkCovers(p.mesh.bounds(), path);
   return p;
 }
 
@@ -85,6 +92,7 @@ std::map<std::string, std::string> vdbMetadata(const nuoffset::MachineProfile& m
           {"units", unitName(meshUnit)},
           {"machine", machine.name},
           {"cure_model", shape.name()},
+          {"cure_model_source", shape.source()},
           {"mirror_height", std::to_string(machine.mirrorHeight * back)},
           {"beam_radius", std::to_string(machine.beamRadius * back)},
           {"cure_depth", std::to_string(machine.cureDepth * back)},

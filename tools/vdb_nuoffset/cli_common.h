@@ -15,7 +15,8 @@
 
 namespace cli {
 
-/// --machine, --mirror-height, --beam-radius, --cure-depth, --refraction-index.
+/// --machine, --mirror-height, --beam-radius, --cure-depth, --refraction-index,
+/// --calibration-table, --sampled-profiles.
 struct MachineFlags {
   std::string machine = "viper-pro-like";
   nuoffset::ProfileOverrides overrides;
@@ -42,7 +43,8 @@ struct GlobalFlags {
   size_t memoryBudgetBytes() const;
 };
 
-/// A part read, validated (warnings printed) and placed on the platform (profile units).
+/// A part read, validated (warnings printed) and placed on the platform (profile units);
+/// with @a model, refused (BadInput naming the file) where the model is not defined.
 struct LoadedPart {
   nuoffset::TriangleMesh mesh;
   nuoffset::MeshValidation validation;
@@ -50,7 +52,7 @@ struct LoadedPart {
 };
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
-                    bool countSelfIntersections = true);
+                    bool countSelfIntersections = true, const nuoffset::CureShape* model = nullptr);
 
 /// String metadata stating the machine, model and resolution, in the mesh unit (@a back
 /// converts profile lengths to it), for every `.vdb` this tool writes.

@@ -37,7 +37,8 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, f.uniform);
   const ProgressFn progress = makeProgress(g.quiet);
-  LoadedPart loaded = loadPart(f.input, machine, f.placement, progress, !f.skipSelfIntersections);
+  LoadedPart loaded = loadPart(f.input, machine, f.placement, progress,
+                               !f.skipSelfIntersections, shape.get());
   const TriangleMesh& part = loaded.mesh;
   const Unit meshUnit = loaded.meshUnit;
   const MeshValidation& validation = loaded.validation;

@@ -15,5 +15,7 @@ Runner addMakeDemo(CLI::App& app, const GlobalFlags& global);
 Runner addSimulate(CLI::App& app, const GlobalFlags& global);
 Runner addEvaluate(CLI::App& app, const GlobalFlags& global);
 Runner addSlice(CLI::App& app, const GlobalFlags& global);
+Runner addMakeTable(CLI::App& app, const GlobalFlags& global);
+Runner addJob(CLI::App& app, const GlobalFlags& global);
 
 }  // namespace cli

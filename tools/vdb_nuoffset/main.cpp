@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   app.fallthrough();
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;
   for (auto add :
-       {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice, cli::addMakeDemo}) {
+       {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice, cli::addMakeDemo,
+        cli::addMakeTable}) {
     cli::Runner run = add(app, global);
     commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
   }

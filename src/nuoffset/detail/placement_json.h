@@ -22,9 +22,14 @@ inline nlohmann::json placementJson(const std::string& meshUnit, double rotateDe
 }
 
 /// The machine block: name, cure model, mirror height, beam radius, cure depth, refraction
-/// index and platform size (profile units).
+/// index, platform size (profile units) and the measured-shape file, if any.
 inline nlohmann::json machineJson(const MachineProfile& m, const std::string& model) {
+  auto fileOrNull = [](const std::string& f) {
+    return f.empty() ? nlohmann::json() : nlohmann::json(f);
+  };
   return {{"name", m.name},
+          {"calibration_table", fileOrNull(m.calibrationTable)},
+          {"sampled_profiles", fileOrNull(m.sampledProfiles)},
           {"model", model},
           {"mirror_height", m.mirrorHeight},
           {"beam_radius", m.beamRadius},

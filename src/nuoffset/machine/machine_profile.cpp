@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "nuoffset/errors.h"
+#include "nuoffset/shape/calibration_table.h"
 
 #ifndef NUOFFSET_ASSETS_DIR
 #define NUOFFSET_ASSETS_DIR "assets"
@@ -56,6 +57,13 @@ void MachineProfile::validate() const {
   positive(platformY, "platform.y");
   if (!std::isfinite(refractionIndex) || refractionIndex < 1.0)
     throw BadInput("machine profile '" + name + "': refraction_index must be >= 1");
+  if (!calibrationTable.empty() && !sampledProfiles.empty())
+    throw BadInput("machine profile '" + name +
+                   "': give either a calibration table or sampled profiles, not both");
+  if ((!calibrationTable.empty() || !sampledProfiles.empty()) && refractionIndex != 1.0)
+    throw BadInput("machine profile '" + name +
+                   "': refraction applies to the analytic galvo model only; measured shapes "
+                   "(a calibration table or sampled profiles) are already in the resin");
 }
 
 MachineProfile parseMachineProfile(const std::string& text, const std::string& origin) {
@@ -67,9 +75,9 @@ MachineProfile parseMachineProfile(const std::string& text, const std::string& o
   }
   if (!j.is_object()) throw BadInput(origin + ": a machine profile must be a JSON object");
   static const std::set<std::string> known{
-      "name",        "description", "units",           "mirror_height",
-      "beam_radius", "cure_depth",  "layer_thickness", "refraction_index",
-      "platform"};
+      "name",        "description",       "units",           "mirror_height",
+      "beam_radius", "cure_depth",        "layer_thickness", "refraction_index",
+      "platform",    "calibration_table", "sampled_profiles"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (!known.count(it.key())) throw BadInput(origin + ": unknown key '" + it.key() + "'");
   auto num = [&](const nlohmann::json& o, const char* key, const std::string& path) -> double {
@@ -95,6 +103,17 @@ MachineProfile parseMachineProfile(const std::string& text, const std::string& o
                                                    : p.cureDepth / 3;
   p.refractionIndex =
       j.contains("refraction_index") ? num(j, "refraction_index", "refraction_index") : 1.0;
+  for (auto [key, field] :
+       {std::pair<const char*, std::string*>{"calibration_table", &p.calibrationTable},
+        std::pair<const char*, std::string*>{"sampled_profiles", &p.sampledProfiles}}) {
+    if (!j.contains(key)) continue;
+    if (!j.at(key).is_string() || j.at(key).get<std::string>().empty())
+      throw BadInput(origin + ": '" + key + "' must be a file name");
+    fs::path file(j.at(key).get<std::string>());
+    if (file.is_relative() && fs::exists(fs::path(origin).parent_path()))
+      file = fs::path(origin).parent_path() / file;
+    *field = file.string();
+  }
   if (!j.contains("platform") || !j.at("platform").is_object())
     throw BadInput(origin + ": missing 'platform' object with 'x' and 'y'");
   p.platformX = num(j.at("platform"), "x", "platform.x");
@@ -133,11 +152,20 @@ MachineProfile applyOverrides(MachineProfile p, const ProfileOverrides& o) {
   if (o.beamRadius) p.beamRadius = *o.beamRadius;
   if (o.cureDepth) p.cureDepth = *o.cureDepth;
   if (o.refractionIndex) p.refractionIndex = *o.refractionIndex;
+  if (o.calibrationTable) p.calibrationTable = *o.calibrationTable;
+  if (o.sampledProfiles) p.sampledProfiles = *o.sampledProfiles;
   p.validate();
   return p;
 }
 
 std::unique_ptr<CureShape> makeCureShape(const MachineProfile& p, bool uniform) {
+  std::unique_ptr<CureShape> measured;
+  if (!p.calibrationTable.empty())
+    measured = std::make_unique<TableShape>(readCalibrationTable(p.calibrationTable, p.unit));
+  if (measured) {
+    if (uniform) return std::make_unique<UniformShape>(measured->at({0, 0, 0}));
+    return measured;
+  }
   if (uniform) return std::make_unique<UniformShape>(p.bullet());
   return std::make_unique<GalvoShape>(p.bullet(), p.mirrorHeight, p.refractionIndex);
 }

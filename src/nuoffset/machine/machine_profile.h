@@ -34,6 +34,12 @@ struct MachineProfile {
   double refractionIndex = 1;  ///< resin index; 1 = no refraction (default)
   double platformX = 0;        ///< platform extent in x, centred on the origin (> 0)
   double platformY = 0;        ///< platform extent in y, centred on the origin (> 0)
+  /// Measured cure shapes (calibration_table.h); empty = the analytic galvo model. A relative
+  /// path in a profile file is resolved against the profile's folder.
+  std::string calibrationTable;
+  /// Measured cure-profile samples (sampled_profiles.h); empty = none. Exclusive with
+  /// @ref calibrationTable.
+  std::string sampledProfiles;
 
   BulletParams bullet() const { return {beamRadius, beamRadius, cureDepth}; }
   /// Throws BadInput naming the offending field when a value is out of range.
@@ -43,6 +49,7 @@ struct MachineProfile {
 /// Overrides from the command line; unset fields keep the profile's value.
 struct ProfileOverrides {
   std::optional<double> mirrorHeight, beamRadius, cureDepth, refractionIndex;
+  std::optional<std::string> calibrationTable, sampledProfiles;
 };
 
 /// Load a profile by built-in name (a file NAME.json in the assets folder) or by file path.
@@ -58,7 +65,9 @@ MachineProfile applyOverrides(MachineProfile p, const ProfileOverrides& o);
 /// The folder that holds the built-in assets (machines/, demo/).
 std::string assetsDirectory();
 
-/// The cure-shape model of a profile: galvo (location-dependent) or uniform (centre shape).
+/// The cure-shape model of a profile: the calibration table or sampled profiles if the profile
+/// names one, else the analytic galvo model; with @a uniform, that model's platform-centre
+/// shape everywhere (today's practice). Throws BadInput for unreadable or bad model files.
 std::unique_ptr<CureShape> makeCureShape(const MachineProfile& p, bool uniform);
 
 }  // namespace nuoffset

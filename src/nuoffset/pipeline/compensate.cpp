@@ -87,6 +87,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   initializeOpenVdb();
   CompensateResult r;
   const Box3 box = part.bounds();
+  shape.checkCovers(box, "compensate");
   r.voxelSize =
       o.voxelSize > 0 ? o.voxelSize : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
   if (!std::isfinite(r.voxelSize) || r.voxelSize <= 0) throw BadInput("voxel size must be > 0");

@@ -53,6 +53,7 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
     throw BadInput("simulation voxel size must be > 0");
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   if (toolpath.triangles.empty()) throw BadInput("the toolpath is empty");
+  shape.checkCovers(toolpath.bounds(), "simulate");
   r.toolpathBand = toolpathBandFor(shape, toolpath, r.voxelSize, o.halfWidth);
   r.estimatedPeakBytes = estimatePeakBytes(toolpath, r.voxelSize, r.toolpathBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);

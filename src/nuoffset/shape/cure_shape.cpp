@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+
+#include "nuoffset/errors.h"
 
 namespace nuoffset {
 
@@ -72,6 +75,17 @@ double ClippedEllipsoid::extent() const {
 double ClippedEllipsoid::lateralReach() const {
   return std::max(
       {support({1, 0, 0}), support({-1, 0, 0}), support({0, 1, 0}), support({0, -1, 0})});
+}
+
+void CureShape::checkCovers(const Box3& b, const std::string& what) const {
+  const auto d = domain();
+  if (!d || b.empty()) return;
+  if (b.min.x >= d->xMin && b.max.x <= d->xMax && b.min.y >= d->yMin && b.max.y <= d->yMax) return;
+  std::ostringstream os;
+  os << what << ": the part spans x " << b.min.x << " to " << b.max.x << ", y " << b.min.y << " to "
+     << b.max.y << ", outside " << source() << ", which covers x " << d->xMin << " to " << d->xMax
+     << ", y " << d->yMin << " to " << d->yMax << " only (the model is not extrapolated)";
+  throw BadInput(os.str());
 }
 
 }  // namespace nuoffset

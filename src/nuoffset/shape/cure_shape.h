@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,11 @@ class ClippedEllipsoid {
   bool keepAbove_ = false;
 };
 
+/// A rectangle of the platform (world units, platform coordinates).
+struct PlatformRegion {
+  double xMin = 0, xMax = 0, yMin = 0, yMax = 0;
+};
+
 /// A location-dependent cure-shape model: for every platform point v, the shape E_v.
 ///
 /// Platform frame: origin at the platform centre on the resin surface, z up (world units).
@@ -119,6 +125,16 @@ class CureShape {
 
   /// Short model name, for reports and metadata ("galvo", "uniform", ...).
   virtual std::string name() const = 0;
+
+  /// Where the model comes from, for messages ("the galvo model", "calibration table 'x'").
+  virtual std::string source() const { return "the " + name() + " model"; }
+
+  /// The platform rectangle where the model is defined (world units); none = everywhere.
+  virtual std::optional<PlatformRegion> domain() const { return std::nullopt; }
+
+  /// Throw BadInput, naming @a what and source(), when the XY extent of @a bounds (world
+  /// units) leaves domain(). Call it before computing with a part.
+  void checkCovers(const Box3& bounds, const std::string& what) const;
 
   /// The local shape E_v - v at platform point @a v (world units).
   virtual ClippedEllipsoid at(const Vec3& v) const = 0;

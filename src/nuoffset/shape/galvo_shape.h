@@ -50,6 +50,8 @@ class GalvoShape final : public CureShape {
 class UniformShape final : public CureShape {
  public:
   explicit UniformShape(const BulletParams& bullet);
+  /// One given shape everywhere (e.g. a calibration table's platform-centre shape).
+  explicit UniformShape(const ClippedEllipsoid& shape) : shape_(shape) {}
 
   std::string name() const override { return "uniform"; }
   ClippedEllipsoid at(const Vec3&) const override { return shape_; }

@@ -1,0 +1,41 @@
+// vdb_nuoffset make-table -o TABLE.csv [--spacing S] [machine flags]: sample a cure model on a
+// grid over the platform and write it as a calibration table (the format measured tables use).
+#include "commands.h"
+#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/shape/calibration_table.h"
+
+namespace cli {
+
+namespace {
+struct MakeTableFlags {
+  std::string output;
+  double spacing = 1;
+  MachineFlags machine;
+};
+}  // namespace
+
+Runner addMakeTable(CLI::App& app, const GlobalFlags& global) {
+  auto f = std::make_shared<MakeTableFlags>();
+  CLI::App* sub = app.add_subcommand(
+      "make-table",
+      "Sample the machine's cure model on a grid over the platform as a calibration table (CSV)");
+  sub->add_option("-o,--output", f->output, "Table to write (.csv)")->required();
+  sub->add_option("--spacing", f->spacing, "Node spacing (profile unit; default 1)")
+      ->check(CLI::PositiveNumber);
+  f->machine.add(*sub);
+  return [f, &global] {
+    using namespace nuoffset;
+    checkOutputPath(f->output);
+    const MachineProfile machine = f->machine.load();
+    const auto model = makeCureShape(machine, false);
+    writeTextAtomically(f->output, formatCalibrationTable(*model, machine, f->spacing),
+                        "calibration table");
+    if (!global.quiet)
+      std::fprintf(stderr, "wrote %s: the %s model of '%s' every %g %s\n", f->output.c_str(),
+                   model->name().c_str(), machine.name.c_str(), f->spacing,
+                   unitName(machine.unit).c_str());
+    return 0;
+  };
+}
+
+}  // namespace cli
