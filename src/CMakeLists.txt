@@ -5,6 +5,8 @@ add_library(nuoffset STATIC
   nuoffset/shape/galvo_shape.cpp
   nuoffset/shape/calibration_table.cpp
   nuoffset/detail/csv.cpp
+  nuoffset/job/job_file.cpp
+  nuoffset/job/schedule.cpp
   nuoffset/machine/machine_profile.cpp
   nuoffset/mesh/triangle_mesh.cpp
   nuoffset/mesh/read_mesh.cpp

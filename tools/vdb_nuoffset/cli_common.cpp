@@ -67,6 +67,14 @@ size_t GlobalFlags::memoryBudgetBytes() const {
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
                     bool countSelfIntersections, const nuoffset::CureShape* model) {
+  return loadPart(path, machine, placement.placement(), placement.meshUnit(machine), progress,
+                  countSelfIntersections, model);
+}
+
+LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
+                    const nuoffset::Placement& placement, nuoffset::Unit meshUnit,
+                    const nuoffset::ProgressFn& progress, bool countSelfIntersections,
+                    const nuoffset::CureShape* model) {
   using namespace nuoffset;
   reportProgress(progress, "read", 0);
   TriangleMesh raw = readMesh(path);
@@ -76,8 +84,8 @@ LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& mac
   LoadedPart p;
   p.validation = validateMesh(raw, path, vo);
   for (const auto& w : p.validation.warnings) warn(path + ": " + w);
-  p.meshUnit = placement.meshUnit(machine);
-  p.mesh = placeOnPlatform(std::move(raw), p.meshUnit, placement.placement(), machine, path);
+  p.meshUnit = meshUnit;
+  p.mesh = placeOnPlatform(std::move(raw), p.meshUnit, placement, machine, path);
   if (model) model->checkCovers(p.mesh.bounds(), path);
   return p;
 }

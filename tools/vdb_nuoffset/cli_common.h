@@ -53,6 +53,11 @@ struct LoadedPart {
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
                     bool countSelfIntersections = true, const nuoffset::CureShape* model = nullptr);
+/// The same with the placement and mesh unit given directly (job files).
+LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
+                    const nuoffset::Placement& placement, nuoffset::Unit meshUnit,
+                    const nuoffset::ProgressFn& progress, bool countSelfIntersections,
+                    const nuoffset::CureShape* model);
 
 /// String metadata stating the machine, model and resolution, in the mesh unit (@a back
 /// converts profile lengths to it), for every `.vdb` this tool writes.

@@ -4,6 +4,7 @@
 
 #include "commands.h"
 #include "layer_output.h"
+#include "part_report.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_vdb.h"
@@ -41,7 +42,6 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
                                !f.skipSelfIntersections, shape.get());
   const TriangleMesh& part = loaded.mesh;
   const Unit meshUnit = loaded.meshUnit;
-  const MeshValidation& validation = loaded.validation;
 
   CompensateOptions o;
   o.voxelSize = f.voxel;
@@ -63,19 +63,9 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   const double back = unitScale(machine.unit, meshUnit);
   writeStl(r.toolpath, f.output, back,
            "vdb_nuoffset " NUOFFSET_VERSION " toolpath, unit " + unitName(meshUnit));
-  if (!f.vdb.empty()) {
-    const auto meta = vdbMetadata(machine, *shape, meshUnit, r.voxelSize, f.input);
-    r.part->insertMeta("description",
-                       openvdb::StringMetadata("level set of the target part F (negative inside)"));
-    r.toolpathGrid->insertMeta(
-        "description",
-        openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
-    r.compensation->insertMeta(
-        "description",
-        openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length "
-                                "units; surface moves inward by this much)"));
-    writeVdb(f.vdb, {r.part, r.toolpathGrid, r.compensation}, meta, back);
-  }
+  if (!f.vdb.empty())
+    writeCompensationVdb(f.vdb, r, vdbMetadata(machine, *shape, meshUnit, r.voxelSize, f.input),
+                         back);
   size_t layerCount = 0;
   if (f.layers.wanted()) {
     std::vector<Layer> layers = sliceToolpath(*r.toolpathField, f.layers, 1, progress);
@@ -87,38 +77,18 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
                       {{1, std::filesystem::path(f.input).stem().string()}}, machine, meshUnit);
   }
   if (!f.report.empty()) {
-    CompensationReport rep;
-    rep.toolVersion = NUOFFSET_VERSION;
-    rep.input = f.input;
-    rep.output = f.output;
-    rep.meshUnit = unitName(meshUnit);
-    rep.model = shape->name();
-    rep.machine = machine;
-    rep.rotateDegrees = f.placement.rotate;
-    rep.placed = !f.placement.at.empty();
-    if (rep.placed) rep.atX = f.placement.at[0], rep.atY = f.placement.at[1];
-    rep.partBounds = part.bounds();
-    rep.validation = validation;
-    rep.voxelSize = r.voxelSize;
-    rep.tolerance = f.voxel > 0 ? 0 : f.tolerance;
-    rep.adaptivity = f.adaptivity;
-    rep.partBand = r.partBand;
-    rep.partActiveVoxels = r.partActiveVoxels;
-    rep.toolpathActiveVoxels = r.toolpathActiveVoxels;
-    rep.erode = r.erode;
-    rep.timings = r.timings;
-    rep.estimatedPeakBytes = r.estimatedPeakBytes;
-    rep.beamAngle = beamAngleRange(part, *shape);
-    rep.offsets = measureOffsets(r.toolpath, *r.part);
-    rep.toolpathTriangles = r.toolpath.triangles.size();
-    rep.layers = f.layers.output;
-    rep.layerCount = layerCount;
-    rep.layerThickness = f.layers.thickness;
-    rep.partVolume = std::fabs(part.signedVolume());
-    rep.toolpathVolume = r.toolpath.signedVolume();
-    rep.peakRssBytes = peakRssBytes();
-    rep.totalSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    PartOutputs out;
+    out.input = f.input;
+    out.output = f.output;
+    out.layers = f.layers.output;
+    out.layerCount = layerCount;
+    out.layerThickness = f.layers.thickness;
+    out.voxelFlag = f.voxel;
+    out.tolerance = f.tolerance;
+    out.adaptivity = f.adaptivity;
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const CompensationReport rep =
+        partReport(loaded, f.placement.placement(), machine, *shape, r, out);
     writeReport(rep, f.report);
   }
   if (!g.quiet) {

@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;
   for (auto add :
        {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice, cli::addMakeDemo,
-        cli::addMakeTable}) {
+        cli::addMakeTable, cli::addJob}) {
     cli::Runner run = add(app, global);
     commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
   }
