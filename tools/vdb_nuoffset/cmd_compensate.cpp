@@ -4,7 +4,6 @@
 
 #include "commands.h"
 #include "layer_output.h"
-#include "part_report.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_vdb.h"
@@ -12,6 +11,7 @@
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/report/report.h"
 #include "nuoffset/volume/slice.h"
+#include "part_report.h"
 
 namespace cli {
 
@@ -38,8 +38,8 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, f.uniform);
   const ProgressFn progress = makeProgress(g.quiet);
-  LoadedPart loaded = loadPart(f.input, machine, f.placement, progress,
-                               !f.skipSelfIntersections, shape.get());
+  LoadedPart loaded =
+      loadPart(f.input, machine, f.placement, progress, !f.skipSelfIntersections, shape.get());
   const TriangleMesh& part = loaded.mesh;
   const Unit meshUnit = loaded.meshUnit;
 

@@ -92,7 +92,8 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
   std::vector<PlacementFlags> placements;
   for (size_t i = 0; i < n; ++i) {
     placements.push_back(placementOf(f, i));
-    loaded.push_back(loadPart(f.inputs[i], machine, placements.back(), progress, true, truth.get()));
+    loaded.push_back(
+        loadPart(f.inputs[i], machine, placements.back(), progress, true, truth.get()));
   }
 
   EvaluateOptions o;

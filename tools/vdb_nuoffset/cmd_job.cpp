@@ -38,15 +38,20 @@ struct JobFlags {
 class JobProgress {
  public:
   JobProgress(bool quiet, std::vector<double> weights)
-      : quiet_(quiet), tty_(::isatty(2)), weights_(std::move(weights)),
-        fraction_(weights_.size(), 0.0), start_(std::chrono::steady_clock::now()) {
+      : quiet_(quiet),
+        tty_(::isatty(2)),
+        weights_(std::move(weights)),
+        fraction_(weights_.size(), 0.0),
+        start_(std::chrono::steady_clock::now()) {
     for (double w : weights_) total_ += w;
   }
   nuoffset::ProgressFn forPart(size_t i) {
     if (quiet_) return {};
     return [this, i](std::string_view stage, double f) {
       static const std::pair<const char*, std::pair<double, double>> kStages[] = {
-          {"voxelize", {0.0, 0.2}}, {"erode", {0.2, 0.7}}, {"renormalize", {0.7, 0.8}},
+          {"voxelize", {0.0, 0.2}},
+          {"erode", {0.2, 0.7}},
+          {"renormalize", {0.7, 0.8}},
           {"mesh", {0.8, 1.0}}};
       for (const auto& [name, span] : kStages)
         if (stage == name) set(i, span.first + (span.second - span.first) * f);
@@ -137,20 +142,20 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
   std::vector<size_t> estimates;
   for (const JobPart& p : job.parts) {
     try {
-      parts.push_back(loadPart(p.file, machine, p.placement, job.meshUnit(p), {}, false,
-                               shape.get()));
+      parts.push_back(
+          loadPart(p.file, machine, p.placement, job.meshUnit(p), {}, false, shape.get()));
     } catch (const BadInput& e) {
       throw BadInput(job.origin + ": " + p.jsonPath + " ('" + p.name + "'): " + e.what());
     }
     const TriangleMesh& mesh = parts.back().mesh;
     bounds.push_back(mesh.bounds());
-    const double voxel = p.voxel > 0       ? p.voxel
-                         : p.tolerance > 0 ? voxelSizeForTolerance(p.tolerance,
-                                                                   shape->at(bounds.back().center()))
-                         : job.voxel > 0   ? job.voxel
-                         : job.tolerance > 0
-                             ? voxelSizeForTolerance(job.tolerance, shape->at(bounds.back().center()))
-                             : machine.beamRadius / 2.5;
+    const double voxel =
+        p.voxel > 0       ? p.voxel
+        : p.tolerance > 0 ? voxelSizeForTolerance(p.tolerance, shape->at(bounds.back().center()))
+        : job.voxel > 0   ? job.voxel
+        : job.tolerance > 0
+            ? voxelSizeForTolerance(job.tolerance, shape->at(bounds.back().center()))
+            : machine.beamRadius / 2.5;
     voxels.push_back(voxel);
     estimates.push_back(estimatePeakBytes(mesh, voxel, partBandFor(*shape, mesh, voxel, 3.0)));
   }
@@ -196,7 +201,8 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
   JobProgress progress(g.quiet, weights);
   std::vector<std::vector<Layer>> partLayers(parts.size()), partTargets(parts.size());
   std::vector<json> partReports(parts.size());
-  const int workers = g.threads > 0 ? g.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers =
+      g.threads > 0 ? g.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   const ScheduleStats stats = runWithinMemoryBudget(estimates, budget, workers, [&](size_t i) {
     const auto partStart = std::chrono::steady_clock::now();
     const JobPart& jp = job.parts[i];
@@ -234,7 +240,8 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
     po.layerThickness = layers.thickness;
     po.voxelFlag = voxels[i];
     po.adaptivity = job.adaptivity;
-    po.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - partStart).count();
+    po.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - partStart).count();
     json rep = json::parse(toJson(partReport(parts[i], jp.placement, machine, *shape, r, po)));
     rep["name"] = jp.name;
     rep["json_path"] = jp.jsonPath;
@@ -268,13 +275,12 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
       {"machine", detail::machineJson(machine, shape->name())},
       {"output_folder", job.outputDir},
       {"parts_count", parts.size()},
-      {"layers",
-       layers.wanted() ? json{{"file", layers.output},
-                              {"count", layerCount},
-                              {"thickness", layers.thickness},
-                              {"first_layer", layers.firstLayer},
-                              {"format", layers.format}}
-                       : json(nullptr)},
+      {"layers", layers.wanted() ? json{{"file", layers.output},
+                                        {"count", layerCount},
+                                        {"thickness", layers.thickness},
+                                        {"first_layer", layers.firstLayer},
+                                        {"format", layers.format}}
+                                 : json(nullptr)},
       {"memory_bytes",
        {{"budget", budget},
         {"estimated_sum", estimatedSum},

@@ -39,9 +39,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.fallthrough();
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;
-  for (auto add :
-       {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice, cli::addMakeDemo,
-        cli::addMakeTable, cli::addJob}) {
+  for (auto add : {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice,
+                   cli::addMakeDemo, cli::addMakeTable, cli::addJob}) {
     cli::Runner run = add(app, global);
     commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
   }

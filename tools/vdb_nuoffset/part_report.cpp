@@ -50,7 +50,8 @@ void writeCompensationVdb(const std::string& path, const nuoffset::CompensateRes
   r.part->insertMeta("description",
                      openvdb::StringMetadata("level set of the target part F (negative inside)"));
   r.toolpathGrid->insertMeta(
-      "description", openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
+      "description",
+      openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
   r.compensation->insertMeta(
       "description",
       openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length "

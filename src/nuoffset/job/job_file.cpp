@@ -103,8 +103,7 @@ MachineProfile readMachine(const Reader& r, const json& m) {
   const std::string name = r.text(m, path, "profile");
   MachineProfile p;
   try {
-    const bool file =
-        name.find('/') != std::string::npos || fs::path(name).extension() == ".json";
+    const bool file = name.find('/') != std::string::npos || fs::path(name).extension() == ".json";
     p = loadMachineProfile(file ? r.resolve(name) : name);
   } catch (const BadInput& e) {
     r.fail("machine.profile", e.what());
@@ -151,8 +150,9 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
   } catch (const json::exception& e) {
     r.fail("", std::string("not valid JSON: ") + e.what());
   }
-  r.keys(j, "", {"machine", "output", "units", "voxel", "tolerance", "adaptivity", "vdb",
-                 "layers", "parts"});
+  r.keys(
+      j, "",
+      {"machine", "output", "units", "voxel", "tolerance", "adaptivity", "vdb", "layers", "parts"});
   JobSpec s;
   s.origin = origin;
   if (!j.contains("machine")) r.fail("", "missing 'machine' (a profile name, file or object)");
@@ -184,8 +184,8 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
     if (!L.contains("file")) r.fail("layers", "missing 'file' (the .cli to write)");
     l.file = L.at("file").is_string() ? r.resolve(r.text(L, "layers", "file")) : "";
     if (l.file.empty()) r.fail("layers.file", "must be a non-empty string");
-    l.thickness = L.contains("thickness") ? r.positive(L, "layers", "thickness")
-                                          : s.machine.layerThickness;
+    l.thickness =
+        L.contains("thickness") ? r.positive(L, "layers", "thickness") : s.machine.layerThickness;
     if (L.contains("first_layer")) l.firstLayer = r.number(L, "layers", "first_layer");
     if (L.contains("simplify")) {
       l.simplify = r.number(L, "layers", "simplify");
@@ -223,9 +223,9 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
     if (p.contains("name")) {
       part.name = r.text(p, path, "name");
       if (!safeName(part.name))
-        r.fail(path + ".name",
-               "'" + part.name + "' must be 1-128 letters, digits, '_', '-' or '.' (it names "
-               "the output files)");
+        r.fail(path + ".name", "'" + part.name +
+                                   "' must be 1-128 letters, digits, '_', '-' or '.' (it names "
+                                   "the output files)");
     } else {
       part.name = stemCount[stem] > 1 ? stem + "_" + std::to_string(i + 1) : stem;
       if (!safeName(part.name)) part.name = "part_" + std::to_string(i + 1);

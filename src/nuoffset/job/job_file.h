@@ -31,21 +31,21 @@ namespace nuoffset {
 
 /// One part of a job. Lengths in the machine profile's unit.
 struct JobPart {
-  std::string file;         ///< mesh path, resolved
-  std::string name;         ///< unique, file-name safe; names the outputs
-  std::string jsonPath;     ///< "parts[3]", for messages
-  Placement placement;      ///< at / rotate / lift
-  std::optional<Unit> unit; ///< mesh unit; none = the job's, then the profile's
-  double voxel = 0;         ///< world units; 0 = the job's
-  double tolerance = 0;     ///< world units; 0 = the job's
+  std::string file;          ///< mesh path, resolved
+  std::string name;          ///< unique, file-name safe; names the outputs
+  std::string jsonPath;      ///< "parts[3]", for messages
+  Placement placement;       ///< at / rotate / lift
+  std::optional<Unit> unit;  ///< mesh unit; none = the job's, then the profile's
+  double voxel = 0;          ///< world units; 0 = the job's
+  double tolerance = 0;      ///< world units; 0 = the job's
 };
 
 /// The laser-layer output of a job.
 struct JobLayers {
-  std::string file;          ///< .cli path, resolved
-  double thickness = 0;      ///< world units (> 0)
-  double firstLayer = 0;     ///< world units
-  double simplify = 0;       ///< world units; 0 = voxel / 20
+  std::string file;              ///< .cli path, resolved
+  double thickness = 0;          ///< world units (> 0)
+  double firstLayer = 0;         ///< world units
+  double simplify = 0;           ///< world units; 0 = voxel / 20
   std::string format = "ascii";  ///< "ascii" or "binary"
 };
 

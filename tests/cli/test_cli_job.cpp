@@ -1,0 +1,216 @@
+// `vdb_nuoffset job` as a user runs it: a 12-part platform against single-part runs, bad job
+// files, the memory budget, dry runs, calibration tables from the command line.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_run.h"
+#include "helpers/mesh_checks.h"
+#include "nuoffset/layers/cli_file.h"
+
+using namespace nuoffset;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+json readJson(const std::string& path) {
+  return json::parse(slurp(path));
+}
+
+size_t filesIn(const std::string& dir) {
+  size_t n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.is_regular_file();
+  return n;
+}
+
+struct PartSpec {
+  const char* file;
+  double x, y, rotate;
+};
+
+// Twelve parts over the viper-pro-like platform (30 x 25 in): centre, corners, edges.
+const PartSpec kParts[12] = {
+    {"cube_1in.stl", 0, 0, 0},       {"cube_1in.stl", 14, 11.5, 0},
+    {"cube_1in.stl", -14, 11.5, 15}, {"cube_1in.stl", -14, -11.5, 0},
+    {"cube_1in.stl", 14, -11.5, 30}, {"frame.stl", 7, 0, 0},
+    {"frame.stl", -7, 0, 45},        {"frame.stl", 0, 11.5, 0},
+    {"frame.stl", 0, -11.5, 0},      {"cube_1in.stl", 7, 6, 0},
+    {"frame.stl", -7, -6, 90},       {"cube_1in.stl", 7, -6, 60},
+};
+constexpr double kVoxel = 0.005, kLayer = 0.02;
+
+}  // namespace
+
+TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
+  const std::string d = checks::scratchDir("cli_job_12");
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  json parts = json::array();
+  for (const PartSpec& p : kParts)
+    parts.push_back({{"file", p.file}, {"at", {p.x, p.y}}, {"rotate", p.rotate}});
+  const json job = {{"machine", "viper-pro-like"},
+                    {"output", "out"},
+                    {"voxel", kVoxel},
+                    {"layers", {{"file", "out/platform.cli"}, {"thickness", kLayer}}},
+                    {"parts", parts}};
+  std::ofstream(d + "/job.json") << job.dump(2);
+  const auto r = checks::runCli("--memory-budget 1 job " + d + "/job.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json rep = readJson(d + "/out/job_report.json");
+  ASSERT_EQ(rep["parts"].size(), 12u);
+  const double budget = rep["memory_bytes"]["budget"].get<double>();
+  EXPECT_EQ(budget, double(size_t(1) << 30));
+  EXPECT_LE(rep["memory_bytes"]["max_estimated_concurrent"].get<double>(), budget);
+  EXPECT_LE(rep["memory_bytes"]["peak_rss"].get<double>(), budget);
+  std::printf("[job 12 parts] %.1f s, at most %d parts at once, peak RSS %.0f MiB (budget 1 GiB)\n",
+              rep["total_seconds"].get<double>(), rep["max_concurrent_parts"].get<int>(),
+              rep["memory_bytes"]["peak_rss"].get<double>() / (1 << 20));
+  const LayerFile platform = readCliFile(d + "/out/platform.cli");
+  ASSERT_EQ(platform.labels.size(), 12u);
+
+  double worstRelative = 0, singleSeconds = 0;
+  size_t comparedPoints = 0;
+  for (size_t i = 0; i < 12; ++i) {
+    const PartSpec& p = kParts[i];
+    const std::string name = rep["parts"][i]["name"].get<std::string>();
+    EXPECT_EQ(platform.labels[i], (std::pair<int, std::string>{int(i + 1), name}));
+    const std::string s = d + "/single_" + std::to_string(i);
+    char args[512];
+    std::snprintf(args, sizeof args,
+                  "-q compensate %s/%s --at %g,%g --rotate %g --voxel %g -o %s.stl --report "
+                  "%s.json --layers %s.cli --layer-thickness %g",
+                  d.c_str(), p.file, p.x, p.y, p.rotate, kVoxel, s.c_str(), s.c_str(), s.c_str(),
+                  kLayer);
+    ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " " + args), 0) << args;
+    // The toolpath meshes: identical triangles (the 80-byte STL header names the part).
+    const std::string a = slurp(d + "/out/" + name + ".stl"), b = slurp(s + ".stl");
+    ASSERT_GT(a.size(), 84u);
+    EXPECT_EQ(a.substr(80), b.substr(80)) << name;
+    // The report: the same figures as the single run's.
+    const json single = readJson(s + ".json");
+    singleSeconds += single["total_seconds"].get<double>();
+    EXPECT_EQ(rep["parts"][i]["output"]["triangles"], single["output"]["triangles"]) << name;
+    EXPECT_EQ(rep["parts"][i]["offset_distance"]["walls"]["max"],
+              single["offset_distance"]["walls"]["max"])
+        << name;
+    EXPECT_EQ(rep["parts"][i]["input"]["bounds"], single["input"]["bounds"]) << name;
+    // The contours of label i + 1 against the single run's, layer by layer.
+    const LayerFile one = readCliFile(s + ".cli");
+    size_t layersWithPart = 0;
+    for (const Layer& L : platform.layers) {
+      std::vector<const Contour*> mine;
+      for (const Contour& c : L.contours)
+        if (c.part == int(i + 1)) mine.push_back(&c);
+      if (mine.empty()) continue;
+      ++layersWithPart;
+      const Layer* match = nullptr;
+      for (const Layer& M : one.layers)
+        if (std::fabs(M.z - L.z) <= 1e-9 * std::max(1.0, std::fabs(L.z))) match = &M;
+      ASSERT_NE(match, nullptr) << name << " z " << L.z;
+      ASSERT_EQ(match->contours.size(), mine.size()) << name << " z " << L.z;
+      for (size_t c = 0; c < mine.size(); ++c) {
+        ASSERT_EQ(mine[c]->points.size(), match->contours[c].points.size());
+        for (size_t k = 0; k < mine[c]->points.size(); ++k) {
+          const Point2 &u = mine[c]->points[k], &v = match->contours[c].points[k];
+          worstRelative =
+              std::max({worstRelative, std::fabs(u.x - v.x) / std::max(1.0, std::fabs(v.x)),
+                        std::fabs(u.y - v.y) / std::max(1.0, std::fabs(v.y))});
+          ++comparedPoints;
+        }
+      }
+    }
+    EXPECT_EQ(layersWithPart, one.layers.size()) << name;
+  }
+  std::printf(
+      "[job 12 parts] %zu contour points compared, worst relative difference %.3g; single runs "
+      "%.1f s in all\n",
+      comparedPoints, worstRelative, singleSeconds);
+  EXPECT_GT(comparedPoints, 2000u);
+  EXPECT_LE(worstRelative, 1e-6);
+}
+
+TEST(CliJob, BadJobFilesExitTwoNameTheJsonPathAndWriteNothing) {
+  const std::string d = checks::scratchDir("cli_job_bad");
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  { std::ofstream(d + "/junk.stl") << "solid junk\nthis is not a facet\n"; }
+  struct Case {
+    std::string name, parts, needle;
+  };
+  const Case cases[] = {
+      {"unknown_key", R"([{"file": "cube_1in.stl", "at": [0, 0], "spin": 3}])",
+       "parts[0].spin: unknown key"},
+      {"missing_file", R"([{"file": "cube_1in.stl"}, {"file": "nope.stl"}])", "parts[1].file: '"},
+      {"off_platform", R"([{"file": "cube_1in.stl", "at": [0, 0]},
+                          {"file": "cube_1in.stl", "at": [14.8, 0]}])",
+       "parts[1] ('cube_1in_2'): "},
+      {"overlap", R"([{"file": "cube_1in.stl", "at": [0, 0]},
+                     {"file": "frame.stl", "at": [0.5, 0.5]}])",
+       "parts[1] ('frame') overlaps parts[0] ('cube_1in')"},
+      {"bad_mesh", R"([{"file": "cube_1in.stl", "at": [0, 0]}, {"file": "junk.stl"}])",
+       "parts[1] ('junk'): "},
+  };
+  for (const Case& c : cases) {
+    const std::string job = d + "/" + c.name + ".json";
+    std::ofstream(job) << R"({"machine": "viper-pro-like", "output": "out_)" << c.name
+                       << R"(", "voxel": 0.005, "parts": )" << c.parts << "}";
+    const auto r = checks::runCli("job " + job);
+    EXPECT_EQ(r.code, 2) << c.name << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.name + ".json: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.name << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(d + "/out_" + c.name)) << c.name << ": output written";
+  }
+  // Too large for the budget: refused (exit 3) before any output, naming the part.
+  std::ofstream(d + "/big.json")
+      << R"({"machine": "viper-pro-like", "output": "out_big", "voxel": 0.0005,
+             "parts": [{"file": "cube_1in.stl", "at": [0, 0]}]})";
+  const auto big = checks::runCli("--memory-budget 0.5 job " + d + "/big.json");
+  EXPECT_EQ(big.code, 3) << big.err;
+  EXPECT_NE(big.err.find("parts[0] ('cube_1in')"), std::string::npos) << big.err;
+  EXPECT_FALSE(fs::exists(d + "/out_big"));
+  // A dry run validates and plans, and writes nothing.
+  const auto dry = checks::runCli("--memory-budget 30 job --dry-run " + d + "/big.json");
+  EXPECT_EQ(dry.code, 0) << dry.err;
+  EXPECT_FALSE(fs::exists(d + "/out_big"));
+  EXPECT_EQ(filesIn(d), 4u + 5u + 1u);  // demo parts (3) + junk.stl, 5 bad jobs, big.json
+}
+
+TEST(CliJob, CalibrationTableFromTheCommandLine) {
+  // make-table writes the analytic model as a table; compensating with it gives the same
+  // toolpath as the analytic model to well within a voxel (offsets in the reports).
+  const std::string d = checks::scratchDir("cli_job_table");
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  auto r = checks::runCli("make-table --spacing 1 -o " + d + "/table.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string common = " --at 13,10.5 --voxel 0.004 " + d + "/cube_1in.stl";
+  r = checks::runCli("compensate" + common + " -o " + d + "/g.stl --report " + d + "/g.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = checks::runCli("compensate" + common + " --calibration-table " + d + "/table.csv -o " + d +
+                     "/t.stl --report " + d + "/t.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json g = readJson(d + "/g.json"), t = readJson(d + "/t.json");
+  EXPECT_EQ(t["machine"]["model"], "table");
+  for (const char* group : {"walls", "down_facing"})
+    EXPECT_NEAR(t["offset_distance"][group]["mean"].get<double>(),
+                g["offset_distance"][group]["mean"].get<double>(), 0.05 * 0.004)
+        << group;
+  // Outside the table: refused with exit 2, naming the part file and the table.
+  std::ofstream(d + "/small.csv") << "x,y,a,b,c,wx,wy,wz\n0,0,0.005,0.005,0.015,0,0,1\n"
+                                     "2,0,0.005,0.005,0.015,0,0,1\n0,2,0.005,0.005,0.015,0,0,1\n"
+                                     "2,2,0.005,0.005,0.015,0,0,1\n";
+  r = checks::runCli("compensate" + common + " --calibration-table " + d + "/small.csv -o " + d +
+                     "/x.stl");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("cube_1in.stl"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("small.csv"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d + "/x.stl"));
+}
