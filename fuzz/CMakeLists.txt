@@ -9,14 +9,16 @@ add_library(nuoffset_parsers STATIC
   ${src}/mesh/triangle_mesh.cpp ${src}/mesh/read_mesh.cpp ${src}/mesh/validate_mesh.cpp
   ${src}/machine/machine_profile.cpp ${src}/shape/cure_shape.cpp ${src}/shape/galvo_shape.cpp
   ${src}/layers/cli_file.cpp ${src}/layers/contour.cpp ${src}/io/atomic_file.cpp
-  ${src}/progress.cpp)
+  ${src}/progress.cpp ${src}/detail/csv.cpp ${src}/shape/calibration_table.cpp
+  ${src}/shape/sampled_profiles.cpp ${src}/job/job_file.cpp)
 target_include_directories(nuoffset_parsers PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(nuoffset_parsers PRIVATE ${FUZZ_FLAGS})
 target_compile_definitions(nuoffset_parsers PUBLIC NUOFFSET_VERSION="${PROJECT_VERSION}"
   PRIVATE NUOFFSET_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(nuoffset_parsers PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
   Threads::Threads)
-foreach(target fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file)
+foreach(target fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file
+    fuzz_calibration_table fuzz_sampled_profiles fuzz_job)
   add_executable(${target} ${target}.cpp)
   target_compile_options(${target} PRIVATE ${FUZZ_FLAGS})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -4,6 +4,7 @@ add_library(nuoffset STATIC
   nuoffset/shape/cure_shape.cpp
   nuoffset/shape/galvo_shape.cpp
   nuoffset/shape/calibration_table.cpp
+  nuoffset/shape/sampled_profiles.cpp
   nuoffset/detail/csv.cpp
   nuoffset/job/job_file.cpp
   nuoffset/job/schedule.cpp

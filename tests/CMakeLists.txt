@@ -16,7 +16,8 @@ function(nuoffset_test name)
 endfunction()
 
 nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp)
-nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table.cpp)
+nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table.cpp
+  shape/test_sampled_profiles.cpp)
 nuoffset_test(test_machine machine/test_machine_profile.cpp)
 target_link_libraries(test_machine PRIVATE nlohmann_json::nlohmann_json)
 nuoffset_test(test_mesh mesh/test_mesh_io.cpp)

@@ -61,7 +61,7 @@ TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
   const json job = {{"machine", "viper-pro-like"},
                     {"output", "out"},
                     {"voxel", kVoxel},
-                    {"layers", {{"file", "out/platform.cli"}, {"thickness", kLayer}}},
+                    {"layers", {{"file", "platform.cli"}, {"thickness", kLayer}}},
                     {"parts", parts}};
   std::ofstream(d + "/job.json") << job.dump(2);
   const auto r = checks::runCli("--memory-budget 1 job " + d + "/job.json");

@@ -68,7 +68,7 @@ TEST(JobFile, AValidJobResolvesPathsAndNames) {
   EXPECT_FALSE(s.parts[2].placement.at.has_value());
   ASSERT_TRUE(s.layers.has_value());
   EXPECT_EQ(s.layers->format, "binary");
-  EXPECT_EQ(s.layers->file, jobFolder() + "/out/p.cli");
+  EXPECT_EQ(s.layersPath(), jobFolder() + "/out/out/p.cli");  // relative: inside "output"
 }
 
 TEST(JobFile, BadJobsNameTheJsonPath) {

@@ -154,7 +154,7 @@ TEST(Compensate, WallThinnerThanTheBeamDisappearsCleanly) {
 }
 
 TEST(Compensate, ToleranceRulePicksAVoxelThatMeetsIt) {
-  const ClippedEllipsoid centre = UniformShape({0.005, 0.005, 0.015}).at({0, 0, 0});
+  const LocalShape centre = UniformShape({0.005, 0.005, 0.015}).at({0, 0, 0});
   EXPECT_DOUBLE_EQ(voxelSizeForTolerance(0.003, centre), 0.0025);  // capped at a / 2
   EXPECT_DOUBLE_EQ(voxelSizeForTolerance(0.0015, centre), 0.0015);
   EXPECT_THROW(voxelSizeForTolerance(-1, centre), BadInput);

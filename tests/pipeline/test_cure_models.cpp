@@ -9,11 +9,15 @@
 
 #include "helpers/mesh_checks.h"
 #include "helpers/oracle.h"
+#include "helpers/sampled_oracle.h"
 #include "helpers/toolpath_stats.h"
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/pipeline/evaluate.h"
 #include "nuoffset/shape/calibration_table.h"
+#include "nuoffset/shape/galvo_shape.h"
+#include "nuoffset/shape/sampled_profiles.h"
 
 using namespace nuoffset;
 
@@ -173,4 +177,56 @@ TEST(CureModels, RefractionFollowsSnellThroughThePipeline) {
   EXPECT_GT(s.faceVertices, 1000u);
   EXPECT_LE(s.faceMax, 0.1);
   EXPECT_GT(unrefracted.faceMax, 0.2);
+}
+
+TEST(CureModels, SampledProfilesErodeToTheirExactToolpath) {
+  // Profiles sampled from the analytic shape (here, independently of the library) around the
+  // corner box; the toolpath's faces against the support of the samples themselves.
+  const oracle::SampledGrid g = oracle::sampledGalvo(oracle::viperPro(), {13.5, 14.0, 14.5, 15.0},
+                                                     {11.0, 11.5, 12.0, 12.5}, 10);
+  const SampledShape shape(parseSampledProfiles(g.csv(), "corner_profiles.csv", Unit::Inch));
+  const oracle::Box box{{14.4, 11.9, 0.35}, {0.7, 0.7, 0.7}, 0};
+  const CompensateResult r = runBox(box, shape);
+  const oracle::Machine m = oracle::viperPro();
+  auto sigma = [&](const Vec3& v, const Vec3& n) { return g.support(v, n); };
+  size_t faceVertices = 0;
+  double worst = 0, worstAnalytic = 0;
+  for (const Vec3& v : r.toolpath.vertices) {
+    const auto f = boxFaces(box, v, sigma);
+    if (!onFace(f)) continue;
+    ++faceVertices;
+    worst = std::max(worst, std::fabs(*std::max_element(f.begin(), f.end())) / kVoxel);
+    worstAnalytic = std::max(worstAnalytic, std::fabs(oracle::boxToolpath(m, box, v)) / kVoxel);
+  }
+  std::printf(
+      "[sampled profiles] %zu face vertices: max %.4f voxel from the samples' exact erosion, "
+      "%.4f voxel from the analytic one; %zu samples per exact voxel\n",
+      faceVertices, worst, worstAnalytic, r.erode.samples / std::max<size_t>(1, r.erode.exact));
+  EXPECT_GT(faceVertices, 1000u);
+  EXPECT_LE(worst, 0.1);
+  EXPECT_LE(worstAnalytic, 0.2);  // the inscribed hull (18 degree net) is short by < 0.05 voxel
+  EXPECT_EQ(checks::watertightOutward(r.toolpath), "");
+}
+
+TEST(CureModels, SampledProfilesCompensationRemovesTheError) {
+  // evaluate() with the sampled model as the truth: its toolpath, simulated by the dilation
+  // with the same (reflected) sampled shapes, reproduces the part on its faces; the uniform
+  // platform-centre bullet (today's practice) does not.
+  const oracle::SampledGrid g =
+      oracle::sampledGalvo(oracle::viperPro(), {13.5, 14.25, 15.0}, {11.0, 11.75, 12.5}, 8);
+  const SampledShape truth(parseSampledProfiles(g.csv(), "corner_profiles.csv", Unit::Inch));
+  const UniformShape centre(BulletParams{0.005, 0.005, 0.015});
+  EvaluateOptions o;
+  o.compensate.voxelSize = kVoxel;
+  const oracle::Box box{{14.4, 11.9, 0.3}, {0.6, 0.6, 0.6}, 0};
+  const EvaluateResult r = evaluate(makeBox(box.centre, box.size, 0), truth, centre, o);
+  const double comp = r.compensated.deviation.faces.maxAbs / kVoxel;
+  const double uni = r.uniform.deviation.faces.maxAbs / kVoxel;
+  std::printf(
+      "[sampled evaluate] faces max |deviation|: uniform %.3f voxel, compensated %.4f voxel\n", uni,
+      comp);
+  for (const auto& t : r.timings) std::printf("  %s %.2f s\n", t.stage.c_str(), t.seconds);
+  EXPECT_EQ(r.compensated.unresolved, 0u);
+  EXPECT_LE(comp, 0.1);
+  EXPECT_GT(uni, 0.3);
 }

@@ -49,7 +49,7 @@ TEST(GalvoShape, SupportPointIsInShapeAndAttainsSupport) {
   for (int i = 0; i < 2000; ++i) {
     const Vec3 v{(i % 21) - 10.0, (i % 17) - 8.0, 0};
     const Vec3 n = randomUnit(rng);
-    const ClippedEllipsoid E = galvo.at(v);
+    const LocalShape E = galvo.at(v);
     const Vec3 u = E.supportPoint(n);
     EXPECT_LE(u.z, 1e-12);  // below the cut plane: the clip is a cut, not a projection
     const auto& A = E.axes();
@@ -66,7 +66,7 @@ TEST(GalvoShape, BoundarySamplesLieOnLowerSurfaceAndRim) {
   const GalvoShape galvo({0.005, 0.005, 0.015}, 30.53);
   const Vec3 v{14, -11, 0};
   const auto samples = galvo.boundarySamples(v, 16, 64);
-  const ClippedEllipsoid E = galvo.at(v);
+  const LocalShape E = galvo.at(v);
   const auto& A = E.axes();
   size_t rim = 0;
   for (const Vec3& u : samples) {

@@ -11,7 +11,8 @@ CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DNUOFFSET_FUZZ=ON \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build-fuzz -j"$(nproc)"
 C=build-fuzz/corpus
-mkdir -p $C/fuzz_stl $C/fuzz_obj $C/fuzz_ply $C/fuzz_off $C/fuzz_machine_profile $C/fuzz_cli_file
+mkdir -p $C/fuzz_stl $C/fuzz_obj $C/fuzz_ply $C/fuzz_off $C/fuzz_machine_profile $C/fuzz_cli_file \
+  $C/fuzz_calibration_table $C/fuzz_sampled_profiles $C/fuzz_job
 TET_V="0 0 0
 1 0 0
 0 1 0
@@ -33,7 +34,14 @@ printf "OFF\n4 4 0\n%s\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" "$TET_V" > $C/fuzz
 printf "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n%s\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n" "$TET_V" > $C/fuzz_ply/tet.ply
 cp assets/machines/*.json $C/fuzz_machine_profile/
 printf '$$HEADERSTART\n$$ASCII\n$$UNITS/25.4\n$$VERSION/200\n$$LABEL/1,part\n$$LAYERS/1\n$$HEADEREND\n$$GEOMETRYSTART\n$$LAYER/0.004\n$$POLYLINE/1,1,5,0,0,1,0,1,1,0,1,0,0\n$$GEOMETRYEND\n' > $C/fuzz_cli_file/square.cli
-for t in fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file; do
+printf '# unit: in\nx,y,a,b,c,wx,wy,wz\n0,0,0.005,0.005,0.015,0,0,1\n1,0,0.005,0.005,0.015,0.1,0,1\n0,1,0.005,0.005,0.015,0,0,1\n1,1,0.005,0.005,0.015,0,0.1,1\n' > $C/fuzz_calibration_table/small.csv
+printf 'x,y,tilt_deg,azimuth_deg,a,b,c\n0,0,10,45,1,1,2\n2,0,0,0,1,1,2\n0,3,5,90,1,1,2\n2,3,0,0,1,1,2\n' > $C/fuzz_calibration_table/angles.csv
+{ echo "x,y,px,py,pz"; for n in "0 0" "1 0" "0 1" "1 1"; do set -- $n
+  printf '%s,%s,0.005,0,0\n%s,%s,-0.005,0,0\n%s,%s,0,0.005,0\n%s,%s,0,-0.005,0\n%s,%s,0,0,-0.015\n' $1 $2 $1 $2 $1 $2 $1 $2 $1 $2; done; } > $C/fuzz_sampled_profiles/small.csv
+cp assets/jobs/*.json $C/fuzz_job/
+printf '{"machine": {"profile": "viper-pro-like", "cure_depth": 0.016}, "output": "o", "voxel": 0.004, "layers": {"file": "p.cli", "thickness": 0.004}, "parts": [{"file": "a.stl", "at": [1, 2], "name": "a"}]}' > $C/fuzz_job/overrides.json
+for t in fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file \
+    fuzz_calibration_table fuzz_sampled_profiles fuzz_job; do
   echo "fuzz: $t, $RUNS runs"
   (cd build-fuzz && ./fuzz/$t -runs="$RUNS" -max_len=16384 -timeout=20 -rss_limit_mb=4096 \
      -print_final_stats=1 corpus/$t 2>&1 | grep -E "Done|stat::number_of_executed_units|ERROR|SUMMARY" )

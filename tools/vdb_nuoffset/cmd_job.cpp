@@ -108,7 +108,7 @@ class JobProgress {
 LayerFlags jobLayerFlags(const nuoffset::JobSpec& job, const LayerFlags& cli) {
   if (cli.wanted() || !job.layers) return cli;
   LayerFlags f = cli;
-  f.output = job.layers->file;
+  f.output = job.layersPath();
   f.thickness = job.layers->thickness;
   f.firstLayer = job.layers->firstLayer;
   f.simplify = job.layers->simplify;

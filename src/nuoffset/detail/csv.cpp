@@ -121,6 +121,11 @@ std::string readTextFile(const std::string& path, const std::string& what) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw BadInput(what + " '" + path + "': no such file");
+  constexpr std::uintmax_t kMaxBytes = std::uintmax_t(256) << 20;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxBytes)
+    throw BadInput(what + " '" + path + "': " + std::to_string(size >> 20) +
+                   " MiB is too large for a text file of this kind (limit 256 MiB)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw BadInput(what + " '" + path + "': cannot open");
   std::ostringstream ss;

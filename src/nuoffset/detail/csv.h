@@ -31,7 +31,8 @@ struct CsvTable {
 /// wrong field count, a field that is not a finite number, or more than @a maxRows rows.
 CsvTable parseCsv(const std::string& text, const std::string& origin, size_t maxRows);
 
-/// The whole file at @a path; BadInput naming it (as "@a what 'path'") if it cannot be read.
+/// The whole file at @a path; BadInput naming it (as "@a what 'path'") if it is not a
+/// regular file, cannot be read or exceeds 256 MiB.
 std::string readTextFile(const std::string& path, const std::string& what);
 
 /// A number in the shortest round-trip-ish form for messages (%g).

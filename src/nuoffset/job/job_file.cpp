@@ -182,7 +182,7 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
     r.keys(L, "layers", {"file", "thickness", "first_layer", "simplify", "format"});
     JobLayers l;
     if (!L.contains("file")) r.fail("layers", "missing 'file' (the .cli to write)");
-    l.file = L.at("file").is_string() ? r.resolve(r.text(L, "layers", "file")) : "";
+    l.file = L.at("file").is_string() ? r.text(L, "layers", "file") : "";
     if (l.file.empty()) r.fail("layers.file", "must be a non-empty string");
     l.thickness =
         L.contains("thickness") ? r.positive(L, "layers", "thickness") : s.machine.layerThickness;
@@ -254,6 +254,12 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
     s.parts.push_back(std::move(part));
   }
   return s;
+}
+
+std::string JobSpec::layersPath() const {
+  if (!layers) return "";
+  const fs::path f(layers->file);
+  return (f.is_relative() ? fs::path(outputDir) / f : f).lexically_normal().string();
 }
 
 JobSpec readJob(const std::string& path) {

@@ -10,13 +10,15 @@
 ///     "voxel": 0.002,                         // or "tolerance": 0.001 (profile unit)
 ///     "vdb": true,                            // per-part .vdb grids (default true)
 ///     "layers": {"file": "platform.cli", "thickness": 0.004, "format": "binary"},
+///                                             // (a relative file is inside "output")
 ///     "parts": [
 ///       {"file": "bracket.stl", "at": [10, 8], "rotate": 30, "lift": 0.1,
 ///        "name": "bracket", "units": "mm", "voxel": 0.003}
 ///     ]
 ///   }
 /// @endcode
-/// Relative paths are resolved against the job file's folder. Every problem is reported as
+/// Relative paths are resolved against the job file's folder, except the layer file, which
+/// goes into the output folder. Every problem is reported as
 /// BadInput naming the job file and the JSON path of the value ("parts[3].at").
 #pragma once
 
@@ -59,6 +61,9 @@ struct JobSpec {
   bool vdb = true;
   std::optional<JobLayers> layers;
   std::vector<JobPart> parts;
+
+  /// The CLI file's path: layers->file, a relative one inside @ref outputDir.
+  std::string layersPath() const;
 
   /// The mesh unit of @a part.
   Unit meshUnit(const JobPart& part) const {

@@ -8,8 +8,10 @@
 #include <set>
 #include <sstream>
 
+#include "nuoffset/detail/csv.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/shape/calibration_table.h"
+#include "nuoffset/shape/sampled_profiles.h"
 
 #ifndef NUOFFSET_ASSETS_DIR
 #define NUOFFSET_ASSETS_DIR "assets"
@@ -140,11 +142,7 @@ MachineProfile loadMachineProfile(const std::string& nameOrPath) {
       throw BadInput("unknown machine '" + nameOrPath + "' (built-in:" + names + ")");
     }
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw BadInput(path.string() + ": cannot open machine profile");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseMachineProfile(ss.str(), path.string());
+  return parseMachineProfile(detail::readTextFile(path.string(), "machine profile"), path.string());
 }
 
 MachineProfile applyOverrides(MachineProfile p, const ProfileOverrides& o) {
@@ -162,6 +160,8 @@ std::unique_ptr<CureShape> makeCureShape(const MachineProfile& p, bool uniform) 
   std::unique_ptr<CureShape> measured;
   if (!p.calibrationTable.empty())
     measured = std::make_unique<TableShape>(readCalibrationTable(p.calibrationTable, p.unit));
+  if (!p.sampledProfiles.empty())
+    measured = std::make_unique<SampledShape>(readSampledProfiles(p.sampledProfiles, p.unit));
   if (measured) {
     if (uniform) return std::make_unique<UniformShape>(measured->at({0, 0, 0}));
     return measured;

@@ -16,11 +16,18 @@
 
 namespace nuoffset {
 
-double voxelSizeForTolerance(double tolerance, const ClippedEllipsoid& centre) {
+double voxelSizeForTolerance(double tolerance, const LocalShape& centre) {
   if (!(tolerance > 0) || !std::isfinite(tolerance))
     throw BadInput("tolerance must be a positive length");
-  const auto& a = centre.axes();
-  const double smallest = std::min({length(a[0]), length(a[1]), length(a[2])});
+  double smallest;
+  if (centre.isEllipsoid()) {
+    const auto& a = centre.axes();
+    smallest = std::min({length(a[0]), length(a[1]), length(a[2])});
+  } else {  // sampled: the smallest reach along the axes (half-widths and depth)
+    smallest = std::min(centre.lateralReach(), centre.depth());
+    for (const Vec3& n : {Vec3{1, 0, 0}, Vec3{-1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, -1, 0}})
+      smallest = std::min(smallest, centre.support(n));
+  }
   return std::min(tolerance, smallest / 2);
 }
 

@@ -72,7 +72,7 @@ struct CompensateResult {
 /// sharp edges are bevelled by up to one voxel), so a voxel of `tolerance` meets it
 /// everywhere; the second term keeps at least two voxels across the smallest bullet
 /// semi-axis, below which the cure shape is not resolved at all.
-double voxelSizeForTolerance(double tolerance, const ClippedEllipsoid& centreShape);
+double voxelSizeForTolerance(double tolerance, const LocalShape& centreShape);
 
 /// Part band widths (voxels) for a cure shape: the interior reaches the shape's extent plus
 /// the output half-width and one voxel for interpolation.

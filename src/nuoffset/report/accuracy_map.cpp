@@ -8,7 +8,7 @@ namespace nuoffset {
 
 double largestUniformError(const CureShape& t, const CureShape& u, double x, double y) {
   const Vec3 v{x, y, 0};
-  const ClippedEllipsoid et = t.at(v), eu = u.at(v);
+  const LocalShape et = t.at(v), eu = u.at(v);
   double worst = std::fabs(et.support({0, 0, -1}) - eu.support({0, 0, -1}));
   for (int i = 0; i < 16; ++i) {
     const double a = 2 * M_PI * i / 16;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "nuoffset/detail/csv.h"
+#include "nuoffset/detail/grid_cell.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/shape/galvo_shape.h"
 
@@ -18,21 +19,11 @@ namespace {
 
 constexpr size_t kMaxNodes = 1000000;  // a 1000 x 1000 grid; far beyond any measurement
 
-/// Bilinear cell of @a x in the increasing node list @a xs: index i and weight t of
-/// xs[i + 1] (x clamped to the list's range).
-std::pair<size_t, double> cellOf(const std::vector<double>& xs, double x) {
-  x = std::clamp(x, xs.front(), xs.back());
-  size_t i = size_t(std::upper_bound(xs.begin(), xs.end(), x) - xs.begin());
-  i = std::min(std::max<size_t>(i, 1), xs.size() - 1) - 1;
-  const double t = (x - xs[i]) / (xs[i + 1] - xs[i]);
-  return {i, std::clamp(t, 0.0, 1.0)};
-}
-
 }  // namespace
 
-ClippedEllipsoid shapeOfNode(const CalibrationNode& n) {
+LocalShape shapeOfNode(const CalibrationNode& n) {
   const auto f = beamFrame(n.W);
-  return ClippedEllipsoid({f[0] * n.a, f[1] * n.b, f[2] * n.c});
+  return LocalShape({f[0] * n.a, f[1] * n.b, f[2] * n.c});
 }
 
 CalibrationTable parseCalibrationTable(const std::string& text, const std::string& origin,
@@ -152,7 +143,11 @@ std::string formatCalibrationTable(const CureShape& model, const MachineProfile&
   t.ys = nodes(machine.platformY);
   for (double y : t.ys)
     for (double x : t.xs) {
-      const auto A = model.at({x, y, 0}).axes();
+      const LocalShape E = model.at({x, y, 0});
+      if (!E.isEllipsoid())
+        throw BadInput("a calibration table holds ellipsoids; " + model.source() +
+                       " is sampled (write its profiles instead)");
+      const auto A = E.axes();
       CalibrationNode n;
       n.a = length(A[0]);
       n.b = length(A[1]);
@@ -170,8 +165,8 @@ TableShape::TableShape(CalibrationTable table) : table_(std::move(table)) {
 }
 
 CalibrationNode TableShape::interpolate(const Vec3& v) const {
-  const auto [i, s] = cellOf(table_.xs, v.x);
-  const auto [j, t] = cellOf(table_.ys, v.y);
+  const auto [i, s] = detail::cellOf(table_.xs, v.x);
+  const auto [j, t] = detail::cellOf(table_.ys, v.y);
   const CalibrationNode &n00 = table_.node(i, j), &n10 = table_.node(i + 1, j),
                         &n01 = table_.node(i, j + 1), &n11 = table_.node(i + 1, j + 1);
   const double w00 = (1 - s) * (1 - t), w10 = s * (1 - t), w01 = (1 - s) * t, w11 = s * t;
@@ -183,7 +178,7 @@ CalibrationNode TableShape::interpolate(const Vec3& v) const {
   return n;
 }
 
-ClippedEllipsoid TableShape::at(const Vec3& v) const {
+LocalShape TableShape::at(const Vec3& v) const {
   return shapeOfNode(interpolate(v));
 }
 

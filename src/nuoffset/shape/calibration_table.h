@@ -65,7 +65,7 @@ class TableShape final : public CureShape {
 
   std::string name() const override { return "table"; }
   std::string source() const override { return "calibration table '" + table_.origin + "'"; }
-  ClippedEllipsoid at(const Vec3& v) const override;
+  LocalShape at(const Vec3& v) const override;
   double beamAngle(const Vec3& v) const override;
   std::optional<PlatformRegion> domain() const override;
 
@@ -78,6 +78,6 @@ class TableShape final : public CureShape {
 };
 
 /// The clipped ellipsoid of a node: semi-axes a U, b V, c W with (U, V, W) = beamFrame(W).
-ClippedEllipsoid shapeOfNode(const CalibrationNode& node);
+LocalShape shapeOfNode(const CalibrationNode& node);
 
 }  // namespace nuoffset

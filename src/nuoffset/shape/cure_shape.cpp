@@ -8,14 +8,60 @@
 
 namespace nuoffset {
 
-ClippedEllipsoid::ClippedEllipsoid(const std::array<Vec3, 3>& axes, bool keepAbove)
+LocalShape::LocalShape(const std::array<Vec3, 3>& axes, bool keepAbove)
     : axes_(axes), keepAbove_(keepAbove) {
   k_ = {axes_[0].z, axes_[1].z, axes_[2].z};
   if (keepAbove_) k_ = -k_;
   kk_ = dot(k_, k_);
 }
 
-ClippedEllipsoid::Slice ClippedEllipsoid::sliceAt(double h) const {
+LocalShape LocalShape::sampled(std::shared_ptr<const SampleSets> sets,
+                               const std::array<uint32_t, 4>& nodes,
+                               const std::array<double, 4>& weights, int count) {
+  if (!sets || count < 1 || count > 4) throw BadInput("sampled cure shape: no sample sets");
+  LocalShape e;
+  e.sets_ = std::move(sets);
+  e.nodes_ = nodes;
+  e.weights_ = weights;
+  e.count_ = count;
+  for (int k = 0; k < count; ++k)
+    if (nodes[k] >= e.sets_->size() || (*e.sets_)[nodes[k]].empty())
+      throw BadInput("sampled cure shape: node index out of range");
+  return e;
+}
+
+double LocalShape::sampledSupport(const Vec3& n) const {
+  const Vec3 m = keepAbove_ ? -n : n;
+  double s = 0;
+  for (int k = 0; k < count_; ++k) {
+    double best = -HUGE_VAL;
+    for (const Vec3& p : (*sets_)[nodes_[k]]) best = std::max(best, dot(m, p));
+    s += weights_[k] * best;
+  }
+  return scale_ * s;
+}
+
+Vec3 LocalShape::sampledSupportPoint(const Vec3& n) const {
+  const Vec3 m = keepAbove_ ? -n : n;
+  Vec3 u{};
+  for (int k = 0; k < count_; ++k) {
+    const std::vector<Vec3>& set = (*sets_)[nodes_[k]];
+    const Vec3* best = &set.front();
+    double bestValue = dot(m, *best);
+    for (const Vec3& p : set) {
+      const double v = dot(m, p);
+      if (v > bestValue) bestValue = v, best = &p;
+    }
+    u += *best * weights_[k];
+  }
+  return u * (keepAbove_ ? -scale_ : scale_);
+}
+
+LocalShape::Slice LocalShape::sliceAt(double h) const {
+  if (sets_)
+    throw BadInput(
+        "horizontal slices of sampled cure shapes are not available: the layered simulation "
+        "needs an ellipsoid model (analytic galvo or a calibration table)");
   // Parameter space: the unit ball |p| <= 1 mapped by u = A p; u_z = z.p with z = A^T e_z.
   // The plane z.p = h cuts the ball in a disc of centre z h / |z|^2 and radius
   // sqrt(1 - h^2 / |z|^2), spanned by two unit vectors orthogonal to z.
@@ -36,7 +82,7 @@ ClippedEllipsoid::Slice ClippedEllipsoid::sliceAt(double h) const {
   return s;
 }
 
-Vec3 ClippedEllipsoid::Slice::supportPoint(const Vec3& n) const {
+Vec3 LocalShape::Slice::supportPoint(const Vec3& n) const {
   // The slice is centre + axes[0] cos t + axes[1] sin t (t over the disc): maximise n.u.
   const double m0 = axes[0].x * n.x + axes[0].y * n.y, m1 = axes[1].x * n.x + axes[1].y * n.y;
   const double len = std::sqrt(m0 * m0 + m1 * m1);
@@ -44,7 +90,19 @@ Vec3 ClippedEllipsoid::Slice::supportPoint(const Vec3& n) const {
   return centre + axes[0] * (m0 / len) + axes[1] * (m1 / len);
 }
 
-std::vector<Vec3> ClippedEllipsoid::boundarySamples(int rings, int perRing) const {
+std::vector<Vec3> LocalShape::boundarySamples(int rings, int perRing) const {
+  if (sets_) {  // support points of directions spread over the sphere: boundary points
+    std::vector<Vec3> out;
+    for (int r = 0; r <= 2 * rings; ++r) {
+      const double polar = M_PI * r / (2 * rings);
+      for (int i = 0; i < (r == 0 || r == 2 * rings ? 1 : perRing); ++i) {
+        const double t = 2 * M_PI * i / perRing;
+        out.push_back(supportPoint(
+            {std::sin(polar) * std::cos(t), std::sin(polar) * std::sin(t), std::cos(polar)}));
+      }
+    }
+    return out;
+  }
   // Parameter space: the unit ball cut by k.p <= 0. Its boundary is the half sphere
   // { |p| = 1, k.p <= 0 } (the lower surface) whose edge, k.p = 0, maps to the rim ellipse.
   // Cutting is not projecting: points are generated on the cut surface, never moved onto it.
@@ -67,12 +125,21 @@ std::vector<Vec3> ClippedEllipsoid::boundarySamples(int rings, int perRing) cons
   return out;
 }
 
-double ClippedEllipsoid::extent() const {
+double LocalShape::extent() const {
+  if (sets_) {  // an upper bound: the weighted sum of each set's farthest sample
+    double e = 0;
+    for (int k = 0; k < count_; ++k) {
+      double far = 0;
+      for (const Vec3& p : (*sets_)[nodes_[k]]) far = std::max(far, length(p));
+      e += weights_[k] * far;
+    }
+    return scale_ * e;
+  }
   // Orthogonal semi-axes: the farthest point of the full ellipsoid is the longest semi-axis.
   return std::max({length(axes_[0]), length(axes_[1]), length(axes_[2])});
 }
 
-double ClippedEllipsoid::lateralReach() const {
+double LocalShape::lateralReach() const {
   return std::max(
       {support({1, 0, 0}), support({-1, 0, 0}), support({0, 1, 0}), support({0, -1, 0})});
 }

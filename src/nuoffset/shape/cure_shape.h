@@ -7,6 +7,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,35 +17,65 @@
 
 namespace nuoffset {
 
-/// A solid ellipsoid with orthogonal semi-axes, cut by the horizontal plane through its
-/// centre; only the part below the plane (z <= 0, relative to the path point) remains.
-/// This is the "bullet" a laser cures below the resin surface (DESIGN section 2).
-/// Its point reflection -E (the part above the plane, z >= 0) is the same type with
+/// Boundary samples of measured cure shapes, one point set per calibration node (world units,
+/// relative to the path point, z <= 0). Shared, immutable, by every LocalShape built on them.
+using SampleSets = std::vector<std::vector<Vec3>>;
+
+/// The cure shape E_v - v at one path point, in one of two forms:
+/// - **ellipsoid** (the analytic models and calibration tables): a solid ellipsoid with
+///   orthogonal semi-axes, cut by the horizontal plane through its centre; only the part
+///   below the plane (z <= 0, relative to the path point) remains. This is the "bullet" a
+///   laser cures below the resin surface (DESIGN section 2). The columns of A are the scaled
+///   semi-axes (a U, b V, c W) in world units; support() is the closed form.
+/// - **sampled** (measured profiles): the Minkowski combination sum_k w_k conv(S_k) of the
+///   convex hulls of up to four sample sets with weights w_k >= 0 summing to 1 (the bilinear
+///   interpolation of four calibration nodes). Its support is exact from the samples:
+///   sigma(n) = sum_k w_k max over p in S_k of n.p.
+/// The point reflection -E (the part above the plane, z >= 0) is the same type with
 /// keepsAbove() set; the forward simulation (dilation) works with it.
-///
-/// The columns of A are the scaled semi-axes (a U, b V, c W) in world units.
-class ClippedEllipsoid {
+class LocalShape {
  public:
-  ClippedEllipsoid() = default;
+  LocalShape() = default;
   /// @param axes  the three semi-axis vectors (world units); need not be unit but must be
   ///              mutually orthogonal.
   /// @param keepAbove  keep the half z >= 0 instead of z <= 0.
-  explicit ClippedEllipsoid(const std::array<Vec3, 3>& axes, bool keepAbove = false);
+  explicit LocalShape(const std::array<Vec3, 3>& axes, bool keepAbove = false);
 
+  /// The sampled form: sum over k < @a count of weights[k] * conv(sets[nodes[k]]).
+  static LocalShape sampled(std::shared_ptr<const SampleSets> sets,
+                            const std::array<uint32_t, 4>& nodes,
+                            const std::array<double, 4>& weights, int count);
+
+  /// Whether this is the ellipsoid form (axes(), sliceAt() and verticalReach() need it).
+  bool isEllipsoid() const { return !sets_; }
+
+  /// The semi-axes (ellipsoid form; zero vectors for the sampled form).
   const std::array<Vec3, 3>& axes() const { return axes_; }
   /// True for the upper half (z >= 0), i.e. the reflection of a cure shape.
   bool keepsAbove() const { return keepAbove_; }
   /// The point reflection -E = { -u : u in E } (the ellipsoid is symmetric, so only the kept
   /// half changes).
-  ClippedEllipsoid reflected() const { return ClippedEllipsoid(axes_, !keepAbove_); }
-  /// E scaled by @a s about the path point (e.g. 1 / voxel size for voxel units).
-  ClippedEllipsoid scaled(double s) const {
-    return ClippedEllipsoid({axes_[0] * s, axes_[1] * s, axes_[2] * s}, keepAbove_);
+  LocalShape reflected() const {
+    LocalShape r = *this;
+    r.keepAbove_ = !keepAbove_;
+    r.k_ = -k_;
+    return r;
+  }
+  /// E scaled by @a s > 0 about the path point (e.g. 1 / voxel size for voxel units).
+  LocalShape scaled(double s) const {
+    LocalShape r = *this;
+    for (auto& a : r.axes_) a = a * s;
+    r.k_ = r.k_ * s;
+    r.kk_ *= s * s;
+    r.scale_ *= s;
+    return r;
   }
 
   /// Support function sigma(n) = max over u in E of n.u (world units; n need not be unit,
-  /// the result scales with |n|). Exact closed form, DESIGN section 3.
+  /// the result scales with |n|). Exact closed form, DESIGN section 3; for the sampled form
+  /// the weighted sum of the sample sets' maxima.
   double support(const Vec3& n) const {
+    if (sets_) return sampledSupport(n);
     const Vec3 m{dot(axes_[0], n), dot(axes_[1], n), dot(axes_[2], n)};
     const double mm = dot(m, m), mk = dot(m, k_);
     if (mk <= 0.0 || kk_ == 0.0) return std::sqrt(mm);
@@ -53,6 +85,7 @@ class ClippedEllipsoid {
 
   /// A point u* of E where n.u is maximal (world units, relative to the path point).
   Vec3 supportPoint(const Vec3& n) const {
+    if (sets_) return sampledSupportPoint(n);
     Vec3 m{dot(axes_[0], n), dot(axes_[1], n), dot(axes_[2], n)};
     const double mk = dot(m, k_);
     Vec3 p;
@@ -104,6 +137,16 @@ class ClippedEllipsoid {
   double verticalReach() const { return std::sqrt(kk_); }
 
  private:
+  double sampledSupport(const Vec3& n) const;
+  Vec3 sampledSupportPoint(const Vec3& n) const;
+
+  // Sampled form: u = sign * scale * sum_k w_k p_k with p_k in sets_[nodes_[k]].
+  std::shared_ptr<const SampleSets> sets_;
+  std::array<uint32_t, 4> nodes_{};
+  std::array<double, 4> weights_{};
+  int count_ = 0;
+  double scale_ = 1;
+  // Ellipsoid form.
   std::array<Vec3, 3> axes_{};
   Vec3 k_{};       // c^T A with c the clip normal (+z, or -z when keepAbove_): kept k.p <= 0
   double kk_ = 0;  // |k|^2
@@ -137,7 +180,7 @@ class CureShape {
   void checkCovers(const Box3& bounds, const std::string& what) const;
 
   /// The local shape E_v - v at platform point @a v (world units).
-  virtual ClippedEllipsoid at(const Vec3& v) const = 0;
+  virtual LocalShape at(const Vec3& v) const = 0;
 
   /// Whether E_v depends on v's height (z). The built-in models draw every layer on the
   /// resin surface, so they depend on (x, y) only, which lets the erosion share one shape per

@@ -13,9 +13,9 @@ void checkBullet(const BulletParams& b) {
     throw BadInput("beam radius must be a positive finite length");
   if (!ok(b.cureDepth)) throw BadInput("cure depth must be a positive finite length");
 }
-ClippedEllipsoid makeShape(const BulletParams& b, const Vec3& W) {
+LocalShape makeShape(const BulletParams& b, const Vec3& W) {
   const auto f = beamFrame(W);
-  return ClippedEllipsoid({f[0] * b.beamRadiusU, f[1] * b.beamRadiusV, f[2] * b.cureDepth});
+  return LocalShape({f[0] * b.beamRadiusU, f[1] * b.beamRadiusV, f[2] * b.cureDepth});
 }
 }  // namespace
 
@@ -48,7 +48,7 @@ Vec3 GalvoShape::beamAxis(const Vec3& v) const {
   return W;
 }
 
-ClippedEllipsoid GalvoShape::at(const Vec3& v) const {
+LocalShape GalvoShape::at(const Vec3& v) const {
   return makeShape(bullet_, beamAxis(v));
 }
 

@@ -29,7 +29,7 @@ class GalvoShape final : public CureShape {
   GalvoShape(const BulletParams& bullet, double mirrorHeight, double refractionIndex = 1.0);
 
   std::string name() const override { return "galvo"; }
-  ClippedEllipsoid at(const Vec3& v) const override;
+  LocalShape at(const Vec3& v) const override;
   double beamAngle(const Vec3& v) const override;
 
   /// The unit beam axis W at platform point v (after refraction).
@@ -51,14 +51,14 @@ class UniformShape final : public CureShape {
  public:
   explicit UniformShape(const BulletParams& bullet);
   /// One given shape everywhere (e.g. a calibration table's platform-centre shape).
-  explicit UniformShape(const ClippedEllipsoid& shape) : shape_(shape) {}
+  explicit UniformShape(const LocalShape& shape) : shape_(shape) {}
 
   std::string name() const override { return "uniform"; }
-  ClippedEllipsoid at(const Vec3&) const override { return shape_; }
+  LocalShape at(const Vec3&) const override { return shape_; }
   double beamAngle(const Vec3&) const override { return 0.0; }
 
  private:
-  ClippedEllipsoid shape_;
+  LocalShape shape_;
 };
 
 /// The local frame (U, V, W) of DESIGN section 2 for a unit beam axis W (pointing up).

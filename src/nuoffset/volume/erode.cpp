@@ -151,7 +151,7 @@ class Block {
 };
 
 /// Maximise the block's field over v + E for one voxel. All quantities in voxel units,
-/// relative to v. Shape is a ClippedEllipsoid or one of its horizontal slices: anything with
+/// relative to v. Shape is a LocalShape or one of its horizontal slices: anything with
 /// supportPoint(direction).
 template <class Shape>
 struct VoxelMaximizer {
@@ -357,7 +357,7 @@ struct VoxelMaximizer {
     frankWolfe(8);
     // Near a vertex of the field (three or more planes meet) the optimal direction is a
     // two-parameter family: finish with a pattern search on the sphere of directions.
-    if constexpr (std::is_same_v<Shape, ClippedEllipsoid>) searchAround();
+    if constexpr (std::is_same_v<Shape, LocalShape>) searchAround();
   }
 };
 
@@ -377,7 +377,7 @@ struct LeafReach {
   int xm, xp, ym, yp, zm, zp;  // voxels E_v reaches toward -x, +x, -y, +y, -z, +z
 };
 
-LeafReach reachOf(const ClippedEllipsoid& E) {
+LeafReach reachOf(const LocalShape& E) {
   auto up = [](double s) { return s > 1e-9 ? int(std::ceil(s + 0.05)) : 0; };
   return {up(E.support({-1, 0, 0})), up(E.support({1, 0, 0})),  up(E.support({0, -1, 0})),
           up(E.support({0, 1, 0})),  up(E.support({0, 0, -1})), up(E.support({0, 0, 1}))};
@@ -435,8 +435,8 @@ struct LeafEroder {
   bool perVoxelShape;
 
   /// The shape the maximiser works with at world point @a p, in voxel units.
-  ClippedEllipsoid shapeAt(const Vec3& p) const {
-    const ClippedEllipsoid E = shape.at(p).scaled(invDx);
+  LocalShape shapeAt(const Vec3& p) const {
+    const LocalShape E = shape.at(p).scaled(invDx);
     return sign > 0 ? E : E.reflected();
   }
 
@@ -444,12 +444,12 @@ struct LeafEroder {
                   Block& block, ErodeStats& st) const {
     const openvdb::math::Transform& xform = part.transform();
     const Coord o = leaf.origin();
-    const ClippedEllipsoid centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
+    const LocalShape centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
     Coord lo, hi;
     blockBounds(o, reachOf(centre), lo, hi);
     block.fill(acc, lo, hi, float(sign * invDx));
     const Block& B = block;
-    std::array<ClippedEllipsoid, 64> columnShape;
+    std::array<LocalShape, 64> columnShape;
     std::array<bool, 64> haveColumn{};
     bool convexFree = true;
     const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
@@ -496,8 +496,8 @@ struct LeafEroder {
         columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
         haveColumn[col] = true;
       }
-      const ClippedEllipsoid& E = columnShape[col];
-      VoxelMaximizer<ClippedEllipsoid> m{B, E, Vec3(c.x(), c.y(), c.z())};
+      const LocalShape& E = columnShape[col];
+      VoxelMaximizer<LocalShape> m{B, E, Vec3(c.x(), c.y(), c.z())};
       m.best = f0;
       m.bestDir = g;  // where the searches start if no seed beats v itself
       m.consider(g);
@@ -509,13 +509,18 @@ struct LeafEroder {
         // The far end of the bullet: straight down and along the beam (up for -E).
         const double s = E.keepsAbove() ? 1 : -1;
         m.consider({0, 0, s});
-        m.consider(E.axes()[2] * s);
+        if (E.isEllipsoid()) m.consider(E.axes()[2] * s);
         // The rim (the drawn plane's level) in eight directions, for -E: at the top edges of
         // a toolpath every other seed's support point lies above the toolpath. (For E the
         // lateral seeds already reach the rim's region, and the erosion tests hold without.)
+        // A sampled shape's widest points along horizontal directions are its rim points.
         if (E.keepsAbove()) {
-          const ClippedEllipsoid::Slice rim = E.sliceAt(0);
-          for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
+          if (E.isEllipsoid()) {
+            const LocalShape::Slice rim = E.sliceAt(0);
+            for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
+          } else {
+            for (const Vec3& d : kRimDirections) m.consider(d);
+          }
         }
         m.collectNormals = false;
         m.pairsPending = true;
@@ -535,7 +540,7 @@ struct LeafEroder {
 
 /// Length of the vertical segment from the centre of an ellipsoid to its surface: for axes
 /// a_i, 1 / |A^-1 e_z| with (A^-1 e_z)_i = a_i.z / |a_i|^2.
-double verticalChord(const ClippedEllipsoid& E) {
+double verticalChord(const LocalShape& E) {
   double s = 0;
   for (const Vec3& a : E.axes()) {
     const double q = a.z / dot(a, a);
@@ -558,13 +563,13 @@ struct LeafLayerDilator {
   float clampLo, clampHi;
   bool perVoxelShape;
 
-  ClippedEllipsoid shapeAt(const Vec3& p) const { return shape.at(p).scaled(invDx).reflected(); }
+  LocalShape shapeAt(const Vec3& p) const { return shape.at(p).scaled(invDx).reflected(); }
 
   void operator()(LeafT& leaf, const openvdb::tree::ValueAccessor<const FloatTree>& acc,
                   Block& block, ErodeStats& st) const {
     const openvdb::math::Transform& xform = toolpath.transform();
     const Coord o = leaf.origin();
-    const ClippedEllipsoid centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
+    const LocalShape centre = shapeAt(Vec3FromVdb(xform.indexToWorld(o.offsetBy(4))));
     LeafReach r = reachOf(centre);
     r.zp += int(std::ceil(wH)) + 1;  // layers up to the output band above the shape's top
     Coord lo, hi;
@@ -573,7 +578,7 @@ struct LeafLayerDilator {
     const Block& B = block;
     const bool smooth = B.smooth(options.kinkTolerance, clampLo, clampHi);
     st.smoothLeaves += smooth;
-    std::array<ClippedEllipsoid, 64> columnShape;
+    std::array<LocalShape, 64> columnShape;
     std::array<bool, 64> haveColumn{};
     for (auto it = leaf.beginValueOn(); it; ++it) {
       auto settle = [&](bool outside) {
@@ -589,7 +594,7 @@ struct LeafLayerDilator {
         columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
         haveColumn[col] = true;
       }
-      const ClippedEllipsoid& E = columnShape[col];
+      const LocalShape& E = columnShape[col];
       const double top = E.height();  // how far above p a drawn point can cure p
       // psi_k >= max(f0 - extent - |gap|, gap): >= (f0 - extent) / 2 (phi_H is 1-Lipschitz).
       if (f0 - E.extent() - 0.05 > 2 * wH) {
@@ -615,10 +620,10 @@ struct LeafLayerDilator {
         // keeps voxels on the plane inside rather than on a zero plateau.
         const double gap = std::max(-h - 0.01, h - top);
         if (gap >= phi) continue;
-        ClippedEllipsoid::Slice slice = E.sliceAt(hc);
+        LocalShape::Slice slice = E.sliceAt(hc);
         if (slice.empty) continue;
         slice.centre.z = 0;  // evaluated on the plane z_k itself
-        VoxelMaximizer<ClippedEllipsoid::Slice> m{B, slice, Vec3(c.x(), c.y(), zk)};
+        VoxelMaximizer<LocalShape::Slice> m{B, slice, Vec3(c.x(), c.y(), zk)};
         m.best = -std::numeric_limits<double>::max();
         Vec3 g = B.centralGradient(c.x(), c.y(), int(std::lround(zk)));
         g.z = 0;
@@ -744,6 +749,10 @@ openvdb::FloatGrid::Ptr dilateLayered(const FloatGrid& toolpath, const CureShape
   const double dx = toolpath.voxelSize()[0];
   if (!(layerThickness > 0) || !std::isfinite(layerThickness) || !std::isfinite(firstLayer))
     throw BadInput("layer thickness must be a positive length");
+  if (!shape.at(Vec3FromVdb(toolpath.transform().indexToWorld(openvdb::Coord(0, 0, 0))))
+           .isEllipsoid())
+    throw BadInput("the layered simulation needs an ellipsoid cure model (analytic galvo or a " +
+                   shape.source() + "); sampled profiles support the continuous simulation");
   float reach, far;
   inputClamps(toolpath, options, reach, far);
   const LeafLayerDilator dilator{toolpath,
