@@ -26,7 +26,8 @@ nuoffset_test(test_pipeline pipeline/test_compensate.cpp pipeline/test_evaluate.
 nuoffset_test(test_cli cli/test_cli.cpp cli/test_cli_simulate.cpp cli/test_cli_robust.cpp
   cli/test_cli_job.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json PNG::PNG)
-target_compile_definitions(test_cli PRIVATE NUOFFSET_CLI="$<TARGET_FILE:vdb_nuoffset>")
+target_compile_definitions(test_cli PRIVATE NUOFFSET_CLI="$<TARGET_FILE:vdb_nuoffset>"
+  NUOFFSET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli vdb_nuoffset)
 nuoffset_test(test_layers layers/test_slice.cpp)
 nuoffset_test(test_job job/test_job_file.cpp)

@@ -214,3 +214,22 @@ TEST(CliJob, CalibrationTableFromTheCommandLine) {
   EXPECT_NE(r.err.find("small.csv"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d + "/x.stl"));
 }
+
+TEST(CliJob, BundledExamplesAreCurrent) {
+  // The shipped table is what its documented command writes, the table machine loads it, and
+  // the example job validates (dry run).
+  const std::string d = checks::scratchDir("cli_job_assets");
+  const std::string assets = std::string(NUOFFSET_SOURCE_DIR) + "/assets";
+  auto r = checks::runCli("make-table --machine viper-pro-like --spacing 1 -o " + d + "/t.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(d + "/t.csv"), slurp(assets + "/tables/viper-pro-like_1in.csv"));
+  r = checks::runCli("job --dry-run --machine-check " + assets + "/jobs/demo_platform.json");
+  EXPECT_EQ(r.code, 2);  // an unknown flag is a usage error
+  r = checks::runCli("job --dry-run " + assets + "/jobs/demo_platform.json -o " + d + "/demo");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(d + "/demo"));
+  r = checks::runCli("-q compensate " + assets + "/demo/cube_1in.stl --at 14,11.5 --voxel 0.008 " +
+                     "--machine viper-pro-like-table -o " + d + "/c.stl --report " + d + "/c.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(readJson(d + "/c.json")["machine"]["model"], "table");
+}
