@@ -155,6 +155,21 @@ int main(int argc, char** argv) {
   t = Clock::now();
   const SimulateResult pf = simulateLevelSet(*r.toolpathField, *shape, simField);
   const double tSimField = since(t);
+  // The cheapest entry (what evaluate does): extend the field's exterior band from the part's
+  // level set and dilate over the part's band; costed with compensate's own run on the same
+  // grid with the extra exterior band evaluate gives it.
+  CompensateOptions coWide = co;
+  coWide.extraExteriorBand = 3;
+  t = Clock::now();
+  CompensateResult rw = compensate(part, *shape, coWide);
+  const double tEndWide = since(t);
+  t = Clock::now();
+  const SimulateResult pc = simulateCompensation(rw, *shape, simField);
+  const double tSimComp = since(t);
+  double tExtend = 0;
+  for (const auto& st2 : pc.timings)
+    if (st2.stage == "extend") tExtend += st2.seconds;
+  rw = CompensateResult();
   r.toolpathField.reset();
   r.part.reset();
 
@@ -201,6 +216,14 @@ int main(int argc, char** argv) {
   std::printf("ratio simulate / compensate                      %.3f\n", tSim / tEnd);
   std::printf("simulate from the field (widen + dilate) %.2f s: ratio to compensate %.3f\n",
               tSimField, tSimField / tEnd);
+  std::printf(
+      "simulate from the compensation (extend %.2f s + dilate %.2f s, %zu exact, %.2f samples "
+      "each, %zu/%zu leaves kink-free, %zu searches) %.2f s: ratio to compensate on the same "
+      "grid (%.2f s, exterior band +3) %.3f  (goal <= 1)\n",
+      tExtend, tSimComp - tExtend, pc.dilate.exact,
+      pc.dilate.exact ? double(pc.dilate.samples) / double(pc.dilate.exact) : 0.0,
+      pc.dilate.smoothLeaves, pc.dilate.leaves, pc.dilate.lineSearches, tSimComp, tEndWide,
+      tSimComp / tEndWide);
   (void)pf;
   // Memory: peak against one narrow-band float grid of the part plus the output mesh.
   const double gridBytes = active * 4.0 * 1.1;  // float values + ~10% tree overhead

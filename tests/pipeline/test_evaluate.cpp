@@ -8,7 +8,10 @@
 #include "helpers/oracle.h"
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/surface_samples.h"
 #include "nuoffset/pipeline/evaluate.h"
+#include "nuoffset/pipeline/simulate.h"
+#include "nuoffset/volume/probe.h"
 
 using namespace nuoffset;
 
@@ -108,3 +111,60 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
+
+TEST(Evaluate, SimulatingTheCompensationEqualsSimulatingTheWidenedField) {
+  // simulateCompensation extends the erosion's field from the part's level set (estimates
+  // where the erosion settled); simulateLevelSet widens it by fast sweeping (a distance
+  // field). The predicted zero sets must agree: only values below the half-width decide it.
+  static const MachineProfile p = loadMachineProfile("viper-pro-like");
+  auto galvo = makeCureShape(p, false), uniform = makeCureShape(p, true);
+  const TriangleMesh part = makeBox({14.4, 11.9, 0.4}, {0.8, 0.8, 0.8});
+  CompensateOptions co;
+  co.voxelSize = kVoxel;
+  co.keepGrids = false;
+  co.keepToolpathField = true;
+  co.extraExteriorBand = 3;
+  CompensateResult r = compensate(part, *uniform, co);  // its prediction is off the part
+  SimulateOptions so;
+  so.voxelSize = kVoxel;
+  so.extractMesh = false;
+  const SimulateResult wide = simulateLevelSet(*r.toolpathField, *galvo, so);
+  const SimulateResult fast = simulateCompensation(r, *galvo, so);
+  EXPECT_FALSE(r.toolpathField);  // consumed
+  std::vector<Vec3> points, normals;
+  for (const SurfacePoint& s : sampleSurface(part, kVoxel, 200000)) {
+    points.push_back(s.position);
+    normals.push_back(s.normal);
+  }
+  const auto a = zeroCrossingsAlong(*wide.predictedGrid, points, normals, 4 * kVoxel);
+  const auto b = zeroCrossingsAlong(*fast.predictedGrid, points, normals, 4 * kVoxel);
+  const double zone = galvo->at({14.4, 11.9, 0}).extent() + 2 * kVoxel;
+  const std::vector<double> edge =
+      distanceToConvexEdges(part, sampleSurface(part, kVoxel, 200000), zone);
+  double worst = 0, largest = 0, lowEdge = 0, highEdge = 0;
+  size_t both = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::isnan(a[i]), std::isnan(b[i])) << "sample " << i;
+    if (std::isnan(a[i])) continue;
+    const double d = (b[i] - a[i]) / kVoxel;
+    if (edge[i] < zone) {
+      lowEdge = std::min(lowEdge, d), highEdge = std::max(highEdge, d);
+      continue;
+    }
+    ++both;
+    worst = std::max(worst, std::fabs(d));
+    largest = std::max(largest, std::fabs(a[i]) / kVoxel);
+  }
+  std::printf(
+      "[simulate the compensation] %zu face samples: predicted surfaces differ by at most %.4f "
+      "voxel (prediction up to %.2f voxel off the part); edge zone: %+.4f to %+.4f voxel\n",
+      both, worst, largest, lowEdge, highEdge);
+  EXPECT_GT(both, 10000u);
+  EXPECT_GT(largest, 0.4);  // the uniform toolpath's prediction is visibly off the part
+  EXPECT_LE(worst, 0.01);
+  // At the rounded edges the dilation's maximiser decides, and the two fields guide it along
+  // different paths: measured -0.02 to +0.17 voxel (a larger prediction is a deeper minimum
+  // found, so the extended field does better where they differ most).
+  EXPECT_GE(lowEdge, -0.05);
+  EXPECT_LE(highEdge, 0.3);
+}

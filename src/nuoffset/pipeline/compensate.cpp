@@ -99,7 +99,11 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
       o.voxelSize > 0 ? o.voxelSize : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
   if (!std::isfinite(r.voxelSize) || r.voxelSize <= 0) throw BadInput("voxel size must be > 0");
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
+  if (!(o.extraExteriorBand >= 0) || !std::isfinite(o.extraExteriorBand))
+    throw BadInput("extra exterior band must be >= 0 voxels");
+  r.halfWidth = o.halfWidth;
   r.partBand = partBandFor(shape, part, r.voxelSize, o.halfWidth);
+  r.partBand.exterior += std::ceil(o.extraExteriorBand);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 

@@ -32,6 +32,9 @@ struct CompensateOptions {
   double tolerance = 0;   ///< world units; used when voxelSize == 0 (see voxelSizeForTolerance)
   double adaptivity = 0;  ///< volumeToMesh adaptivity in [0, 1]
   double halfWidth = 3;   ///< output band half-width, voxels
+  /// Voxels added to the part's exterior band (the erosion needs halfWidth + 1): room for a
+  /// later simulateCompensation() whose predicted surface may lie outside the part.
+  double extraExteriorBand = 0;
   int projectionSteps = 3;
   /// Also return the renormalized toolpath grid and the compensation field (for .vdb output).
   bool keepGrids = true;
@@ -58,6 +61,7 @@ struct CompensateResult {
   openvdb::FloatGrid::Ptr compensation;   ///< local offset sigma_v(n), world units (if keepGrids)
   openvdb::FloatGrid::Ptr toolpathField;  ///< the eroded field (if keepToolpathField)
   double voxelSize = 0;                   ///< world units
+  double halfWidth = 0;                   ///< the erosion's output band, voxels
   BandWidths partBand;                    ///< voxels
   size_t partActiveVoxels = 0;
   size_t toolpathActiveVoxels = 0;

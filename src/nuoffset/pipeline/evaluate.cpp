@@ -98,6 +98,20 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
   CompensateOptions co = o.compensate;
   co.keepGrids = false;
   co.keepToolpathField = true;  // simulated straight from the erosion's field
+  // The predictions may reach beyond the part by the uniform error: room for them in the
+  // part's exterior band (the dilation's domain), plus a voxel.
+  {
+    const Box3 b = part.bounds();
+    double worst = 0;
+    for (int i = 0; i < 9; ++i)
+      worst = std::max(worst, largestUniformError(trueShape, uniformShape,
+                                                  b.min.x + (b.max.x - b.min.x) * (i % 3) / 2,
+                                                  b.min.y + (b.max.y - b.min.y) * (i / 3) / 2));
+    const double dxGuess = co.voxelSize > 0
+                               ? co.voxelSize
+                               : voxelSizeForTolerance(co.tolerance, trueShape.at(b.center()));
+    co.extraExteriorBand = std::ceil(1.5 * worst / dxGuess) + 1;
+  }
   // The target's level set comes with the first compensation (same lattice for both).
   CompensateResult uni = compensate(part, uniformShape, co);
   clock.stop("compensate uniform");
@@ -156,8 +170,7 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
   auto outcome = [&](CompensateResult& c, const std::string& model) {
     ModelOutcome m;
     m.model = model;
-    SimulateResult sim = simulateLevelSet(*c.toolpathField, trueShape, so);
-    c.toolpathField.reset();
+    SimulateResult sim = simulateCompensation(c, trueShape, so);
     m.toolpath = std::move(c.toolpath);
     // Deviation: the predicted surface along the target's normal (+ = beyond the target).
     m.sampleDeviation = zeroCrossingsAlong(*sim.predictedGrid, points, normals, so.halfWidth * dx);

@@ -95,4 +95,29 @@ SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureSh
   return r;
 }
 
+SimulateResult simulateCompensation(CompensateResult& c, const CureShape& shape,
+                                    const SimulateOptions& o) {
+  initializeOpenVdb();
+  if (!c.toolpathField || !c.part)
+    throw BadInput("simulateCompensation needs the compensation's field (keepToolpathField)");
+  if (o.layerThickness > 0)
+    throw BadInput("layered simulation needs the toolpath mesh (layer planes between voxel rows)");
+  SimulateResult r;
+  r.voxelSize = c.voxelSize;
+  detail::StageClock clock(r.timings);
+  const double extent = shape
+                            .at(Vec3FromVdb(c.part->transform().indexToWorld(
+                                c.part->evalActiveVoxelBoundingBox().getCenter())))
+                            .extent();
+  r.toolpathBand = {std::ceil(extent / r.voxelSize) + c.halfWidth + 1.0, c.halfWidth};
+  r.estimatedPeakBytes = size_t(double(c.part->activeVoxelCount()) * 12.0);
+  checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
+  r.toolpathGrid = std::move(c.toolpathField);
+  extendExteriorBand(*r.toolpathGrid, *c.part, shape, c.halfWidth, r.toolpathBand.exterior);
+  r.toolpathGrid->setName("toolpath");
+  clock.stop("extend");
+  dilateAndMesh(r, shape, o);
+  return r;
+}
+
 }  // namespace nuoffset

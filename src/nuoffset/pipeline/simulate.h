@@ -67,4 +67,14 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
 SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureShape& shape,
                                 const SimulateOptions& options);
 
+/// The cheapest entry: straight from a compensation that kept its field and part grid
+/// (CompensateOptions::keepToolpathField). The field gets its exterior band from the part's
+/// level set (extendExteriorBand: a first-order estimate where the erosion settled, no fast
+/// sweeping, no voxelization), and the dilation covers the part's band, so give the
+/// compensation an extraExteriorBand of at least the expected prediction error (voxels) plus
+/// one. The predicted zero set is exact; values beyond the erosion's half-width are bounds.
+/// Consumes (moves) @a compensation.toolpathField; the voxel size is the compensation's.
+SimulateResult simulateCompensation(CompensateResult& compensation, const CureShape& shape,
+                                    const SimulateOptions& options);
+
 }  // namespace nuoffset

@@ -6,22 +6,6 @@
 
 namespace nuoffset {
 
-double largestUniformError(const CureShape& t, const CureShape& u, double x, double y) {
-  const Vec3 v{x, y, 0};
-  const LocalShape et = t.at(v), eu = u.at(v);
-  double worst = std::fabs(et.support({0, 0, -1}) - eu.support({0, 0, -1}));
-  for (int i = 0; i < 16; ++i) {
-    const double a = 2 * M_PI * i / 16;
-    const Vec3 h{std::cos(a), std::sin(a), 0};
-    worst = std::max(worst, std::fabs(et.support(h) - eu.support(h)));
-    if (i % 2 == 0) {
-      const Vec3 d = normalize(h + Vec3{0, 0, -1});
-      worst = std::max(worst, std::fabs(et.support(d) - eu.support(d)));
-    }
-  }
-  return worst;
-}
-
 namespace {
 
 const Rgb kInk{20, 20, 20}, kPaper{255, 255, 255}, kPanel{236, 236, 236}, kEdge{170, 170, 170};

@@ -13,12 +13,6 @@
 
 namespace nuoffset {
 
-/// The largest error today's practice makes at platform point (x, y): max over directions n
-/// (16 horizontal, 8 inclined 45 degrees down, straight down) of |sigma_true(n) -
-/// sigma_uniform(n)| (world units). Up-facing directions have zero support in both models.
-double largestUniformError(const CureShape& trueShape, const CureShape& uniformShape, double x,
-                           double y);
-
 /// One evaluated part for the picture.
 struct AccuracyMapPart {
   std::string label;

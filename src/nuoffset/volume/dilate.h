@@ -23,6 +23,20 @@ openvdb::FloatGrid::Ptr dilateByCureShape(const openvdb::FloatGrid& toolpath,
                                           const CureShape& shape, const ErodeOptions& options,
                                           ErodeStats* stats = nullptr);
 
+/// Give the erosion's own field @a toolpath (phi_H exact where |phi_H| < @a halfWidth voxels,
+/// settled to +-halfWidth elsewhere; erodeByCureShape of @a part) the wide exterior band that
+/// dilateByCureShape needs, in place and without fast sweeping. Every voxel of @a part's band
+/// that the erosion settled outside becomes active with the first-order estimate
+/// phi_F(v) + sigma_v(grad phi_F), clamped to [halfWidth, exteriorVoxels] voxels (world units
+/// in the grid). Those values are lower than phi_F(v) + extent and at least halfWidth, where
+/// the true phi_H is too; a value >= halfWidth never decides the dilation's result within its
+/// output band (which is at most halfWidth), so the prediction there is the one from an exact
+/// field: the estimates only guide the maximiser toward the toolpath surface. The background
+/// becomes exteriorVoxels voxels. The dilation covers @a part's band: give the part an
+/// exterior band wide enough for the predicted surface plus the output band.
+void extendExteriorBand(openvdb::FloatGrid& toolpath, const openvdb::FloatGrid& part,
+                        const CureShape& shape, double halfWidth, double exteriorVoxels);
+
 /// The layered prediction: only the planes z_k = firstLayer + k * layerThickness (world
 /// units) are drawn, and each drawn point v of H on a plane cures v + E_v below it. So
 ///     P = union over k of (H cut by z = z_k) + E,

@@ -809,4 +809,53 @@ openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape
   return out;
 }
 
+void extendExteriorBand(FloatGrid& toolpath, const FloatGrid& part, const CureShape& shape,
+                        double halfWidth, double exteriorVoxels) {
+  checkUniform(toolpath, "extendExteriorBand");
+  const double dx = toolpath.voxelSize()[0];
+  if (!(exteriorVoxels >= halfWidth)) throw BadInput("extendExteriorBand: band too narrow");
+  const float lo = float(halfWidth * dx), hi = float(exteriorVoxels * dx);
+  // The part's band is the erosion's domain: bring its voxels back (settled ones are +-lo).
+  toolpath.tree().topologyUnion(part.tree());
+  openvdb::tree::LeafManager<FloatTree> leaves(toolpath.tree());
+  const openvdb::math::Transform& xform = toolpath.transform();
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
+      [&](const tbb::blocked_range<size_t>& range) {
+        openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+        for (size_t li = range.begin(); li != range.end(); ++li) {
+          LeafT& leaf = leaves.leaf(li);
+          // One shape per voxel column (as the kernel), so that the estimate is smooth across
+          // leaves: a shape per leaf jumps by about the kink tolerance at leaf faces.
+          std::array<LocalShape, 64> column;
+          std::array<bool, 64> have{};
+          const bool perVoxel = shape.dependsOnHeight();
+          for (auto it = leaf.beginValueOn(); it; ++it) {
+            const float v = *it;
+            if (v > -lo && v < lo) continue;  // exact
+            if (v <= -lo) {                   // settled inside: stays a clamp
+              it.setValue(-hi);
+              it.setValueOff();
+              continue;
+            }
+            const Coord c = it.getCoord();
+            const float f = acc.getValue(c);
+            const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
+                         acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
+                         acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
+            // phi_F(v) + sigma_v(grad phi_F): grad in world units per world unit (2 dx steps).
+            const int col = ((c.x() & 7) << 3) | (c.y() & 7);
+            if (perVoxel || !have[col]) {
+              column[col] = shape.at(Vec3FromVdb(xform.indexToWorld(c)));
+              have[col] = true;
+            }
+            const double est = f + column[col].support(g / (2 * dx));
+            it.setValue(std::clamp(float(est), lo, hi));
+          }
+        }
+      });
+  openvdb::tools::changeLevelSetBackground(toolpath.tree(), hi);
+  toolpath.setGridClass(openvdb::GRID_LEVEL_SET);
+}
+
 }  // namespace nuoffset
