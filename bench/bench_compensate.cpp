@@ -3,6 +3,7 @@
 //
 //   build/bench/bench_compensate [--size S] [--voxel V] [--threads N]
 //       [--part FILE --part-height H --at X,Y] [--vdb-tool] [--threads-compare] [--scaling]
+//       [--no-mesh-simulate]
 //
 // Default: the 4 x 4 x 1 in cube at the viper-pro-like corner at 0.002 in voxels (the paper's
 // case). --part benchmarks a mesh instead, scaled to H in tall and placed at (X, Y).
@@ -57,6 +58,7 @@ double timeCompensate(const TriangleMesh& part, const CureShape& shape, double v
 
 int main(int argc, char** argv) {
   double size = 4, voxel = 0.002, partHeight = 3;
+  bool meshSimulate = true;  // also simulate from the toolpath STL (voxelizes a fine mesh: slow)
   int threads = 0;
   std::string partFile;
   double atX = 10, atY = 8;
@@ -71,6 +73,8 @@ int main(int argc, char** argv) {
       threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--part") && hasValue)
       partFile = argv[++i];
+    else if (!std::strcmp(argv[i], "--no-mesh-simulate"))
+      meshSimulate = false;
     else if (!std::strcmp(argv[i], "--part-height") && hasValue)
       partHeight = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--at") && hasValue)
@@ -84,7 +88,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: %s [--size S] [--voxel V] [--threads N] [--part FILE --part-height H "
-                   "--at X,Y] [--vdb-tool] [--threads-compare] [--scaling]\n",
+                   "--at X,Y] [--vdb-tool] [--threads-compare] [--scaling] [--no-mesh-simulate]\n",
                    argv[0]);
       return 2;
     }
@@ -179,7 +183,8 @@ int main(int argc, char** argv) {
   sim.halfWidth = 3;
   sim.extractMesh = false;
   t = Clock::now();
-  const SimulateResult p = simulate(r.toolpath, *shape, sim);
+  SimulateResult p;
+  if (meshSimulate) p = simulate(r.toolpath, *shape, sim);
   const double tSim = since(t);
   double tSimVox = 0, tDilate = 0;
   for (const auto& st2 : p.timings) (st2.stage == "voxelize" ? tSimVox : tDilate) += st2.seconds;
@@ -198,22 +203,27 @@ int main(int argc, char** argv) {
   std::printf("compensate end to end  %7.2f s\n", tEnd);
   std::printf("slice 250 layers       %7.2f s  (%zu layers, %zu contour points)\n", tSlice,
               layers.size(), points);
-  std::printf(
-      "simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
-      "dilate %.2f s, %.3g active voxels)\n",
-      tSim, tSimVox, p.toolpathBand.exterior, tDilate, double(p.toolpathGrid->activeVoxelCount()));
-  std::printf("  dilation: %zu exact, %.2f samples each, %zu/%zu leaves kink-free, %zu searches\n",
-              p.dilate.exact,
-              p.dilate.exact ? double(p.dilate.samples) / double(p.dilate.exact) : 0.0,
-              p.dilate.smoothLeaves, p.dilate.leaves, p.dilate.lineSearches);
+  if (meshSimulate) {
+    std::printf(
+        "simulate (no mesh)     %7.2f s  (voxelize %.2f s with %.0f-voxel exterior band, "
+        "dilate %.2f s, %.3g active voxels)\n",
+        tSim, tSimVox, p.toolpathBand.exterior, tDilate,
+        double(p.toolpathGrid->activeVoxelCount()));
+    std::printf(
+        "  dilation: %zu exact, %.2f samples each, %zu/%zu leaves kink-free, %zu searches\n",
+        p.dilate.exact, p.dilate.exact ? double(p.dilate.samples) / double(p.dilate.exact) : 0.0,
+        p.dilate.smoothLeaves, p.dilate.leaves, p.dilate.lineSearches);
+  }
   std::printf("peak memory            %7.2f GiB\n", peakGiB());
   std::printf("ratio erosion / meshToLevelSet                   %.3f  (goal <= 0.5)\n",
               tErode / tVox);
   std::printf("ratio end-to-end / (meshToLevelSet+volumeToMesh) %.3f  (goal <= 1.5)\n",
               tEnd / baseline);
   std::printf("ratio slicing / compensate                       %.3f\n", tSlice / tEnd);
-  std::printf("ratio dilation / erosion                         %.3f\n", tDilate / tErode);
-  std::printf("ratio simulate / compensate                      %.3f\n", tSim / tEnd);
+  if (meshSimulate) {
+    std::printf("ratio dilation / erosion                         %.3f\n", tDilate / tErode);
+    std::printf("ratio simulate (from the STL) / compensate       %.3f\n", tSim / tEnd);
+  }
   std::printf("simulate from the field (widen + dilate) %.2f s: ratio to compensate %.3f\n",
               tSimField, tSimField / tEnd);
   std::printf(

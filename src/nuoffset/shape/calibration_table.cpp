@@ -81,14 +81,7 @@ CalibrationTable parseCalibrationTable(const std::string& text, const std::strin
     t.xs.push_back(x);
     t.ys.push_back(y);
   }
-  for (auto* v : {&t.xs, &t.ys}) {
-    std::sort(v->begin(), v->end());
-    v->erase(std::unique(v->begin(), v->end()), v->end());
-  }
-  if (t.xs.size() < 2 || t.ys.size() < 2)
-    throw BadInput(origin + ": the nodes must span at least 2 distinct x and 2 distinct y " +
-                   "values (got " + std::to_string(t.xs.size()) + " x " +
-                   std::to_string(t.ys.size()) + ")");
+  detail::gridAxes(t.xs, t.ys, origin);
   if (t.xs.size() * t.ys.size() != csv.rows.size()) {
     for (double y : t.ys)
       for (double x : t.xs)
@@ -127,20 +120,9 @@ std::string formatCalibrationTable(const CalibrationTable& t, Unit unit) {
 
 std::string formatCalibrationTable(const CureShape& model, const MachineProfile& machine,
                                    double spacing) {
-  if (!(spacing > 0) || !std::isfinite(spacing))
-    throw BadInput("table spacing must be a positive length");
-  auto nodes = [&](double extent) {
-    std::vector<double> v;
-    const double lo = -extent / 2, hi = extent / 2;
-    const size_t n = size_t(std::floor(extent / spacing + 1e-9));
-    if (n + 1 > 1000) throw BadInput("table spacing too fine: more than 1000 nodes per axis");
-    for (size_t i = 0; i <= n; ++i) v.push_back(lo + double(i) * spacing);
-    if (hi - v.back() > 1e-9 * extent) v.push_back(hi);
-    return v;
-  };
   CalibrationTable t;
-  t.xs = nodes(machine.platformX);
-  t.ys = nodes(machine.platformY);
+  t.xs = detail::platformNodes(machine.platformX, spacing);
+  t.ys = detail::platformNodes(machine.platformY, spacing);
   for (double y : t.ys)
     for (double x : t.xs) {
       const LocalShape E = model.at({x, y, 0});

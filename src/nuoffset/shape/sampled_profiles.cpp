@@ -45,14 +45,7 @@ SampledProfiles parseSampledProfiles(const std::string& text, const std::string&
     s.xs.push_back(node.first);
     s.ys.push_back(node.second);
   }
-  for (auto* v : {&s.xs, &s.ys}) {
-    std::sort(v->begin(), v->end());
-    v->erase(std::unique(v->begin(), v->end()), v->end());
-  }
-  if (s.xs.size() < 2 || s.ys.size() < 2)
-    throw BadInput(origin + ": the nodes must span at least 2 distinct x and 2 distinct y " +
-                   "values (got " + std::to_string(s.xs.size()) + " x " +
-                   std::to_string(s.ys.size()) + ")");
+  detail::gridAxes(s.xs, s.ys, origin);
   auto sets = std::make_shared<SampleSets>(s.xs.size() * s.ys.size());
   // Samples above the drawn surface beyond rounding are refused: the resin cures below it.
   const double above = 1e-9 * std::max(largest, 1e-300);
@@ -95,25 +88,17 @@ SampledProfiles readSampledProfiles(const std::string& path, Unit unit) {
 
 std::string formatSampledProfiles(const CureShape& model, const MachineProfile& machine,
                                   double spacing, int rings, int perRing) {
-  if (!(spacing > 0) || !std::isfinite(spacing))
-    throw BadInput("profile spacing must be a positive length");
   if (rings < 1 || perRing < 3 || rings * perRing > 10000)
     throw BadInput("profile sampling: rings >= 1, points per ring >= 3, at most 10000 points");
-  auto nodes = [&](double extent) {
-    std::vector<double> v;
-    const size_t n = size_t(std::floor(extent / spacing + 1e-9));
-    if (n + 1 > 1000) throw BadInput("profile spacing too fine: more than 1000 nodes per axis");
-    for (size_t i = 0; i <= n; ++i) v.push_back(-extent / 2 + double(i) * spacing);
-    if (extent / 2 - v.back() > 1e-9 * extent) v.push_back(extent / 2);
-    return v;
-  };
   std::ostringstream os;
   os.precision(10);
   os << "# vdb_nuoffset sampled cure profiles: boundary points per platform node\n"
      << "# unit: " << unitName(machine.unit) << "\n"
      << "x,y,px,py,pz\n";
-  for (double y : nodes(machine.platformY))
-    for (double x : nodes(machine.platformX))
+  const std::vector<double> xs = detail::platformNodes(machine.platformX, spacing),
+                            ys = detail::platformNodes(machine.platformY, spacing);
+  for (double y : ys)
+    for (double x : xs)
       for (const Vec3& p : model.at({x, y, 0}).boundarySamples(rings, perRing))
         os << x << ',' << y << ',' << p.x << ',' << p.y << ',' << std::min(p.z, 0.0) << '\n';
   return os.str();

@@ -150,6 +150,12 @@ class Block {
   std::vector<float> data_;
 };
 
+/// cos(2 degrees): a stall of the support-point iteration between gradients closer than this
+/// is treated as a facet crease (see VoxelMaximizer::refine).
+constexpr double kFacetStallCos = 0.99939;
+/// An ascent step of the support-point iteration below this (voxel units) ends it.
+constexpr double kNegligibleGain = 2e-4;
+
 /// Maximise the block's field over v + E for one voxel. All quantities in voxel units,
 /// relative to v. Shape is a LocalShape or one of its horizontal slices: anything with
 /// supportPoint(direction).
@@ -160,6 +166,10 @@ struct VoxelMaximizer {
   Vec3 v;          // index-space position of the voxel
   size_t samples = 0;
   bool lineSearched = false;
+  /// End the refinement early at facet creases and creeping ascents (see refine). On for the
+  /// erosion of meshed parts; off for the dilation, whose field above a toolpath's convex
+  /// edges is curved and concave, where the iteration creeps toward the optimum.
+  bool facetShortcuts = false;
 
   double best = 0;
   Vec3 bestU{}, bestDir{};
@@ -327,6 +337,7 @@ struct VoxelMaximizer {
   void refine(int maxIterations, bool thorough) {
     Vec3 u = bestU, dir = normalize(bestDir);
     bool stalled = false;
+    double stallCos = -1;  // cosine of the angle between the directions of the stall
     for (int it = 0; it < maxIterations; ++it) {
       Vec3 g;
       block.valueGrad(v + u, g);
@@ -342,18 +353,29 @@ struct VoxelMaximizer {
       const double val = block.value(v + u2);
       ++samples;
       if (val > best + 1e-9) {
+        const double gain = val - best;
         best = val;
         bestU = u = u2;
         bestDir = dir = gn;
+        // Creeping ascent (facet to facet on a meshed surface, each step a little higher):
+        // what is left is about the last gain times a few, far below the result's accuracy.
+        if (facetShortcuts && gain < kNegligibleGain) break;
         continue;
       }
       // No ascent along the fixed-point step: the optimum lies between the two directions.
-      if (dot(dir, gn) < 1 - 1e-12) searchBetween(dir, gn);
+      stallCos = dot(dir, gn);
+      if (stallCos < 1 - 1e-12) searchBetween(dir, gn);
       stalled = true;
       break;
     }
     if (!stalled && !thorough) return;
     if (pairsPending) searchPairs();
+    // A stall between nearly parallel gradients is a facet crease of a meshed surface: the
+    // search between them has found the optimum's direction to within the crease angle
+    // theta, and Frank-Wolfe and the pattern search are local refinements around it, which
+    // could still gain about extent * theta^2 (under 0.01 voxel for theta < 2 degrees and
+    // extents below 8 voxels). They are kept for real edges and corners.
+    if (facetShortcuts && stalled && !thorough && stallCos > kFacetStallCos) return;
     frankWolfe(8);
     // Near a vertex of the field (three or more planes meet) the optimal direction is a
     // two-parameter family: finish with a pattern search on the sphere of directions.
@@ -498,6 +520,7 @@ struct LeafEroder {
       }
       const LocalShape& E = columnShape[col];
       VoxelMaximizer<LocalShape> m{B, E, Vec3(c.x(), c.y(), c.z())};
+      m.facetShortcuts = sign > 0;
       m.best = f0;
       m.bestDir = g;  // where the searches start if no seed beats v itself
       m.consider(g);
@@ -771,6 +794,15 @@ openvdb::FloatGrid::Ptr dilateLayered(const FloatGrid& toolpath, const CureShape
                        "cancelled during the layered simulation", dilator.bgOut, statsOut);
 }
 
+namespace {
+/// Twice the central-difference gradient of @a acc's grid at voxel @a c (grid values per voxel).
+Vec3 centralDifference(const openvdb::tree::ValueAccessor<const FloatTree>& acc, const Coord& c) {
+  return {acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
+          acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
+          acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1))};
+}
+}  // namespace
+
 openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape& shape,
                                           double bandVoxels) {
   checkUniform(part, "compensationField");
@@ -796,9 +828,7 @@ openvdb::FloatGrid::Ptr compensationField(const FloatGrid& part, const CureShape
               it.setValueOff();
               continue;
             }
-            const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
-                         acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
-                         acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
+            const Vec3 g = centralDifference(acc, c);
             const Vec3 n = normalize(g);
             it.setValue(float(shape.at(Vec3FromVdb(xform.indexToWorld(c))).support(n)));
           }
@@ -819,41 +849,40 @@ void extendExteriorBand(FloatGrid& toolpath, const FloatGrid& part, const CureSh
   toolpath.tree().topologyUnion(part.tree());
   openvdb::tree::LeafManager<FloatTree> leaves(toolpath.tree());
   const openvdb::math::Transform& xform = toolpath.transform();
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
-      [&](const tbb::blocked_range<size_t>& range) {
-        openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
-        for (size_t li = range.begin(); li != range.end(); ++li) {
-          LeafT& leaf = leaves.leaf(li);
-          // One shape per voxel column (as the kernel), so that the estimate is smooth across
-          // leaves: a shape per leaf jumps by about the kink tolerance at leaf faces.
-          std::array<LocalShape, 64> column;
-          std::array<bool, 64> have{};
-          const bool perVoxel = shape.dependsOnHeight();
-          for (auto it = leaf.beginValueOn(); it; ++it) {
-            const float v = *it;
-            if (v > -lo && v < lo) continue;  // exact
-            if (v <= -lo) {                   // settled inside: stays a clamp
-              it.setValue(-hi);
-              it.setValueOff();
-              continue;
-            }
-            const Coord c = it.getCoord();
-            const float f = acc.getValue(c);
-            const Vec3 g(acc.getValue(c.offsetBy(1, 0, 0)) - acc.getValue(c.offsetBy(-1, 0, 0)),
-                         acc.getValue(c.offsetBy(0, 1, 0)) - acc.getValue(c.offsetBy(0, -1, 0)),
-                         acc.getValue(c.offsetBy(0, 0, 1)) - acc.getValue(c.offsetBy(0, 0, -1)));
-            // phi_F(v) + sigma_v(grad phi_F): grad in world units per world unit (2 dx steps).
-            const int col = ((c.x() & 7) << 3) | (c.y() & 7);
-            if (perVoxel || !have[col]) {
-              column[col] = shape.at(Vec3FromVdb(xform.indexToWorld(c)));
-              have[col] = true;
-            }
-            const double est = f + column[col].support(g / (2 * dx));
-            it.setValue(std::clamp(float(est), lo, hi));
-          }
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount(), 16),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      openvdb::tree::ValueAccessor<const FloatTree> acc(part.tree());
+                      for (size_t li = range.begin(); li != range.end(); ++li) {
+                        LeafT& leaf = leaves.leaf(li);
+                        // One shape per voxel column (as the kernel), so that the estimate is
+                        // smooth across leaves: a shape per leaf jumps by about the kink tolerance
+                        // at leaf faces.
+                        std::array<LocalShape, 64> column;
+                        std::array<bool, 64> have{};
+                        const bool perVoxel = shape.dependsOnHeight();
+                        for (auto it = leaf.beginValueOn(); it; ++it) {
+                          const float v = *it;
+                          if (v > -lo && v < lo) continue;  // exact
+                          if (v <= -lo) {                   // settled inside: stays a clamp
+                            it.setValue(-hi);
+                            it.setValueOff();
+                            continue;
+                          }
+                          const Coord c = it.getCoord();
+                          const float f = acc.getValue(c);
+                          const Vec3 g = centralDifference(acc, c);
+                          // phi_F(v) + sigma_v(grad phi_F): grad in world units per world unit (2
+                          // dx steps).
+                          const int col = ((c.x() & 7) << 3) | (c.y() & 7);
+                          if (perVoxel || !have[col]) {
+                            column[col] = shape.at(Vec3FromVdb(xform.indexToWorld(c)));
+                            have[col] = true;
+                          }
+                          const double est = f + column[col].support(g / (2 * dx));
+                          it.setValue(std::clamp(float(est), lo, hi));
+                        }
+                      }
+                    });
   openvdb::tools::changeLevelSetBackground(toolpath.tree(), hi);
   toolpath.setGridClass(openvdb::GRID_LEVEL_SET);
 }
