@@ -12,6 +12,8 @@
 #include "cli/cli_run.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/layers/cli_file.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/write_stl.h"
 
 using namespace nuoffset;
 namespace fs = std::filesystem;
@@ -232,4 +234,21 @@ TEST(CliJob, BundledExamplesAreCurrent) {
                      "--machine viper-pro-like-table -o " + d + "/c.stl --report " + d + "/c.json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(readJson(d + "/c.json")["machine"]["model"], "table");
+}
+
+TEST(CliJob, APartThatFailsWhileRunningStopsTheJobWithoutAReport) {
+  const std::string d = checks::scratchDir("cli_job_thin");
+  writeStl(makeBox({0, 0, 0.002}, {0.5, 0.5, 0.004}), d + "/foil.stl");  // thinner than the bullet
+  writeStl(makeBox({0, 0, 0.2}, {0.4, 0.4, 0.4}), d + "/cube.stl");
+  std::ofstream(d + "/job.json")
+      << R"({"machine": "viper-pro-like", "output": "out", "voxel": 0.005,
+      "parts": [{"file": "cube.stl", "at": [0, 0]}, {"file": "foil.stl", "at": [5, 5]}]})";
+  const auto r = checks::runCli("--threads 1 job " + d + "/job.json");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("parts[1] ('foil')"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nothing is left to draw"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d + "/out/job_report.json"));
+  EXPECT_FALSE(fs::exists(d + "/out/foil.stl"));
+  for (const auto& e : fs::directory_iterator(d + "/out"))  // no temporaries left behind
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
