@@ -143,7 +143,7 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
   for (const JobPart& p : job.parts) {
     try {
       parts.push_back(
-          loadPart(p.file, machine, p.placement, job.meshUnit(p), {}, false, shape.get()));
+          loadPart(p.file, machine, p.placement, job.meshUnit(p), {}, true, shape.get()));
     } catch (const BadInput& e) {
       throw BadInput(job.origin + ": " + p.jsonPath + " ('" + p.name + "'): " + e.what());
     }
