@@ -16,5 +16,7 @@ cd build-asan/tests
 ./test_layers --gtest_filter='CliFile*:Layers.Frame*'
 ./test_volume --gtest_filter='*DilateOracle*corner:DilateLayered*'
 ./test_pipeline --gtest_filter='Evaluate.UniformErrorAtCornerIsSupportDifference'
-./test_cli --gtest_filter='Cli.BadInputs*:CliEvaluate.Bad*:Cli.HelpVersionAndUsage'
+./test_cli --gtest_filter='Cli.BadInputs*:CliEvaluate.Bad*:Cli.HelpVersionAndUsage:CliJob.BadJob*:CliJob.APart*'
+./test_job
+./test_pipeline --gtest_filter='CureModels.RefractionFollowsSnellThroughThePipeline'
 echo "sanitize: clean"

@@ -188,8 +188,11 @@ namespace nuoffset {
 
 OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGrid& part) {
   OffsetStats s;
+  // The sampler keeps a reference to the accessor: it must outlive the sampler (a temporary
+  // here was a use after scope, found by AddressSanitizer).
+  const openvdb::FloatGrid::ConstAccessor accessor = part.getConstAccessor();
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler>
-      sampler(part.getConstAccessor(), part.transform());
+      sampler(accessor, part.transform());
   for (const auto& t : toolpath.triangles) {
     const Vec3 a = toolpath.vertices[t[0]], b = toolpath.vertices[t[1]],
                c = toolpath.vertices[t[2]];
