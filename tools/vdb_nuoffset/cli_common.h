@@ -34,6 +34,11 @@ struct PlacementFlags {
   nuoffset::Unit meshUnit(const nuoffset::MachineProfile& p) const;
 };
 
+/// The voxel size (profile unit) when neither --voxel nor --tolerance is given: beam radius / 2.5.
+inline double defaultVoxelSize(const nuoffset::MachineProfile& m) {
+  return m.beamRadius / 2.5;
+}
+
 /// Global flags shared by every subcommand.
 struct GlobalFlags {
   bool quiet = false;

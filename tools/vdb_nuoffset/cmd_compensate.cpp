@@ -46,7 +46,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   CompensateOptions o;
   o.voxelSize = f.voxel;
   o.tolerance = f.tolerance;
-  if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = machine.beamRadius / 2.5;
+  if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = defaultVoxelSize(machine);
   o.adaptivity = f.adaptivity;
   o.keepGrids = !f.vdb.empty();
   o.keepToolpathField = f.layers.wanted();

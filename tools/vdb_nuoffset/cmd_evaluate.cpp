@@ -99,7 +99,7 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
   EvaluateOptions o;
   o.compensate.voxelSize = f.voxel;
   o.compensate.tolerance = f.tolerance;
-  if (f.voxel <= 0 && f.tolerance <= 0) o.compensate.voxelSize = machine.beamRadius / 2.5;
+  if (f.voxel <= 0 && f.tolerance <= 0) o.compensate.voxelSize = defaultVoxelSize(machine);
   o.compensate.memoryBudget = g.memoryBudgetBytes();
   o.compensate.progress = progress;
   o.edgeZone = f.edgeZone;

@@ -149,13 +149,12 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
     }
     const TriangleMesh& mesh = parts.back().mesh;
     bounds.push_back(mesh.bounds());
-    const double voxel =
-        p.voxel > 0       ? p.voxel
-        : p.tolerance > 0 ? voxelSizeForTolerance(p.tolerance, shape->at(bounds.back().center()))
-        : job.voxel > 0   ? job.voxel
-        : job.tolerance > 0
-            ? voxelSizeForTolerance(job.tolerance, shape->at(bounds.back().center()))
-            : machine.beamRadius / 2.5;
+    // The part's own voxel or tolerance first, then the job's, then the default.
+    double voxel = p.voxel > 0 ? p.voxel : p.tolerance > 0 ? 0 : job.voxel;
+    const double tolerance = p.tolerance > 0 ? p.tolerance : job.tolerance;
+    if (!(voxel > 0))
+      voxel = tolerance > 0 ? voxelSizeForTolerance(tolerance, shape->at(bounds.back().center()))
+                            : defaultVoxelSize(machine);
     voxels.push_back(voxel);
     estimates.push_back(estimatePeakBytes(mesh, voxel, partBandFor(*shape, mesh, voxel, 3.0)));
   }

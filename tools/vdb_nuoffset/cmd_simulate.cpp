@@ -55,7 +55,7 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
     for (const auto& w : v.warnings) warn(f.input + ": " + w);
     toolpath = placeOnPlatform(std::move(toolpath), unit, {}, machine, f.input);
   }
-  if (voxel <= 0) voxel = machine.beamRadius / 2.5;
+  if (voxel <= 0) voxel = defaultVoxelSize(machine);
 
   SimulateOptions o;
   o.voxelSize = voxel;

@@ -63,10 +63,10 @@ class Reader {
     return o.at(key).get<bool>();
   }
   Unit unit(const json& o, const std::string& path, const char* key) const {
+    const std::string t = text(o, path, key);
     try {
-      return parseUnit(text(o, path, key));
+      return parseUnit(t);
     } catch (const BadInput& e) {
-      if (std::string(e.what()).rfind(origin_, 0) == 0) throw;
       fail(join(path, key), e.what());
     }
   }
@@ -81,17 +81,21 @@ class Reader {
   fs::path base_;
 };
 
+/// A built-in profile by name, or a profile file relative to the job's folder; errors at
+/// @a jsonPath.
+MachineProfile loadNamedMachine(const Reader& r, const std::string& name,
+                                const std::string& jsonPath) {
+  const bool file = name.find('/') != std::string::npos || fs::path(name).extension() == ".json";
+  try {
+    return loadMachineProfile(file ? r.resolve(name) : name);
+  } catch (const BadInput& e) {
+    r.fail(jsonPath, e.what());
+  }
+}
+
 MachineProfile readMachine(const Reader& r, const json& m) {
   const std::string path = "machine";
-  if (m.is_string()) {
-    const std::string s = m.get<std::string>();
-    const bool file = s.find('/') != std::string::npos || fs::path(s).extension() == ".json";
-    try {
-      return loadMachineProfile(file ? r.resolve(s) : s);
-    } catch (const BadInput& e) {
-      r.fail(path, e.what());
-    }
-  }
+  if (m.is_string()) return loadNamedMachine(r, m.get<std::string>(), path);
   if (!m.is_object()) r.fail(path, "must be a profile name, a profile file or an object");
   if (!m.contains("profile")) {  // a whole profile inline
     // Messages read "JOB: machine: ...", and a relative table resolves against JOB's folder.
@@ -100,14 +104,7 @@ MachineProfile readMachine(const Reader& r, const json& m) {
   r.keys(m, path,
          {"profile", "mirror_height", "beam_radius", "cure_depth", "refraction_index",
           "layer_thickness", "calibration_table", "sampled_profiles"});
-  const std::string name = r.text(m, path, "profile");
-  MachineProfile p;
-  try {
-    const bool file = name.find('/') != std::string::npos || fs::path(name).extension() == ".json";
-    p = loadMachineProfile(file ? r.resolve(name) : name);
-  } catch (const BadInput& e) {
-    r.fail("machine.profile", e.what());
-  }
+  MachineProfile p = loadNamedMachine(r, r.text(m, path, "profile"), "machine.profile");
   ProfileOverrides o;
   if (m.contains("mirror_height")) o.mirrorHeight = r.positive(m, path, "mirror_height");
   if (m.contains("beam_radius")) o.beamRadius = r.positive(m, path, "beam_radius");

@@ -24,7 +24,7 @@ double voxelSizeForTolerance(double tolerance, const LocalShape& centre) {
     const auto& a = centre.axes();
     smallest = std::min({length(a[0]), length(a[1]), length(a[2])});
   } else {  // sampled: the smallest reach along the axes (half-widths and depth)
-    smallest = std::min(centre.lateralReach(), centre.depth());
+    smallest = centre.depth();
     for (const Vec3& n : {Vec3{1, 0, 0}, Vec3{-1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, -1, 0}})
       smallest = std::min(smallest, centre.support(n));
   }

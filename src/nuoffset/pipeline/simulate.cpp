@@ -19,6 +19,13 @@ BandWidths toolpathBandFor(const CureShape& shape, const TriangleMesh& toolpath,
 }
 
 namespace {
+/// The cure shape's extent (world units) at the centre of @a grid's active voxels.
+double extentAtCentre(const CureShape& shape, const openvdb::FloatGrid& grid) {
+  return shape
+      .at(Vec3FromVdb(grid.transform().indexToWorld(grid.evalActiveVoxelBoundingBox().getCenter())))
+      .extent();
+}
+
 /// The dilation of r.toolpathGrid and the optional mesh: the common tail of both entries.
 void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOptions& o) {
   detail::StageClock clock(r.timings);
@@ -79,10 +86,7 @@ SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureSh
   SimulateResult r;
   r.voxelSize = toolpath.voxelSize()[0];
   detail::StageClock clock(r.timings);
-  const double extent = shape
-                            .at(Vec3FromVdb(toolpath.transform().indexToWorld(
-                                toolpath.evalActiveVoxelBoundingBox().getCenter())))
-                            .extent();
+  const double extent = extentAtCentre(shape, toolpath);
   r.toolpathBand = {std::ceil(extent / r.voxelSize) + o.halfWidth + 1.0, o.halfWidth + 1.0};
   const double band = std::max(1.0, 2 * toolpath.background() / r.voxelSize);
   r.estimatedPeakBytes = size_t(double(toolpath.activeVoxelCount()) *
@@ -105,10 +109,7 @@ SimulateResult simulateCompensation(CompensateResult& c, const CureShape& shape,
   SimulateResult r;
   r.voxelSize = c.voxelSize;
   detail::StageClock clock(r.timings);
-  const double extent = shape
-                            .at(Vec3FromVdb(c.part->transform().indexToWorld(
-                                c.part->evalActiveVoxelBoundingBox().getCenter())))
-                            .extent();
+  const double extent = extentAtCentre(shape, *c.part);
   r.toolpathBand = {std::ceil(extent / r.voxelSize) + c.halfWidth + 1.0, c.halfWidth};
   r.estimatedPeakBytes = size_t(double(c.part->activeVoxelCount()) * 12.0);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
