@@ -42,7 +42,11 @@ BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double 
     extent = std::max(extent, shape.at(p).extent());
   }
   extent = std::max(extent, shape.at(b.center()).extent());
-  return {halfWidth + 1.0, std::ceil(extent / voxelSize) + halfWidth + 1.0};
+  return {halfWidth + 1.0, std::ceil(extent / voxelSize + halfWidth + 0.5)};
+}
+
+double erosionHalfWidth(double outputHalfWidth) {
+  return std::min(outputHalfWidth, 2.0);
 }
 
 size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
@@ -101,8 +105,8 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   if (!(o.extraExteriorBand >= 0) || !std::isfinite(o.extraExteriorBand))
     throw BadInput("extra exterior band must be >= 0 voxels");
-  r.halfWidth = o.halfWidth;
-  r.partBand = partBandFor(shape, part, r.voxelSize, o.halfWidth);
+  r.halfWidth = erosionHalfWidth(o.halfWidth);
+  r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
@@ -113,7 +117,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   clock.stop("voxelize");
 
   ErodeOptions eo;
-  eo.halfWidth = o.halfWidth;
+  eo.halfWidth = r.halfWidth;
   eo.interiorBand = r.partBand.interior;
   eo.progress = o.progress;
   openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partGrid, shape, eo, &r.erode);
@@ -137,7 +141,8 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
     if (o.keepToolpathField) r.toolpathField = eroded;
     eroded.reset();
     clock.stop("renormalize");
-    r.compensation = compensationField(*partGrid, shape, o.halfWidth);
+    // Where the part's band has central differences: the erosion's half-width.
+    r.compensation = compensationField(*partGrid, shape, r.halfWidth);
     clock.stop("compensation");
   }
   if (o.keepToolpathField && !r.toolpathField) r.toolpathField = eroded;

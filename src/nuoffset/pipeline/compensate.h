@@ -31,7 +31,9 @@ struct CompensateOptions {
   double voxelSize = 0;   ///< world units; 0 = derive from @ref tolerance
   double tolerance = 0;   ///< world units; used when voxelSize == 0 (see voxelSizeForTolerance)
   double adaptivity = 0;  ///< volumeToMesh adaptivity in [0, 1]
-  double halfWidth = 3;   ///< output band half-width, voxels
+  /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion
+  /// itself computes erosionHalfWidth(halfWidth) voxels, all the mesher needs.
+  double halfWidth = 3;
   /// Voxels added to the part's exterior band (the erosion needs halfWidth + 1): room for a
   /// later simulateCompensation() whose predicted surface may lie outside the part.
   double extraExteriorBand = 0;
@@ -61,8 +63,8 @@ struct CompensateResult {
   openvdb::FloatGrid::Ptr compensation;   ///< local offset sigma_v(n), world units (if keepGrids)
   openvdb::FloatGrid::Ptr toolpathField;  ///< the eroded field (if keepToolpathField)
   double voxelSize = 0;                   ///< world units
-  double halfWidth = 0;                   ///< the erosion's output band, voxels
-  BandWidths partBand;                    ///< voxels
+  double halfWidth = 0;  ///< the erosion's band, voxels (erosionHalfWidth of the option)
+  BandWidths partBand;   ///< voxels
   size_t partActiveVoxels = 0;
   size_t toolpathActiveVoxels = 0;
   size_t estimatedPeakBytes = 0;
@@ -78,8 +80,16 @@ struct CompensateResult {
 /// semi-axis, below which the cure shape is not resolved at all.
 double voxelSizeForTolerance(double tolerance, const LocalShape& centreShape);
 
-/// Part band widths (voxels) for a cure shape: the interior reaches the shape's extent plus
-/// the output half-width and one voxel for interpolation.
+/// The half-width (voxels) of the band the erosion computes exactly for grids handed out with
+/// @a outputHalfWidth: at most 2. The mesher only reads values within sqrt(3) voxels of the
+/// surface (its sign changes and the vertex projection's cells), so the toolpath mesh does not
+/// depend on it (measured: identical for a cube, within 5e-7 voxel for the armadillo between
+/// 2 and 3), while a band of 3 costs about 20% more voxels and 50% more exact ones.
+double erosionHalfWidth(double outputHalfWidth);
+
+/// Part band widths (voxels) for a cure shape and the erosion's @a halfWidth: the exterior
+/// is halfWidth + 1 (interpolation); the interior reaches every voxel the erosion does not
+/// settle by the Lipschitz bound, deeper than extent + halfWidth, plus half a voxel.
 BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
                        double halfWidth);
 

@@ -2,6 +2,7 @@
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <algorithm>
 #include <cmath>
@@ -13,10 +14,23 @@ namespace nuoffset {
 openvdb::FloatGrid::Ptr renormalizeLevelSet(const openvdb::FloatGrid& grid, double halfWidth,
                                             const ProgressFn& progress) {
   reportProgress(progress, "renormalize", 0.0);
-  openvdb::FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(grid, 0.0f, 1);
+  // sdfToSdf keeps the input's active voxels: widen a narrower band first (the new voxels
+  // start at the band's clamp value, which has the right sign).
+  const openvdb::FloatGrid* input = &grid;
+  openvdb::FloatGrid::Ptr wide;
+  const double dx = grid.voxelSize()[0];
+  const int more = int(std::ceil(halfWidth - grid.background() / dx - 1e-6));
+  if (more > 0) {
+    wide = grid.deepCopy();
+    openvdb::tools::dilateActiveValues(wide->tree(), more, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    input = wide.get();
+  }
+  openvdb::FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(*input, 0.0f, 1);
+  wide.reset();
   if (!sdf) throw BadInput("renormalize: the level set has no zero crossing");
   // sdfToSdf leaves inactive values at +-max float; restore a proper narrow band.
-  const float bg = float(halfWidth * grid.voxelSize()[0]);
+  const float bg = float(halfWidth * dx);
   for (auto it = sdf->tree().beginValueOn(); it; ++it) {
     const float v = *it;
     if (std::fabs(v) >= bg) {
