@@ -15,7 +15,8 @@ function(nuoffset_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp)
+nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp
+  volume/test_voxelize.cpp)
 nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table.cpp
   shape/test_sampled_profiles.cpp)
 nuoffset_test(test_machine machine/test_machine_profile.cpp)

@@ -117,6 +117,14 @@ TEST(Compensate, OutputMeshIsClosedOutwardWithTheLevelSetVolume) {
               lsVolume, 100 * (meshVolume / lsVolume - 1));
   EXPECT_NEAR(meshVolume / lsVolume, 1.0, 0.005);
   EXPECT_EQ(analyzeTopology(r.toolpath).components, 1u);
+  // The erosion computes a 2-voxel band; the grid handed out has the requested 3 voxels.
+  EXPECT_EQ(r.halfWidth, 2.0);
+  EXPECT_FLOAT_EQ(r.toolpathGrid->background(), float(3 * dx));
+  double widest = 0;
+  for (auto it = r.toolpathGrid->tree().cbeginValueOn(); it; ++it)
+    widest = std::max(widest, std::fabs(double(*it)) / dx);
+  EXPECT_GT(widest, 2.5);
+  EXPECT_LT(widest, 3.0);
   ASSERT_TRUE(r.compensation);
   EXPECT_EQ(r.compensation->getName(), "compensation");
 }
