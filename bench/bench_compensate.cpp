@@ -14,6 +14,8 @@
 #include <sys/resource.h>
 #include <tbb/global_control.h>
 
+#include <openvdb/tools/MeshToVolume.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -35,6 +37,19 @@
 
 using namespace nuoffset;
 using Clock = std::chrono::steady_clock;
+
+/// meshToVolume's input in double-precision index space, as voxelizeMesh gives it.
+struct IndexSpaceMesh {
+  const TriangleMesh& mesh;
+  double invDx;
+  size_t polygonCount() const { return mesh.triangles.size(); }
+  size_t pointCount() const { return mesh.vertices.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
+    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, p.z * invDx);
+  }
+};
 
 static double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -118,9 +133,20 @@ int main(int argc, char** argv) {
   std::printf("case: %s, voxel %.4g in, band %.1f/%.1f voxels, %s threads\n", what.c_str(), voxel,
               band.exterior, band.interior, threads ? std::to_string(threads).c_str() : "all");
 
+  // The baseline: OpenVDB's own meshToVolume with the same bands and all its default steps.
   auto t = Clock::now();
-  auto grid = voxelizeMesh(part, voxel, band);
+  {
+    const auto xform = openvdb::math::Transform::createLinearTransform(voxel);
+    openvdb::util::NullInterrupter none;
+    const IndexSpaceMesh adapter{part, 1.0 / voxel};
+    auto g = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+        none, adapter, *xform, float(band.exterior), float(band.interior), 0);
+  }
   const double tVox = since(t);
+  // Ours: the same values (tests/volume/test_voxelize.cpp), renormalized faster.
+  t = Clock::now();
+  auto grid = voxelizeMesh(part, voxel, band);
+  const double tOurVox = since(t);
   const double active = double(grid->activeVoxelCount());
   t = Clock::now();
   ErodeOptions eo;
@@ -193,7 +219,10 @@ int main(int argc, char** argv) {
 
   const double baseline = tVox + tMesh;
   std::printf("active voxels          %.4g\n", active);
-  std::printf("meshToLevelSet         %7.2f s  (%.3g voxels/s)\n", tVox, active / tVox);
+  std::printf("meshToLevelSet         %7.2f s  (%.3g voxels/s; OpenVDB's meshToVolume)\n", tVox,
+              active / tVox);
+  std::printf("voxelizeMesh           %7.2f s  (the same values; compensate's first stage)\n",
+              tOurVox);
   std::printf(
       "erosion                %7.2f s  (%.3g voxels/s; %zu exact, %.2f samples each, %zu/%zu "
       "leaves kink-free)\n",

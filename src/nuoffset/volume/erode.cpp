@@ -89,25 +89,31 @@ class Block {
   /// maximum) but has no convex kink, where several local maxima need the extra seeds.
   bool classify(float tol, float lo, float hi, bool& convexFree) const {
     const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
-    bool flat = true;
-    convexFree = true;
-    auto check = [&](float a, float b, float c) {
-      if (a >= hi || b >= hi || c >= hi || a <= lo || b <= lo || c <= lo) return;
-      const float d2 = a + c - 2 * b;
-      if (std::fabs(d2) > tol) flat = false;
-      if (d2 > tol) convexFree = false;
-    };
-    for (int x = 1; x + 1 < nx_; ++x)
+    // Branch-free over each z row (it vectorizes): a stencil counts when none of its three
+    // values is a clamp value; it bends when |d2| > tol, and convexly when d2 > tol.
+    int bends = 0, convex = 0;
+    for (int x = 1; x + 1 < nx_ && !(bends && convex); ++x)
       for (int y = 1; y + 1 < ny_; ++y) {
         const float* c = &data_[size_t(x) * sx + size_t(y) * sy];
+        int rowBends = 0, rowConvex = 0;
         for (int z = 1; z + 1 < nz_; ++z) {
-          check(c[z - 1], c[z], c[z + 1]);
-          check(c[z - sy], c[z], c[z + sy]);
-          check(c[z - sx], c[z], c[z + sx]);
-          if (!flat && !convexFree) return false;
+          const float b = c[z];
+          const float a[3] = {c[z - 1], c[z - sy], c[z - sx]};
+          const float e[3] = {c[z + 1], c[z + sy], c[z + sx]};
+          for (int k = 0; k < 3; ++k) {
+            const float top = std::max(std::max(a[k], b), e[k]);
+            const float bottom = std::min(std::min(a[k], b), e[k]);
+            const int valid = int(top < hi) & int(bottom > lo);
+            const float d2 = a[k] + e[k] - 2 * b;
+            rowBends |= valid & int(std::fabs(d2) > tol);
+            rowConvex |= valid & int(d2 > tol);
+          }
         }
+        bends |= rowBends;
+        convex |= rowConvex;
       }
-    return flat;
+    convexFree = !convex;
+    return !bends;
   }
 
   /// Trilinear value at index-space point p (must lie inside the block).
