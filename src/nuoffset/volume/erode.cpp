@@ -2,6 +2,8 @@
 #include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/dilate.h"
 
+#include "nuoffset/detail/cover_balls.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -14,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <type_traits>
 #include <vector>
 
@@ -448,6 +451,11 @@ void checkUniform(const FloatGrid& g, const char* what) {
     throw BadInput(std::string(what) + ": the grid needs a linear transform");
 }
 
+/// Slack (voxel units) of CoverBalls' upper bound on the block's trilinear field over v + E:
+/// sqrt(3) from a sampled point to the corners of its cell, sqrt(3) / 2 from the ball's
+/// centre to the corners its trilinear value weighs, and a little for rounding.
+constexpr double kCoverSlack = 1.7320508 + 0.8660254 + 1e-3;
+
 /// The per-leaf body of erodeByCureShape and dilateByCureShape: constants of the run, shared
 /// read-only by all threads. With sign = +1 it computes max over E_v of phi (erosion); with
 /// sign = -1 it computes -max over -E_v of -phi = min over e in E_v of phi(v - e) (dilation):
@@ -478,6 +486,7 @@ struct LeafEroder {
     block.fill(acc, lo, hi, float(sign * invDx));
     const Block& B = block;
     std::array<LocalShape, 64> columnShape;
+    std::array<std::optional<detail::CoverBalls>, 64> columnCover;
     std::array<bool, 64> haveColumn{};
     bool convexFree = true;
     const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
@@ -522,9 +531,32 @@ struct LeafEroder {
       const int col = ((c.x() & 7) << 3) | (c.y() & 7);
       if (perVoxelShape || !haveColumn[col]) {
         columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
+        columnCover[col].reset();
         haveColumn[col] = true;
       }
       const LocalShape& E = columnShape[col];
+      if (!smooth && f0 < -wH - kCoverSlack - 1.0) {
+        // Deep voxels of kinked leaves, where no first-order estimate holds: an upper bound
+        // of the field over v + E from a few samples. phi_F is 1-Lipschitz, so within each
+        // covering ball the trilinear field stays below its value at the centre plus the
+        // radius and kCoverSlack (also with the band's clamp values, which lie above phi_F
+        // inside and below it outside). It settles voxels beside walls and under kinks that
+        // the bound from the voxel alone (f0 + extent) leaves to the maximiser; a voxel it
+        // settles is one the maximiser would settle too, so the result does not change.
+        if (!columnCover[col]) columnCover[col].emplace(E);
+        const detail::CoverBalls& cover = *columnCover[col];
+        if (cover.count) {
+          const Vec3 p(c.x(), c.y(), c.z());
+          double bound = -std::numeric_limits<double>::infinity();
+          for (int k = 0; k < cover.count; ++k)
+            bound = std::max(bound, B.value(p + cover.centre[size_t(k)]) + cover.radius[size_t(k)]);
+          if (bound + kCoverSlack < -wH) {
+            ++st.coverSettled;
+            settle(false);
+            continue;
+          }
+        }
+      }
       VoxelMaximizer<LocalShape> m{B, E, Vec3(c.x(), c.y(), c.z())};
       m.facetShortcuts = sign > 0;
       m.best = f0;
@@ -680,6 +712,7 @@ struct LeafLayerDilator {
 
 void ErodeStats::merge(const ErodeStats& o) {
   voxels += o.voxels;
+  coverSettled += o.coverSettled;
   clampedOutside += o.clampedOutside;
   clampedInside += o.clampedInside;
   exact += o.exact;

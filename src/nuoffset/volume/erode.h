@@ -31,6 +31,7 @@ struct ErodeStats {
   size_t voxels = 0;          ///< active voxels visited
   size_t clampedOutside = 0;  ///< settled as phi_H >= halfWidth
   size_t clampedInside = 0;   ///< settled as phi_H <= -halfWidth by the upper bound
+  size_t coverSettled = 0;    ///< of those, by the covering balls' bound (kinked leaves)
   size_t exact = 0;           ///< voxels whose phi_H was maximised exactly
   size_t samples = 0;         ///< trilinear evaluations of phi_F
   size_t lineSearches = 0;    ///< voxels that needed the direction search (concave regions)
