@@ -38,19 +38,6 @@
 using namespace nuoffset;
 using Clock = std::chrono::steady_clock;
 
-/// meshToVolume's input in double-precision index space, as voxelizeMesh gives it.
-struct IndexSpaceMesh {
-  const TriangleMesh& mesh;
-  double invDx;
-  size_t polygonCount() const { return mesh.triangles.size(); }
-  size_t pointCount() const { return mesh.vertices.size(); }
-  size_t vertexCount(size_t) const { return 3; }
-  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
-    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, p.z * invDx);
-  }
-};
-
 static double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }

@@ -19,25 +19,12 @@ using namespace nuoffset;
 
 namespace {
 
-/// meshToVolume's input in double-precision index space, as voxelizeMesh gives it.
-struct Adapter {
-  const TriangleMesh& mesh;
-  double invDx;
-  size_t polygonCount() const { return mesh.triangles.size(); }
-  size_t pointCount() const { return mesh.vertices.size(); }
-  size_t vertexCount(size_t) const { return 3; }
-  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
-    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, p.z * invDx);
-  }
-};
-
 /// Compare voxelizeMesh with meshToVolume (all default steps); "" when identical.
 std::string compareWithMeshToVolume(const TriangleMesh& mesh, double dx, const BandWidths& band) {
   initializeOpenVdb();
   const auto xform = openvdb::math::Transform::createLinearTransform(dx);
   openvdb::util::NullInterrupter none;
-  const Adapter adapter{mesh, 1.0 / dx};
+  const IndexSpaceMesh adapter{mesh, 1.0 / dx};
   const openvdb::FloatGrid::Ptr ref = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
       none, adapter, *xform, float(band.exterior), float(band.interior), 0);
   const openvdb::FloatGrid::Ptr ours = voxelizeMesh(mesh, dx, band);

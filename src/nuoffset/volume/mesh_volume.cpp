@@ -25,20 +25,6 @@ void initializeOpenVdb() {
 
 namespace {
 
-/// Index-space points in double precision for meshToVolume (avoids float world coordinates).
-struct IndexSpaceMesh {
-  const TriangleMesh& mesh;
-  double invDx;
-  double zOffset;  // world units
-  size_t polygonCount() const { return mesh.triangles.size(); }
-  size_t pointCount() const { return mesh.vertices.size(); }
-  size_t vertexCount(size_t) const { return 3; }
-  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
-    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, (p.z - zOffset) * invDx);
-  }
-};
-
 /// Bridges OpenVDB's interrupter protocol to a ProgressFn (called from worker threads).
 class ProgressInterrupter {
  public:

@@ -8,6 +8,23 @@
 
 namespace nuoffset {
 
+/// A mesh as OpenVDB's meshToVolume reads it: points in index space (voxel units), in
+/// double precision (float world coordinates lose a thousandth of a voxel at platform
+/// scale), shifted down by @a zOffset (world units) first. What voxelizeMesh passes to
+/// meshToVolume; tests and the benchmark use it to call meshToVolume on the same input.
+struct IndexSpaceMesh {
+  const TriangleMesh& mesh;
+  double invDx;  ///< 1 / voxel size (world units)
+  double zOffset = 0;
+  size_t polygonCount() const { return mesh.triangles.size(); }
+  size_t pointCount() const { return mesh.vertices.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    const Vec3& p = mesh.vertices[mesh.triangles[n][v]];
+    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, (p.z - zOffset) * invDx);
+  }
+};
+
 /// Signed distance level set of a closed mesh (world units, negative inside), on the lattice
 /// whose voxel centres are at integer multiples of @a voxelSize (world units), shifted up by
 /// @a zOffset (world units; the layered simulation puts layer planes between voxel rows).
