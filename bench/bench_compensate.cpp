@@ -115,8 +115,8 @@ int main(int argc, char** argv) {
     what = partFile + " scaled to " + std::to_string(partHeight).substr(0, 4) + " in tall at (" +
            std::to_string(atX).substr(0, 5) + ", " + std::to_string(atY).substr(0, 5) + ")";
   }
-  const BandWidths band =
-      partBandFor(*shape, part, voxel, erosionHalfWidth(3.0));  // compensate's bands
+  const BandWidths band = partBandFor(
+      *shape, part, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth));  // compensate's bands
   std::printf("case: %s, voxel %.4g in, band %.1f/%.1f voxels, %s threads\n", what.c_str(), voxel,
               band.exterior, band.interior, threads ? std::to_string(threads).c_str() : "all");
 
@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
   const double active = double(grid->activeVoxelCount());
   t = Clock::now();
   ErodeOptions eo;
-  eo.halfWidth = erosionHalfWidth(3.0);
+  eo.halfWidth = erosionHalfWidth(CompensateOptions{}.halfWidth);
   eo.interiorBand = band.interior;
   ErodeStats st;
   auto eroded = erodeByCureShape(*grid, *shape, eo, &st);

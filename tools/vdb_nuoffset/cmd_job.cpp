@@ -156,8 +156,9 @@ int runJob(const JobFlags& f, const GlobalFlags& g) {
       voxel = tolerance > 0 ? voxelSizeForTolerance(tolerance, shape->at(bounds.back().center()))
                             : defaultVoxelSize(machine);
     voxels.push_back(voxel);
-    estimates.push_back(
-        estimatePeakBytes(mesh, voxel, partBandFor(*shape, mesh, voxel, erosionHalfWidth(3.0))));
+    estimates.push_back(estimatePeakBytes(
+        mesh, voxel,
+        partBandFor(*shape, mesh, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth))));
   }
   checkPartsApart(job, bounds);
   const size_t budget = g.memoryBudgetBytes() > 0 ? g.memoryBudgetBytes()
