@@ -165,6 +165,44 @@ constexpr double kFacetStallCos = 0.99939;
 /// An ascent step of the support-point iteration below this (voxel units) ends it.
 constexpr double kNegligibleGain = 2e-4;
 
+const Vec3 kRimDirections[8] = {
+    {1, 0, 0},  {M_SQRT1_2, M_SQRT1_2, 0},   {0, 1, 0},  {-M_SQRT1_2, M_SQRT1_2, 0},
+    {-1, 0, 0}, {-M_SQRT1_2, -M_SQRT1_2, 0}, {0, -1, 0}, {M_SQRT1_2, -M_SQRT1_2, 0}};
+
+/// The fixed seeds of kinked leaves for one shape (one voxel column): support points of E
+/// (voxel units, relative to the voxel) and the directions they maximise. They are the same
+/// for every voxel of the column, so they are computed once per column.
+struct ColumnSeeds {
+  int count = 0;
+  std::array<Vec3, 14> point, dir;
+
+  void add(const Vec3& u, const Vec3& d) {
+    point[size_t(count)] = u;
+    dir[size_t(count++)] = d;
+  }
+  void build(const LocalShape& E) {
+    count = 0;
+    static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+    for (const Vec3& d : kSeeds) add(E.supportPoint(d), d);
+    // The far end of the bullet: straight down and along the beam (up for -E).
+    const double s = E.keepsAbove() ? 1 : -1;
+    add(E.supportPoint({0, 0, s}), {0, 0, s});
+    if (E.isEllipsoid()) add(E.supportPoint(E.axes()[2] * s), E.axes()[2] * s);
+    // The rim (the drawn plane's level) in eight directions, for -E: at the top edges of a
+    // toolpath every other seed's support point lies above the toolpath. (For E the lateral
+    // seeds already reach the rim's region, and the erosion tests hold without.) A sampled
+    // shape's widest points along horizontal directions are its rim points.
+    if (E.keepsAbove()) {
+      if (E.isEllipsoid()) {
+        const LocalShape::Slice rim = E.sliceAt(0);
+        for (const Vec3& d : kRimDirections) add(rim.supportPoint(d), d);
+      } else {
+        for (const Vec3& d : kRimDirections) add(E.supportPoint(d), d);
+      }
+    }
+  }
+};
+
 /// Maximise the block's field over v + E for one voxel. All quantities in voxel units,
 /// relative to v. Shape is a LocalShape or one of its horizontal slices: anything with
 /// supportPoint(direction).
@@ -185,14 +223,15 @@ struct VoxelMaximizer {
 
   void consider(const Vec3& dir) { considerPoint(E.supportPoint(dir), dir); }
 
-  /// Distinct gradient directions of the field seen at the seeds (kinked leaves), with the
-  /// points where they were seen. Near a kink they are the normals of the planes that meet
-  /// there. Where the field is concave across the kink (a min of planes: (g_i - g_j) . (u_i -
-  /// u_j) < 0), the optimum's direction lies between two of them and the support-point
-  /// iteration can stall on the kink (see searchPairs); where it is convex (a max of planes)
-  /// the optimum is an extreme point, which the seeds find.
-  bool collectNormals = false;
-  bool pairsPending = false;  ///< normals collected: searchPairs when the iteration stalls
+  /// Distinct gradient directions of the field seen at v and at the seeds (kinked leaves),
+  /// with the points where they were seen. Near a kink they are the normals of the planes
+  /// that meet there. Where the field is concave across the kink (a min of planes: (g_i -
+  /// g_j) . (u_i - u_j) < 0), the optimum's direction lies between two of them and the
+  /// support-point iteration can stall on the kink (see searchPairs); where it is convex (a
+  /// max of planes) the optimum is an extreme point, which the seeds find. They are collected
+  /// only when the iteration stalls: most voxels never need them.
+  const ColumnSeeds* seeds = nullptr;  ///< set by considerSeeds: searchPairs when it stalls
+  Vec3 gradientAtV{};
   std::array<Vec3, 6> normals{}, normalAt{};
   int normalCount = 0;
   bool concaveKink = false;
@@ -204,8 +243,22 @@ struct VoxelMaximizer {
     normals[normalCount] = n;
     normalAt[normalCount++] = u;
   }
-  /// Golden-section searches between every concave pair of collected normals.
+  /// The fixed seeds of the voxel's column, in order; @a g is the gradient at v.
+  void considerSeeds(const ColumnSeeds& s, const Vec3& g) {
+    for (int k = 0; k < s.count; ++k) considerPoint(s.point[size_t(k)], s.dir[size_t(k)]);
+    seeds = &s;
+    gradientAtV = g;
+  }
+
+  /// Golden-section searches between every concave pair of the normals at v and at the seeds.
   void searchPairs() {
+    addNormal(gradientAtV, {});
+    for (int k = 0; k < seeds->count; ++k) {
+      Vec3 g;
+      block.valueGrad(v + seeds->point[size_t(k)], g);
+      ++samples;
+      addNormal(g, seeds->point[size_t(k)]);
+    }
     for (int i = 0; i < normalCount; ++i)
       for (int j = i + 1; j < normalCount; ++j)
         if (dot(normals[i] - normals[j], normalAt[i] - normalAt[j]) < 0) {
@@ -217,14 +270,7 @@ struct VoxelMaximizer {
   /// Evaluate point u of the shape; @a dir is a direction whose support point it is (or
   /// nearly), where the refinement starts its direction search.
   void considerPoint(const Vec3& u, const Vec3& dir) {
-    double val;
-    if (collectNormals) {
-      Vec3 g;
-      val = block.valueGrad(v + u, g);
-      addNormal(g, u);
-    } else {
-      val = block.value(v + u);
-    }
+    const double val = block.value(v + u);
     ++samples;
     if (val > best) {
       best = val;
@@ -378,7 +424,7 @@ struct VoxelMaximizer {
       break;
     }
     if (!stalled && !thorough) return;
-    if (pairsPending) searchPairs();
+    if (seeds) searchPairs();
     // A stall between nearly parallel gradients is a facet crease of a meshed surface: the
     // search between them has found the optimum's direction to within the crease angle
     // theta, and Frank-Wolfe and the pattern search are local refinements around it, which
@@ -399,10 +445,6 @@ struct VoxelMaximizer {
 inline float snapToZero(double v) {
   return std::fabs(v) < 1e-6 ? 0.0f : float(v);
 }
-
-const Vec3 kRimDirections[8] = {
-    {1, 0, 0},  {M_SQRT1_2, M_SQRT1_2, 0},   {0, 1, 0},  {-M_SQRT1_2, M_SQRT1_2, 0},
-    {-1, 0, 0}, {-M_SQRT1_2, -M_SQRT1_2, 0}, {0, -1, 0}, {M_SQRT1_2, -M_SQRT1_2, 0}};
 
 struct LeafReach {
   int xm, xp, ym, yp, zm, zp;  // voxels E_v reaches toward -x, +x, -y, +y, -z, +z
@@ -487,7 +529,9 @@ struct LeafEroder {
     const Block& B = block;
     std::array<LocalShape, 64> columnShape;
     std::array<std::optional<detail::CoverBalls>, 64> columnCover;
-    std::array<bool, 64> haveColumn{};
+    std::array<bool, 64> haveColumn{}, haveSeeds{};
+    // Per thread, reused by every leaf (haveSeeds says which columns are current).
+    thread_local std::array<ColumnSeeds, 64> columnSeeds;
     bool convexFree = true;
     const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
     // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
@@ -533,6 +577,7 @@ struct LeafEroder {
         columnShape[col] = shapeAt(Vec3FromVdb(xform.indexToWorld(c)));
         columnCover[col].reset();
         haveColumn[col] = true;
+        haveSeeds[col] = false;
       }
       const LocalShape& E = columnShape[col];
       if (!smooth && f0 < -wH - kCoverSlack - 1.0) {
@@ -563,28 +608,11 @@ struct LeafEroder {
       m.bestDir = g;  // where the searches start if no seed beats v itself
       m.consider(g);
       if (m.best < wH && !convexFree) {
-        m.collectNormals = true;
-        m.addNormal(g, {});
-        static const Vec3 kSeeds[4] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
-        for (const Vec3& d : kSeeds) m.consider(d);
-        // The far end of the bullet: straight down and along the beam (up for -E).
-        const double s = E.keepsAbove() ? 1 : -1;
-        m.consider({0, 0, s});
-        if (E.isEllipsoid()) m.consider(E.axes()[2] * s);
-        // The rim (the drawn plane's level) in eight directions, for -E: at the top edges of
-        // a toolpath every other seed's support point lies above the toolpath. (For E the
-        // lateral seeds already reach the rim's region, and the erosion tests hold without.)
-        // A sampled shape's widest points along horizontal directions are its rim points.
-        if (E.keepsAbove()) {
-          if (E.isEllipsoid()) {
-            const LocalShape::Slice rim = E.sliceAt(0);
-            for (const Vec3& d : kRimDirections) m.considerPoint(rim.supportPoint(d), d);
-          } else {
-            for (const Vec3& d : kRimDirections) m.consider(d);
-          }
+        if (!haveSeeds[col]) {
+          columnSeeds[col].build(E);
+          haveSeeds[col] = true;
         }
-        m.collectNormals = false;
-        m.pairsPending = true;
+        m.considerSeeds(columnSeeds[col], g);
       }
       if (m.best < wH) m.refine(options.maxIterations, false);
       st.samples += m.samples;
