@@ -143,13 +143,19 @@ class Block {
 
  private:
   void corners(const Vec3& p, double (&c)[2][2][2], double& fx, double& fy, double& fz) const {
-    const int i = int(std::floor(p.x)), j = int(std::floor(p.y)), k = int(std::floor(p.z));
+    const int i = floorInt(p.x), j = floorInt(p.y), k = floorInt(p.z);
     fx = p.x - i, fy = p.y - j, fz = p.z - k;
     const float* q = &data_[index(i, j, k)];
     const size_t sy = size_t(nz_), sx = size_t(ny_) * nz_;
     c[0][0][0] = q[0], c[0][0][1] = q[1], c[0][1][0] = q[sy], c[0][1][1] = q[sy + 1];
     c[1][0][0] = q[sx], c[1][0][1] = q[sx + 1], c[1][1][0] = q[sx + sy],
     c[1][1][1] = q[sx + sy + 1];
+  }
+  /// floor(t) for |t| < 2^31: the same value as std::floor, without its handling of huge
+  /// values (which made up a fifth of the erosion's time).
+  static int floorInt(double t) {
+    const int i = int(t);
+    return i - int(t < double(i));
   }
   size_t index(int x, int y, int z) const {
     return (size_t(x - lo_.x()) * ny_ + size_t(y - lo_.y())) * nz_ + size_t(z - lo_.z());
