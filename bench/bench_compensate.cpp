@@ -16,6 +16,8 @@
 
 #include <openvdb/tools/MeshToVolume.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -293,15 +295,24 @@ int main(int argc, char** argv) {
                   "vdb_tool -read %s -mesh2ls voxel=%g width=%g -erode radius=%g -ls2mesh "
                   "-write %s >/dev/null 2>&1",
                   in.c_str(), voxel, 3.0, radius, out.c_str());
+    // On a noisy machine one run of either can be 20% off: compensate runs three times just
+    // before vdb_tool and the ratio takes their median. (Not after it: runs right after it
+    // were 15% slower, 4.2 s against 3.7 s on the 1 in cube, probably the kernel writing
+    // vdb_tool's output file back to disk.)
+    std::array<double, 3> tOurs{};
+    for (double& x : tOurs) x = timeCompensate(part, *shape, voxel);
     t = Clock::now();
     const int rc = std::system(cmd);
     const double tTool = since(t);
+    std::sort(tOurs.begin(), tOurs.end());
     if (rc != 0) {
       std::printf("vdb_tool failed (exit %d): is libopenvdb-tools installed?\n", rc);
     } else {
       std::printf("vdb_tool mesh2ls + erode radius %.1f voxels + ls2mesh  %.2f s\n", radius, tTool);
+      std::printf("compensate before it: %.2f / %.2f / %.2f s (median %.2f s)\n", tOurs[0],
+                  tOurs[1], tOurs[2], tOurs[1]);
       std::printf("ratio vdb_tool / compensate                      %.2f  (goal >= 10)\n",
-                  tTool / tEnd);
+                  tTool / tOurs[1]);
     }
     std::remove(in.c_str());
     std::remove(out.c_str());

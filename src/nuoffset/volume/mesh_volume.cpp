@@ -265,6 +265,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     }
     if (!restored) break;
   }
+  std::vector<openvdb::Vec3s>().swap(points);  // the peak is the triangle list being filled
   out.triangles.reserve(tris.size() + 2 * quads.size());
   // OpenVDB winds its polygons clockwise seen from outside; reverse for STL's convention.
   for (const auto& t : tris) out.triangles.push_back({t[0], t[2], t[1]});
