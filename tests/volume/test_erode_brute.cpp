@@ -92,12 +92,12 @@ BruteStats compareWithBruteForce(const TriangleMesh& part, size_t stride) {
   return s;
 }
 
-// What these tests hold is the kernel as it is, not the ideal (0 below the brute force):
-// the fixed seeds and the refinement from the best of them miss the global maximum at some
-// kinked voxels. Without the seeds (measured by disabling them) the plate misses by up to 4.9
-// voxels at 73% of its voxels; with them, by up to 0.8 voxel at 2.6%. More seed
-// directions do not cure it (the refinement follows the best seed, which is not always in the
-// global maximum's basin) and cost 40% more erosion time on the armadillo.
+// Without the fixed seeds (measured by disabling them) the plate misses by up to 4.9 voxels at
+// 73% of its voxels. With the seeds but without the propagation of neighbours' optima, the
+// refinement follows the best seed, which is not always in the global maximum's basin: the
+// sphere missed by up to 0.51 voxel at 1.9% of its voxels, the plate by 0.79 at 2.6%. With
+// both, the sphere's largest miss is 0.016 voxel and the plate's 0.35 voxel at 2 voxels; the
+// bounds below hold that.
 void report(const char* what, const BruteStats& s) {
   std::printf(
       "%s: %zu voxels, kernel - brute force in [%.4f, %.4f] voxel, %zu (%.1f%%) more "
@@ -112,10 +112,9 @@ TEST(ErodeBruteForce, FacetedSphereAtTheCorner) {
   report("icosphere", s);
   EXPECT_GT(s.voxels, 1000u);
   EXPECT_LE(s.highest, 0.05);  // the kernel's values are values of the field over E_v
-  // Without the seeds: 2.8% missed, mean deficit 0.0058 voxel; with them 1.9% and 0.0035.
-  EXPECT_GE(s.lowest, -0.75);
-  EXPECT_LE(double(s.missed), 0.023 * double(s.voxels));
-  EXPECT_LE(s.deficit, 0.0045);
+  EXPECT_GE(s.lowest, -0.05);
+  EXPECT_LE(double(s.missed), 0.002 * double(s.voxels));
+  EXPECT_LE(s.deficit, 0.0005);
 }
 
 TEST(ErodeBruteForce, TiltedPlateThinnerThanTheCureDepth) {
@@ -127,10 +126,9 @@ TEST(ErodeBruteForce, TiltedPlateThinnerThanTheCureDepth) {
   report("plate", s);
   EXPECT_GT(s.voxels, 1000u);
   EXPECT_LE(s.highest, 0.05);
-  // Without the seeds: 73% missed, mean deficit 1.8 voxel; with them 2.6% and 0.008.
-  EXPECT_GE(s.lowest, -1.0);
-  EXPECT_LE(double(s.missed), 0.05 * double(s.voxels));
-  EXPECT_LE(s.deficit, 0.015);
+  EXPECT_GE(s.lowest, -0.5);
+  EXPECT_LE(double(s.missed), 0.005 * double(s.voxels));
+  EXPECT_LE(s.deficit, 0.001);
 }
 
 }  // namespace

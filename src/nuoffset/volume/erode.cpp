@@ -32,6 +32,7 @@ using openvdb::Coord;
 using openvdb::FloatGrid;
 using openvdb::FloatTree;
 using LeafT = FloatTree::LeafNodeType;
+using openvdb::Index;
 
 /// A dense copy of phi_F (in voxel units) around one leaf, reaching as far as E_v does.
 /// Layout matches OpenVDB leaves: z fastest, then y, then x.
@@ -538,6 +539,9 @@ struct LeafEroder {
     std::array<bool, 64> haveColumn{}, haveSeeds{};
     // Per thread, reused by every leaf (haveSeeds says which columns are current).
     thread_local std::array<ColumnSeeds, 64> columnSeeds;
+    thread_local LeafOptima L;
+    L.maximised.fill(0);
+    bool anyMaximised = false;
     bool convexFree = true;
     const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
     // |phi(v+u) - phi(v) - g.u| <= tol/2 * (|u_x| + |u_y| + |u_z|)^2 <= 1.5 tol |u|^2, plus
@@ -623,11 +627,115 @@ struct LeafEroder {
       if (m.best < wH) m.refine(options.maxIterations, false);
       st.samples += m.samples;
       st.lineSearches += m.lineSearched;
+      {
+        const Index idx = it.pos();
+        L.maximised[idx] = 1;
+        L.best[idx] = m.best;
+        L.u[idx] = m.bestU;
+        L.dir[idx] = normalize(m.bestDir);
+        anyMaximised = true;
+      }
       if (m.best >= wH || m.best <= -wH) {
         settle(m.best > 0);
       } else {
         it.setValue(snapToZero(sign * m.best) * float(dx));
         ++st.exact;
+      }
+    }
+    // Erosion only: the dilation's maximiser (simulations) is left as it was.
+    if (sign > 0 && anyMaximised && !perVoxelShape) propagateOptima(leaf, B, columnShape, L, st);
+  }
+
+  /// Maximisers of one leaf's voxels, for propagateOptima.
+  struct LeafOptima {
+    std::array<uint8_t, 512> maximised;
+    std::array<double, 512> best;
+    std::array<Vec3, 512> u, dir;
+  };
+
+  /// PatchMatch-style propagation of the leaf's optima: in a forward and a backward sweep,
+  /// every maximised voxel tries its three preceding (then following) neighbours' optimal
+  /// points and refines from one that is higher. A neighbour in the same column shares the
+  /// voxel's shape, so its point is tried as it is; one in the next column gives its optimal
+  /// direction, whose support point in the voxel's own shape is tried. Both are points of
+  /// v + E_v, so the result is still a lower bound of the maximum, and never lower than
+  /// before.
+  ///
+  /// Why: the seeds and the refinement from the best of them find a local maximum, and on
+  /// faceted parts (facets about as wide as E) or at the high edge of a tilted face the
+  /// global one is often in another basin, which a neighbour found. On a 320-facet sphere
+  /// this takes the largest miss against brute force from 0.51 to 0.016 voxel
+  /// (tests/volume/test_erode_brute.cpp); on the armadillo at 0.003 in it raises 384,000
+  /// voxels, 43,700 of them by more than 0.05 voxel and at most by 0.52.
+  ///
+  /// A neighbour whose optimal direction lies within 2 degrees of the voxel's own is skipped:
+  /// the two points lie in one basin, where the iteration has already climbed (the same bound
+  /// as kFacetStallCos). That and skipping voxels settled more than a voxel inside cut the
+  /// cost from 35% to 15% of the erosion's time; against trying every neighbour, 45 voxels
+  /// of the armadillo end lower by more than 0.05 voxel (at most 0.13).
+  void propagateOptima(LeafT& leaf, const Block& B, const std::array<LocalShape, 64>& columnShape,
+                       LeafOptima& L, ErodeStats& st) const {
+    for (int pass = 0; pass < 2; ++pass) {
+      const int step = pass == 0 ? -1 : 1;
+      for (int k = 0; k < 512; ++k) {
+        const int idx = pass == 0 ? k : 511 - k;
+        if (!L.maximised[size_t(idx)]) continue;
+        // Settled more than a voxel inside: on the armadillo no neighbour's optimum raised a
+        // voxel by more than 0.52 voxel, so these stay settled.
+        if (L.best[size_t(idx)] < -wH - 1) continue;
+        const Vec3 own = L.dir[size_t(idx)];
+        const int x = idx >> 6, y = (idx >> 3) & 7, z = idx & 7;
+        const Coord c = leaf.offsetToGlobalCoord(Index(idx));
+        const Vec3 p(c.x(), c.y(), c.z());
+        const LocalShape& E = columnShape[size_t((x << 3) | y)];
+        double best = L.best[size_t(idx)];
+        Vec3 bu{}, bd{};
+        bool improved = false;
+        auto tryPoint = [&](const Vec3& u, const Vec3& d) {
+          const double val = B.value(p + u);
+          ++st.samples;
+          if (val > best + 1e-9) best = val, bu = u, bd = d, improved = true;
+        };
+        if (z + step >= 0 && z + step < 8 && L.maximised[size_t(idx + step)] &&
+            dot(own, L.dir[size_t(idx + step)]) < kFacetStallCos)
+          tryPoint(L.u[size_t(idx + step)], L.dir[size_t(idx + step)]);
+        for (int o : {8, 64}) {
+          const int coord = o == 8 ? y : x;
+          const int nb = idx + o * step;
+          if (coord + step < 0 || coord + step >= 8 || !L.maximised[size_t(nb)]) continue;
+          const Vec3 d = L.dir[size_t(nb)];
+          if (dot(own, d) >= kFacetStallCos) continue;
+          tryPoint(E.supportPoint(d), d);
+        }
+        if (!improved) continue;
+        VoxelMaximizer<LocalShape> m{B, E, p};
+        m.facetShortcuts = sign > 0;
+        m.best = best;
+        m.bestU = bu;
+        m.bestDir = bd;
+        if (m.best < wH) m.refine(options.maxIterations, false);
+        st.samples += m.samples;
+        const double old = L.best[size_t(idx)];
+        L.best[size_t(idx)] = m.best;
+        L.u[size_t(idx)] = m.bestU;
+        L.dir[size_t(idx)] = normalize(m.bestDir);
+        // Counters: the old state out, the new one in.
+        auto count = [&](double b, int delta) {
+          if (b >= wH)
+            st.clampedOutside += size_t(delta);
+          else if (b <= -wH)
+            st.clampedInside += size_t(delta);
+          else
+            st.exact += size_t(delta);
+        };
+        count(old, -1);
+        count(m.best, 1);
+        ++st.propagated;
+        const bool outside = (m.best > 0) == (sign > 0);
+        if (m.best >= wH || m.best <= -wH)
+          leaf.setValueOff(Index(idx), outside ? bgOut : -bgOut);
+        else
+          leaf.setValueOn(Index(idx), snapToZero(sign * m.best) * float(dx));
       }
     }
   }
@@ -754,6 +862,7 @@ void ErodeStats::merge(const ErodeStats& o) {
   lineSearches += o.lineSearches;
   leaves += o.leaves;
   smoothLeaves += o.smoothLeaves;
+  propagated += o.propagated;
 }
 
 namespace {

@@ -37,6 +37,7 @@ struct ErodeStats {
   size_t lineSearches = 0;    ///< voxels that needed the direction search (concave regions)
   size_t leaves = 0;          ///< leaf nodes processed
   size_t smoothLeaves = 0;    ///< of which free of kinks (gradient seed only)
+  size_t propagated = 0;      ///< voxels improved by a neighbour's optimum
   /// Add another run's (or thread's) counters.
   void merge(const ErodeStats& other);
 };
@@ -48,7 +49,9 @@ struct ErodeStats {
 /// The maximum is found exactly for planar and smoothly curved phi_F: seeded with the
 /// closed-form support point of the gradient at v (plus six fixed directions in leaves where
 /// phi_F has kinks, i.e. near edges and corners of F), then refined
-/// by the optimality iteration y <- v + u*(grad phi_F(y)); every evaluated value is a lower
+/// by the optimality iteration y <- v + u*(grad phi_F(y)); in kinked leaves each voxel then
+/// also tries its neighbours' optima (a forward and a backward sweep over the leaf), which
+/// finds maxima in basins its own seeds missed. Every evaluated value is a lower
 /// bound (y lies in E_v), and phi_F(v) + extent(E_v) is the upper bound that settles deep
 /// voxels. The result is *not* a distance field: renormalize before meshing.
 ///
