@@ -1,7 +1,8 @@
 // The erosion's maximum of phi_F over v + E_v against brute force, on faceted parts at the
 // platform corner: phi_F has kinks everywhere (facet creases, edges, the medial axis of a
 // plate thinner than the cure depth), so the field over E_v has several local maxima and the
-// kernel's fixed seeds decide whether it finds the global one.
+// kernel's seeds and its propagation of neighbours' optima decide whether it finds the global
+// one. Only voxels the kernel computed exactly are compared, not the ones it settled.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -196,9 +196,10 @@ struct ColumnSeeds {
     add(E.supportPoint({0, 0, s}), {0, 0, s});
     if (E.isEllipsoid()) add(E.supportPoint(E.axes()[2] * s), E.axes()[2] * s);
     // The rim (the drawn plane's level) in eight directions, for -E: at the top edges of a
-    // toolpath every other seed's support point lies above the toolpath. (For E the lateral
-    // seeds already reach the rim's region, and the erosion tests hold without.) A sampled
-    // shape's widest points along horizontal directions are its rim points.
+    // toolpath every other seed's support point lies above the toolpath. (Left out for E:
+    // where the lateral seeds miss the rim's maximum, at the high edge of a tilted face, the
+    // erosion's propagation of neighbours' optima recovers most of it; see propagateOptima.)
+    // A sampled shape's widest points along horizontal directions are its rim points.
     if (E.keepsAbove()) {
       if (E.isEllipsoid()) {
         const LocalShape::Slice rim = E.sliceAt(0);
@@ -635,12 +636,8 @@ struct LeafEroder {
         L.dir[idx] = normalize(m.bestDir);
         anyMaximised = true;
       }
-      if (m.best >= wH || m.best <= -wH) {
-        settle(m.best > 0);
-      } else {
-        it.setValue(snapToZero(sign * m.best) * float(dx));
-        ++st.exact;
-      }
+      store(leaf, it.pos(), m.best);
+      count(m.best, +1, st);
     }
     // Erosion only: the dilation's maximiser (simulations) is left as it was.
     if (sign > 0 && anyMaximised && !perVoxelShape) propagateOptima(leaf, B, columnShape, L, st);
@@ -719,25 +716,30 @@ struct LeafEroder {
         L.best[size_t(idx)] = m.best;
         L.u[size_t(idx)] = m.bestU;
         L.dir[size_t(idx)] = normalize(m.bestDir);
-        // Counters: the old state out, the new one in.
-        auto count = [&](double b, int delta) {
-          if (b >= wH)
-            st.clampedOutside += size_t(delta);
-          else if (b <= -wH)
-            st.clampedInside += size_t(delta);
-          else
-            st.exact += size_t(delta);
-        };
-        count(old, -1);
-        count(m.best, 1);
+        count(old, -1, st);
+        count(m.best, +1, st);
         ++st.propagated;
-        const bool outside = (m.best > 0) == (sign > 0);
-        if (m.best >= wH || m.best <= -wH)
-          leaf.setValueOff(Index(idx), outside ? bgOut : -bgOut);
-        else
-          leaf.setValueOn(Index(idx), snapToZero(sign * m.best) * float(dx));
+        store(leaf, Index(idx), m.best);
       }
     }
+  }
+
+  /// Write a maximised voxel's result, @a best (block units, max over E_v of sign * phi):
+  /// settled at the band's clamp and inactive, or exact.
+  void store(LeafT& leaf, Index idx, double best) const {
+    const bool outside = (best > 0) == (sign > 0);
+    if (best >= wH || best <= -wH)
+      leaf.setValueOff(idx, outside ? bgOut : -bgOut);
+    else
+      leaf.setValueOn(idx, snapToZero(sign * best) * float(dx));
+  }
+
+  /// Count that result in @a st: @a delta is +1, or -1 to take back an earlier count.
+  void count(double best, int delta, ErodeStats& st) const {
+    const bool outside = (best > 0) == (sign > 0);
+    size_t& n =
+        best >= wH || best <= -wH ? (outside ? st.clampedOutside : st.clampedInside) : st.exact;
+    n = delta > 0 ? n + 1 : n - 1;
   }
 };
 
