@@ -540,8 +540,11 @@ struct LeafEroder {
     std::array<bool, 64> haveColumn{}, haveSeeds{};
     // Per thread, reused by every leaf (haveSeeds says which columns are current).
     thread_local std::array<ColumnSeeds, 64> columnSeeds;
+    // Erosion only (the dilation's maximiser, for simulations, is left as it was), and only
+    // where a column shares one shape.
+    const bool propagate = sign > 0 && !perVoxelShape;
     thread_local LeafOptima L;
-    L.maximised.fill(0);
+    if (propagate) L.maximised.fill(0);
     bool anyMaximised = false;
     bool convexFree = true;
     const bool smooth = B.classify(options.kinkTolerance, clampLo, clampHi, convexFree);
@@ -628,7 +631,7 @@ struct LeafEroder {
       if (m.best < wH) m.refine(options.maxIterations, false);
       st.samples += m.samples;
       st.lineSearches += m.lineSearched;
-      {
+      if (propagate) {
         const Index idx = it.pos();
         L.maximised[idx] = 1;
         L.best[idx] = m.best;
@@ -639,8 +642,7 @@ struct LeafEroder {
       store(leaf, it.pos(), m.best);
       count(m.best, +1, st);
     }
-    // Erosion only: the dilation's maximiser (simulations) is left as it was.
-    if (sign > 0 && anyMaximised && !perVoxelShape) propagateOptima(leaf, B, columnShape, L, st);
+    if (anyMaximised) propagateOptima(leaf, B, columnShape, L, st);
   }
 
   /// Maximisers of one leaf's voxels, for propagateOptima.
