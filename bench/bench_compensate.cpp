@@ -27,7 +27,7 @@
 
 #include "nuoffset/layers/slice_layers.h"
 #include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
@@ -138,10 +138,10 @@ int main(int argc, char** argv) {
   const double tOurVox = since(t);
   const double active = double(grid->activeVoxelCount());
   t = Clock::now();
-  ErodeOptions eo;
+  MorphologyOptions eo;
   eo.halfWidth = erosionHalfWidth(CompensateOptions{}.halfWidth);
   eo.interiorBand = band.interior;
-  ErodeStats st;
+  MorphologyStats st;
   auto eroded = erodeByCureShape(*grid, *shape, eo, &st);
   const double tErode = since(t);
   t = Clock::now();

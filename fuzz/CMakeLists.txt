@@ -6,10 +6,11 @@ set(FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-point
 # Only the light sources the parsers need (no OpenVDB tools).
 set(src ${PROJECT_SOURCE_DIR}/src/nuoffset)
 add_library(nuoffset_parsers STATIC
-  ${src}/mesh/triangle_mesh.cpp ${src}/mesh/read_mesh.cpp ${src}/mesh/validate_mesh.cpp
+  ${src}/mesh/triangle_mesh.cpp ${src}/mesh/read_mesh.cpp ${src}/mesh/read_stl.cpp
+  ${src}/mesh/read_ply.cpp ${src}/mesh/read_obj.cpp ${src}/mesh/read_off.cpp ${src}/mesh/validate_mesh.cpp
   ${src}/machine/machine_profile.cpp ${src}/shape/cure_shape.cpp ${src}/shape/galvo_shape.cpp
-  ${src}/layers/cli_file.cpp ${src}/layers/contour.cpp ${src}/io/atomic_file.cpp
-  ${src}/progress.cpp ${src}/detail/csv.cpp ${src}/shape/calibration_table.cpp
+  ${src}/layers/cli_file.cpp ${src}/layers/contour.cpp ${src}/atomic_file.cpp
+  ${src}/progress.cpp ${src}/units.cpp ${src}/detail/csv.cpp ${src}/shape/calibration_table.cpp
   ${src}/shape/sampled_profiles.cpp ${src}/job/job_file.cpp)
 target_include_directories(nuoffset_parsers PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(nuoffset_parsers PRIVATE ${FUZZ_FLAGS})

@@ -32,3 +32,9 @@ target_compile_definitions(test_cli PRIVATE NUOFFSET_CLI="$<TARGET_FILE:vdb_nuof
 add_dependencies(test_cli vdb_nuoffset)
 nuoffset_test(test_layers layers/test_slice.cpp)
 nuoffset_test(test_job job/test_job_file.cpp)
+
+# The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME tools.check_architecture
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_architecture.py
+          ${PROJECT_SOURCE_DIR})

@@ -1,8 +1,9 @@
 /// @file progress.h
-/// @brief Progress reporting and cancellation for long operations.
+/// @brief Progress reporting, cancellation and stage timings of long operations.
 #pragma once
 
 #include <functional>
+#include <string>
 #include <string_view>
 
 namespace nuoffset {
@@ -14,5 +15,11 @@ using ProgressFn = std::function<bool(std::string_view stage, double fraction)>;
 
 /// Invoke @a fn if set; throw Cancelled if it asks to stop.
 void reportProgress(const ProgressFn& fn, std::string_view stage, double fraction);
+
+/// Wall time of one pipeline stage.
+struct StageTiming {
+  std::string stage;
+  double seconds = 0;  ///< wall-clock seconds
+};
 
 }  // namespace nuoffset

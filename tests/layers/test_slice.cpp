@@ -15,12 +15,12 @@
 #include "nuoffset/errors.h"
 #include "nuoffset/layers/cli_file.h"
 #include "nuoffset/layers/slice_layers.h"
+#include "nuoffset/layers/slice_level_set.h"
 #include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/pipeline/compensate.h"
-#include "nuoffset/volume/slice.h"
 
 using namespace nuoffset;
 

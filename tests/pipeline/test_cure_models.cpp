@@ -55,8 +55,8 @@ std::array<double, 6> boxFaces(const oracle::Box& b, const Vec3& v, Sigma sigma)
 TEST(CureModels, CalibrationTableReproducesTheAnalyticCompensation) {
   const MachineProfile p = loadMachineProfile("viper-pro-like");
   const auto galvo = makeCureShape(p, false);
-  const TableShape table(
-      parseCalibrationTable(formatCalibrationTable(*galvo, p, 1.0), "analytic_1in.csv", p.unit));
+  const TableShape table(parseCalibrationTable(
+      formatCalibrationTable(*galvo, p.platformSize(), 1.0), "analytic_1in.csv", p.unit));
   const CompensateResult analytic = runBox(kCorner, *galvo, true);
   const CompensateResult measured = runBox(kCorner, table);
 

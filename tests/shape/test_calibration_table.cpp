@@ -19,8 +19,8 @@ const Vec3 kDirections[] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
 TableShape analyticTable(double spacing) {
   const MachineProfile p = loadMachineProfile("viper-pro-like");
   const auto galvo = makeCureShape(p, false);
-  return TableShape(
-      parseCalibrationTable(formatCalibrationTable(*galvo, p, spacing), "analytic.csv", p.unit));
+  return TableShape(parseCalibrationTable(formatCalibrationTable(*galvo, p.platformSize(), spacing),
+                                          "analytic.csv", p.unit));
 }
 
 std::string expectRefused(const std::string& text) {

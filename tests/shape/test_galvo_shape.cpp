@@ -52,7 +52,7 @@ TEST(GalvoShape, SupportPointIsInShapeAndAttainsSupport) {
     const LocalShape E = galvo.at(v);
     const Vec3 u = E.supportPoint(n);
     EXPECT_LE(u.z, 1e-12);  // below the cut plane: the clip is a cut, not a projection
-    const auto& A = E.axes();
+    const auto A = *E.semiAxes();
     double p2 = 0;
     for (int k = 0; k < 3; ++k) p2 += std::pow(dot(A[k], u) / dot(A[k], A[k]), 2);
     EXPECT_LE(p2, 1 + 1e-9);
@@ -67,7 +67,7 @@ TEST(GalvoShape, BoundarySamplesLieOnLowerSurfaceAndRim) {
   const Vec3 v{14, -11, 0};
   const auto samples = galvo.boundarySamples(v, 16, 64);
   const LocalShape E = galvo.at(v);
-  const auto& A = E.axes();
+  const auto A = *E.semiAxes();
   size_t rim = 0;
   for (const Vec3& u : samples) {
     EXPECT_LE(u.z, 1e-12);

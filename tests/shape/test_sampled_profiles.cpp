@@ -51,7 +51,7 @@ TEST(SampledProfiles, SupportIsTheInterpolatedMaximumOverTheSamples) {
     }
   EXPECT_LT(worst, 1e-15);
   EXPECT_TRUE(shape.at({14, 12, 0}).reflected().keepsAbove());
-  EXPECT_FALSE(shape.at({14, 12, 0}).isEllipsoid());
+  EXPECT_FALSE(shape.at({14, 12, 0}).semiAxes());
   EXPECT_THROW(shape.at({14, 12, 0}).sliceAt(0.001), BadInput);
 }
 
@@ -78,8 +78,8 @@ TEST(SampledProfiles, DenseSamplesReproduceTheAnalyticShape) {
 TEST(SampledProfiles, MakeTableWritesTheModelsBoundary) {
   const MachineProfile p = loadMachineProfile("viper-pro-like");
   const auto galvo = makeCureShape(p, false);
-  const SampledShape shape(
-      parseSampledProfiles(formatSampledProfiles(*galvo, p, 5.0, 12, 48), "made.csv", p.unit));
+  const SampledShape shape(parseSampledProfiles(
+      formatSampledProfiles(*galvo, p.platformSize(), 5.0, 12, 48), "made.csv", p.unit));
   const oracle::Machine m = oracle::viperPro();
   double worst = 0;
   for (const Vec3 v : {Vec3{-15, -12.5, 0}, Vec3{0, 0, 0}, Vec3{15, 12.5, 0}})

@@ -1,18 +1,18 @@
-// The erosion's covering balls (detail/cover_balls.h): every point of the cure shape must lie
-// in a kept ball, or the upper bound they give would settle voxels wrongly.
+// The erosion's covering balls (volume/kernel/cover_balls.h): every point of the cure shape must
+// lie in a kept ball, or the upper bound they give would settle voxels wrongly.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <random>
 
-#include "nuoffset/detail/cover_balls.h"
 #include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/volume/kernel/cover_balls.h"
 
 using namespace nuoffset;
 
 namespace {
 
-bool covered(const detail::CoverBalls& b, const Vec3& u) {
+bool covered(const kernel::CoverBalls& b, const Vec3& u) {
   for (int k = 0; k < b.count; ++k)
     if (length(u - b.centre[size_t(k)]) <= b.radius[size_t(k)] + 1e-9) return true;
   return false;
@@ -31,7 +31,7 @@ TEST(CoverBalls, CoverTheCureShapeEverywhereOnThePlatform) {
       // Voxel units at 0.002 in, as the erosion (reflected: the dilation) uses it.
       LocalShape E = shape->at(at).scaled(1 / 0.002);
       if (reflect) E = E.reflected();
-      const detail::CoverBalls balls(E);
+      const kernel::CoverBalls balls(E);
       ASSERT_GT(balls.count, 0);
       double widest = 0;
       for (int k = 0; k < balls.count; ++k) widest = std::max(widest, balls.radius[size_t(k)]);
@@ -58,8 +58,8 @@ TEST(CoverBalls, LeaveOutOnlyBallsOutsideTheKeptHalf) {
   // A bullet: semi-axes 1.75, 1.75, 7.5 voxels, vertical. Of its 8 slabs along the long axis
   // the 4 above the path plane hold no point of E, the other 4 are kept.
   const LocalShape E({Vec3{1.75, 0, 0}, Vec3{0, 1.75, 0}, Vec3{0, 0, 7.5}});
-  const detail::CoverBalls b(E);
+  const kernel::CoverBalls b(E);
   EXPECT_EQ(b.count, 4);
   for (int k = 0; k < b.count; ++k) EXPECT_LT(b.centre[size_t(k)].z, 0);
-  EXPECT_EQ(detail::CoverBalls(E.reflected()).count, 4);
+  EXPECT_EQ(kernel::CoverBalls(E.reflected()).count, 4);
 }

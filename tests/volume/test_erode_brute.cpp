@@ -63,7 +63,7 @@ BruteStats compareWithBruteForce(const TriangleMesh& part, size_t stride) {
   const double hw = erosionHalfWidth(CompensateOptions{}.halfWidth);
   const BandWidths band = partBandFor(*shape, part, kVoxel, hw);
   const openvdb::FloatGrid::Ptr grid = voxelizeMesh(part, kVoxel, band);
-  ErodeOptions eo;
+  MorphologyOptions eo;
   eo.halfWidth = hw;
   eo.interiorBand = band.interior;
   const openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*grid, *shape, eo);

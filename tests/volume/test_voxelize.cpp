@@ -10,7 +10,7 @@
 
 #include "helpers/mesh_checks.h"
 #include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/volume/voxelize.h"

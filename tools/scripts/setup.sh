@@ -6,7 +6,7 @@ cd "$(dirname "$0")/../.."
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config
+  build-essential cmake ninja-build pkg-config python3
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libblosc-dev
   libopenmesh-dev libgtest-dev googletest libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -35,29 +36,87 @@ nuoffset::MachineProfile MachineFlags::load() const {
   return nuoffset::applyOverrides(nuoffset::loadMachineProfile(machine), overrides);
 }
 
-void PlacementFlags::add(CLI::App& app) {
+void PlacementFlags::add(CLI::App& app, bool perPart) {
   app.add_option("--units", units, "Unit of the mesh file: mm or in (default: the profile's unit)")
       ->check(CLI::IsMember({"mm", "in"}));
-  app.add_option(
-         "--at", at,
-         "Move the part's XY bounding-box centre to X,Y (profile unit) and its lowest point "
-         "to z = 0")
-      ->delimiter(',')
-      ->expected(2);
-  app.add_option("--rotate", rotate, "Rotate the part about z by DEG degrees (first)");
+  // One value per occurrence (allow_extra_args false), every occurrence kept.
+  app.add_option("--at", at,
+                 perPart ? "X,Y (profile unit) for each part in order: XY bounding-box centre "
+                           "there, lowest point at z = 0. Repeat once per part"
+                         : "Move the part's XY bounding-box centre to X,Y (profile unit) and its "
+                           "lowest point to z = 0")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option("--rotate", rotate,
+                 perPart ? "Rotation about z, degrees (first): once for all parts, or A,B,... "
+                           "one per part"
+                         : "Rotate the part about z by DEG degrees (first)")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("--lift", lift, "With --at: raise the part's lowest point to this height");
 }
 
-nuoffset::Placement PlacementFlags::placement() const {
+namespace {
+
+/// The numbers of a comma-separated list @a s, named @a flag in messages.
+std::vector<double> numberList(const std::string& flag, const std::string& s) {
+  std::vector<double> v;
+  size_t begin = 0;
+  while (true) {
+    const size_t comma = s.find(',', begin);
+    const std::string item = s.substr(begin, comma == std::string::npos ? comma : comma - begin);
+    size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || !std::isfinite(x))
+      throw nuoffset::BadInput(flag + " '" + s + "': '" + item + "' is not a number");
+    v.push_back(x);
+    if (comma == std::string::npos) return v;
+    begin = comma + 1;
+  }
+}
+
+}  // namespace
+
+nuoffset::Placement PlacementFlags::placement(size_t part, size_t parts) const {
   nuoffset::Placement p;
-  p.rotateDegrees = rotate;
   p.lift = lift;
-  if (!at.empty()) p.at = std::array<double, 2>{at[0], at[1]};
+  if (!at.empty()) {
+    if (at.size() != parts)
+      throw nuoffset::BadInput("give one --at per part (" + std::to_string(parts) + " parts, " +
+                               std::to_string(at.size()) + " --at)");
+    const std::vector<double> xy = numberList("--at", at[part]);
+    if (xy.size() != 2) throw nuoffset::BadInput("--at '" + at[part] + "': expected X,Y");
+    p.at = std::array<double, 2>{xy[0], xy[1]};
+  }
+  std::vector<double> angles;
+  for (const std::string& r : rotate)
+    for (double a : numberList("--rotate", r)) angles.push_back(a);
+  if (angles.size() == 1)
+    p.rotateDegrees = angles[0];
+  else if (!angles.empty()) {
+    if (angles.size() != parts)
+      throw nuoffset::BadInput("give one --rotate for all parts or one per part");
+    p.rotateDegrees = angles[part];
+  }
   return p;
 }
 
 nuoffset::Unit PlacementFlags::meshUnit(const nuoffset::MachineProfile& p) const {
   return units.empty() ? p.unit : nuoffset::parseUnit(units);
+}
+
+void ResolutionFlags::add(CLI::App& app, bool withTolerance) {
+  auto* v =
+      app.add_option("--voxel", voxel, "Voxel size (profile unit; default beam radius / 2.5)");
+  if (!withTolerance) return;
+  app.add_option("--tolerance", tolerance,
+                 "Pick the voxel for this accuracy (profile unit): voxel = min(EPS, min(a, c)/2)")
+      ->excludes(v);
 }
 
 size_t GlobalFlags::memoryBudgetBytes() const {
@@ -66,9 +125,10 @@ size_t GlobalFlags::memoryBudgetBytes() const {
 
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
-                    bool countSelfIntersections, const nuoffset::CureShape* model) {
-  return loadPart(path, machine, placement.placement(), placement.meshUnit(machine), progress,
-                  countSelfIntersections, model);
+                    bool countSelfIntersections, const nuoffset::CureShape* model, size_t part,
+                    size_t parts) {
+  return loadPart(path, machine, placement.placement(part, parts), placement.meshUnit(machine),
+                  progress, countSelfIntersections, model);
 }
 
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
@@ -85,6 +145,7 @@ LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& mac
   p.validation = validateMesh(raw, path, vo);
   for (const auto& w : p.validation.warnings) warn(path + ": " + w);
   p.meshUnit = meshUnit;
+  p.placement = placement;
   p.mesh = placeOnPlatform(std::move(raw), p.meshUnit, placement, machine, path);
   if (model) model->checkCovers(p.mesh.bounds(), path);
   return p;

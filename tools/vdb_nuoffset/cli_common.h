@@ -8,8 +8,9 @@
 #include <string>
 
 #include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 #include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/shape/cure_shape.h"
 
@@ -24,13 +25,18 @@ struct MachineFlags {
   nuoffset::MachineProfile load() const;
 };
 
-/// --units, --at, --rotate, --lift.
+/// --units, --at X,Y, --rotate, --lift: for one part, or for several (evaluate): --at once
+/// per part, in order, and --rotate once for all parts or as A,B,... one per part.
 struct PlacementFlags {
-  std::string units;  // empty = the profile's unit
-  std::vector<double> at;
-  double rotate = 0, lift = 0;
-  void add(CLI::App& app);
-  nuoffset::Placement placement() const;
+  std::string units;                // empty = the profile's unit
+  std::vector<std::string> at;      // "X,Y", one per --at
+  std::vector<std::string> rotate;  // "A" or "A,B,...", one per --rotate
+  double lift = 0;
+  /// Add the flags; @a perPart words their help for several parts.
+  void add(CLI::App& app, bool perPart = false);
+  /// The placement of part @a part of @a parts.
+  /// \throw BadInput naming the flag for a malformed value, or counts that do not fit @a parts.
+  nuoffset::Placement placement(size_t part = 0, size_t parts = 1) const;
   nuoffset::Unit meshUnit(const nuoffset::MachineProfile& p) const;
 };
 
@@ -38,6 +44,24 @@ struct PlacementFlags {
 inline double defaultVoxelSize(const nuoffset::MachineProfile& m) {
   return m.beamRadius / 2.5;
 }
+
+/// --voxel and --tolerance (profile unit; exclusive), the one place of the default rule.
+struct ResolutionFlags {
+  double voxel = 0, tolerance = 0;
+  /// Add --voxel, and --tolerance unless @a withTolerance is false.
+  void add(CLI::App& app, bool withTolerance = true);
+  /// Set @a o's voxelSize and tolerance: as given, or the default voxel when neither is.
+  void apply(nuoffset::CompensateOptions& o, const nuoffset::MachineProfile& m) const {
+    apply(voxel, tolerance, o, m);
+  }
+  /// The same rule for values from elsewhere (a job file).
+  static void apply(double voxel, double tolerance, nuoffset::CompensateOptions& o,
+                    const nuoffset::MachineProfile& m) {
+    o.voxelSize = voxel;
+    o.tolerance = tolerance;
+    if (o.voxelSize <= 0 && o.tolerance <= 0) o.voxelSize = defaultVoxelSize(m);
+  }
+};
 
 /// Global flags shared by every subcommand.
 struct GlobalFlags {
@@ -52,12 +76,14 @@ struct GlobalFlags {
 /// with @a model, refused (BadInput naming the file) where the model is not defined.
 struct LoadedPart {
   nuoffset::TriangleMesh mesh;
+  nuoffset::Placement placement;
   nuoffset::MeshValidation validation;
   nuoffset::Unit meshUnit;
 };
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const PlacementFlags& placement, const nuoffset::ProgressFn& progress,
-                    bool countSelfIntersections = true, const nuoffset::CureShape* model = nullptr);
+                    bool countSelfIntersections = true, const nuoffset::CureShape* model = nullptr,
+                    size_t part = 0, size_t parts = 1);
 /// The same with the placement and mesh unit given directly (job files).
 LoadedPart loadPart(const std::string& path, const nuoffset::MachineProfile& machine,
                     const nuoffset::Placement& placement, nuoffset::Unit meshUnit,

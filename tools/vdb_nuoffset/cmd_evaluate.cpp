@@ -3,10 +3,11 @@
 #include <filesystem>
 
 #include "commands.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/write_png.h"
 #include "nuoffset/io/write_vdb.h"
+#include "nuoffset/memory.h"
 #include "nuoffset/pipeline/evaluate.h"
 #include "nuoffset/report/accuracy_map.h"
 #include "nuoffset/report/evaluation_report.h"
@@ -18,32 +19,12 @@ namespace {
 
 struct EvaluateFlags {
   std::vector<std::string> inputs;
-  std::vector<std::string> at;  // "X,Y", one per part (or none)
-  std::vector<double> rotate;   // one per part, one for all, or none
-  std::string units, report, png, vdb;
-  double lift = 0, voxel = 0, tolerance = 0, edgeZone = 0;
+  std::string report, png, vdb;
+  double edgeZone = 0;
   MachineFlags machine;
+  PlacementFlags placement;  // per part
+  ResolutionFlags resolution;
 };
-
-/// Placement of part @a i from the repeated flags.
-PlacementFlags placementOf(const EvaluateFlags& f, size_t i) {
-  PlacementFlags p;
-  p.units = f.units;
-  p.lift = f.lift;
-  if (!f.rotate.empty()) p.rotate = f.rotate.size() == 1 ? f.rotate[0] : f.rotate.at(i);
-  if (!f.at.empty()) {
-    const std::string& s = f.at.at(i);
-    const size_t comma = s.find(',');
-    try {
-      size_t used = 0;
-      p.at = {std::stod(s.substr(0, comma), &used), std::stod(s.substr(comma + 1))};
-      if (comma == std::string::npos || used != comma) throw std::invalid_argument(s);
-    } catch (const std::exception&) {
-      throw nuoffset::BadInput("--at '" + s + "': expected X,Y");
-    }
-  }
-  return p;
-}
 
 /// The per-part table on stderr: toolpath offsets of the bottom and the left and right
 /// walls, and the largest face error with uniform and with location-dependent compensation.
@@ -75,11 +56,7 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
   using namespace nuoffset;
   const auto start = std::chrono::steady_clock::now();
   const size_t n = f.inputs.size();
-  if (!f.at.empty() && f.at.size() != n)
-    throw BadInput("give one --at per part (" + std::to_string(n) + " parts, " +
-                   std::to_string(f.at.size()) + " --at)");
-  if (f.rotate.size() > 1 && f.rotate.size() != n)
-    throw BadInput("give one --rotate for all parts or one per part");
+  for (size_t i = 0; i < n; ++i) f.placement.placement(i, n);  // bad counts fail first
   for (const std::string* out : {&f.report, &f.png, &f.vdb})
     if (!out->empty()) checkOutputPath(*out, f.inputs);
   ThreadLimit threads(g.threads);
@@ -89,17 +66,12 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
 
   // Read and place every part first: a bad file or placement fails before any work.
   std::vector<LoadedPart> loaded;
-  std::vector<PlacementFlags> placements;
-  for (size_t i = 0; i < n; ++i) {
-    placements.push_back(placementOf(f, i));
+  for (size_t i = 0; i < n; ++i)
     loaded.push_back(
-        loadPart(f.inputs[i], machine, placements.back(), progress, true, truth.get()));
-  }
+        loadPart(f.inputs[i], machine, f.placement, progress, true, truth.get(), i, n));
 
   EvaluateOptions o;
-  o.compensate.voxelSize = f.voxel;
-  o.compensate.tolerance = f.tolerance;
-  if (f.voxel <= 0 && f.tolerance <= 0) o.compensate.voxelSize = defaultVoxelSize(machine);
+  f.resolution.apply(o.compensate, machine);
   o.compensate.memoryBudget = g.memoryBudgetBytes();
   o.compensate.progress = progress;
   o.edgeZone = f.edgeZone;
@@ -116,9 +88,10 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
     EvaluatedPart p;
     p.input = f.inputs[i];
     p.meshUnit = unitName(loaded[i].meshUnit);
-    p.rotateDegrees = placements[i].rotate;
-    p.placed = !placements[i].at.empty();
-    if (p.placed) p.atX = placements[i].at[0], p.atY = placements[i].at[1];
+    const Placement& placement = loaded[i].placement;
+    p.rotateDegrees = placement.rotateDegrees;
+    p.placed = placement.at.has_value();
+    if (p.placed) p.atX = (*placement.at)[0], p.atY = (*placement.at)[1];
     p.bounds = loaded[i].mesh.bounds();
     p.result = evaluate(loaded[i].mesh, *truth, *uniform, o);
     const Vec3 c = p.bounds.center();
@@ -184,19 +157,8 @@ Runner addEvaluate(CLI::App& app, const GlobalFlags& global) {
   sub->add_option("--png", f->png, "Accuracy picture to write (PNG)");
   sub->add_option("--vdb", f->vdb, "Also write 'deviation' grids on the target's band (.vdb)");
   f->machine.add(*sub);
-  sub->add_option("--units", f->units, "Unit of the mesh files: mm or in (default: profile's)")
-      ->check(CLI::IsMember({"mm", "in"}));
-  sub->add_option("--at", f->at,
-                  "X,Y (profile unit) for each part in order: XY bounding-box centre there, "
-                  "lowest point at z = 0. Repeat once per part");
-  sub->add_option("--rotate", f->rotate,
-                  "Rotation about z, degrees: once for all parts, or A,B,... one per part")
-      ->delimiter(',');
-  sub->add_option("--lift", f->lift, "With --at: raise each part's lowest point by this");
-  auto* voxel =
-      sub->add_option("--voxel", f->voxel, "Voxel size (profile unit; default beam radius / 2.5)");
-  sub->add_option("--tolerance", f->tolerance, "Pick the voxel for this accuracy (profile unit)")
-      ->excludes(voxel);
+  f->placement.add(*sub, /*perPart=*/true);
+  f->resolution.add(*sub);
   sub->add_option("--edge-zone", f->edgeZone,
                   "Width around convex edges left out of the face figures (profile unit; "
                   "default: the cure shape's extent + 2 voxels)");

@@ -11,15 +11,14 @@
 
 #include "commands.h"
 #include "layer_output.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/detail/csv.h"
-#include "nuoffset/detail/placement_json.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 #include "nuoffset/job/job_file.h"
 #include "nuoffset/job/schedule.h"
-#include "nuoffset/mesh/write_stl.h"
-#include "nuoffset/volume/slice.h"
-#include "part_report.h"
+#include "nuoffset/memory.h"
+#include "nuoffset/report/json_blocks.h"
+#include "part_run.h"
 
 namespace cli {
 
@@ -116,187 +115,226 @@ LayerFlags jobLayerFlags(const nuoffset::JobSpec& job, const LayerFlags& cli) {
   return f;
 }
 
-int runJob(const JobFlags& f, const GlobalFlags& g) {
-  using namespace nuoffset;
-  using nlohmann::json;
-  const auto start = std::chrono::steady_clock::now();
-  JobSpec job = readJob(f.job);
-  if (!f.output.empty()) {
-    job.outputDir = f.output;
-    std::error_code ec;
-    const fs::path parent = fs::path(f.output).parent_path();
-    if (!fs::is_directory(f.output, ec) && !parent.empty() && !fs::is_directory(parent, ec))
-      throw BadInput(f.output + ": the parent folder of the output folder does not exist");
-  }
-  const LayerFlags layers = jobLayerFlags(job, f.layers);
-  std::vector<std::string> inputs{f.job};
-  for (const JobPart& p : job.parts) inputs.push_back(p.file);
-  ThreadLimit threads(g.threads);
-  const MachineProfile& machine = job.machine;
-  const auto shape = makeCureShape(machine, false);
+/// One job's run: every part validated and estimated before any work, then the parts
+/// compensated as the memory budget allows, then the combined outputs.
+class JobRun {
+ public:
+  JobRun(const JobFlags& f, const GlobalFlags& g) : f_(f), g_(g), job_(nuoffset::readJob(f.job)) {}
 
-  // ---- validate everything before any work ----
-  std::vector<LoadedPart> parts;
-  std::vector<Box3> bounds;
-  std::vector<double> voxels;
-  std::vector<size_t> estimates;
-  for (const JobPart& p : job.parts) {
-    try {
-      parts.push_back(
-          loadPart(p.file, machine, p.placement, job.meshUnit(p), {}, true, shape.get()));
-    } catch (const BadInput& e) {
-      throw BadInput(job.origin + ": " + p.jsonPath + " ('" + p.name + "'): " + e.what());
-    }
-    const TriangleMesh& mesh = parts.back().mesh;
-    bounds.push_back(mesh.bounds());
-    // The part's own voxel or tolerance first, then the job's, then the default.
-    double voxel = p.voxel > 0 ? p.voxel : p.tolerance > 0 ? 0 : job.voxel;
-    const double tolerance = p.tolerance > 0 ? p.tolerance : job.tolerance;
-    if (!(voxel > 0))
-      voxel = tolerance > 0 ? voxelSizeForTolerance(tolerance, shape->at(bounds.back().center()))
-                            : defaultVoxelSize(machine);
-    voxels.push_back(voxel);
-    estimates.push_back(estimatePeakBytes(
-        mesh, voxel,
-        partBandFor(*shape, mesh, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth))));
-  }
-  checkPartsApart(job, bounds);
-  const size_t budget = g.memoryBudgetBytes() > 0 ? g.memoryBudgetBytes()
-                                                  : size_t(0.9 * double(availableMemoryBytes()));
-  for (size_t i = 0; i < parts.size(); ++i) {
-    try {
-      checkMemoryBudget(estimates[i], budget, voxels[i]);
-    } catch (const ResourceLimit& e) {
-      throw ResourceLimit(job.origin + ": " + job.parts[i].jsonPath + " ('" + job.parts[i].name +
-                          "'): " + e.what());
-    }
-  }
-  const fs::path out(job.outputDir);
-  auto outFile = [&](const std::string& name) { return (out / name).string(); };
-  const std::string reportPath = outFile("job_report.json");
-
-  if (f.dryRun) {
-    std::printf("%-20s %-10s %-18s %-9s %s\n", "part", "voxel", "at", "est. GiB", "file");
-    for (size_t i = 0; i < parts.size(); ++i) {
-      const Vec3 c = bounds[i].center();
-      std::printf("%-20s %-10g %-18s %-9.2f %s\n", job.parts[i].name.c_str(), voxels[i],
-                  (detail::formatNumber(c.x) + "," + detail::formatNumber(c.y)).c_str(),
-                  double(estimates[i]) / double(1 << 30), job.parts[i].file.c_str());
-    }
-    std::printf("memory budget %.2f GiB; outputs in %s\n", double(budget) / double(1 << 30),
-                job.outputDir.c_str());
+  int run() {
+    useOutputFolderFlag();
+    ThreadLimit threads(g_.threads);
+    shape_ = nuoffset::makeCureShape(job_.machine, false);
+    loadAndEstimateParts();
+    checkMemory();
+    if (f_.dryRun) return printPlan();
+    prepareOutputs();
+    compensateParts();
+    writeLayers();
+    writeReport();
     return 0;
   }
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) throw IoError(job.outputDir + ": cannot create the output folder: " + ec.message());
-  for (const JobPart& p : job.parts) {
-    checkOutputPath(outFile(p.name + ".stl"), inputs);
-    if (job.vdb) checkOutputPath(outFile(p.name + ".vdb"), inputs);
+
+ private:
+  std::string outFile(const std::string& name) const {
+    return (fs::path(job_.outputDir) / name).string();
   }
-  checkOutputPath(reportPath, inputs);
-  if (layers.wanted()) layers.check(inputs);
+  /// "job.json: parts[3] ('name'): " for messages about part @a i.
+  std::string partPrefix(size_t i) const {
+    return job_.origin + ": " + job_.parts[i].jsonPath + " ('" + job_.parts[i].name + "'): ";
+  }
 
-  // ---- run the parts, as many at once as the budget allows ----
-  std::vector<double> weights(estimates.begin(), estimates.end());
-  JobProgress progress(g.quiet, weights);
-  std::vector<std::vector<Layer>> partLayers(parts.size()), partTargets(parts.size());
-  std::vector<json> partReports(parts.size());
-  const int workers =
-      g.threads > 0 ? g.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-  const ScheduleStats stats = runWithinMemoryBudget(estimates, budget, workers, [&](size_t i) {
-    const auto partStart = std::chrono::steady_clock::now();
-    const JobPart& jp = job.parts[i];
-    CompensateOptions o;
-    o.voxelSize = voxels[i];
-    o.adaptivity = job.adaptivity;
-    o.keepGrids = job.vdb;
-    o.keepToolpathField = layers.wanted();
-    o.memoryBudget = std::max(budget, estimates[i]);  // checked above for the whole job
-    o.progress = progress.forPart(i);
-    CompensateResult r = compensate(parts[i].mesh, *shape, o);
-    if (r.toolpath.triangles.empty())
-      throw BadInput(job.origin + ": " + jp.jsonPath + " ('" + jp.name + "'): " + jp.file +
-                     ": nothing is left to draw: the part is thinner than the cure shape");
-    const double back = unitScale(machine.unit, parts[i].meshUnit);
-    writeStl(r.toolpath, outFile(jp.name + ".stl"), back,
-             "vdb_nuoffset " NUOFFSET_VERSION " toolpath " + jp.name + ", unit " +
-                 unitName(parts[i].meshUnit));
-    if (job.vdb) {
-      auto meta = vdbMetadata(machine, *shape, parts[i].meshUnit, r.voxelSize, jp.file);
-      meta["part_name"] = jp.name;
-      writeCompensationVdb(outFile(jp.name + ".vdb"), r, meta, back);
+  void useOutputFolderFlag() {
+    if (!f_.output.empty()) {
+      job_.outputDir = f_.output;
+      std::error_code ec;
+      const fs::path parent = fs::path(f_.output).parent_path();
+      if (!fs::is_directory(f_.output, ec) && !parent.empty() && !fs::is_directory(parent, ec))
+        throw nuoffset::BadInput(f_.output +
+                                 ": the parent folder of the output folder does not exist");
     }
-    if (layers.wanted()) {
-      partLayers[i] = sliceToolpath(*r.toolpathField, layers, int(i + 1), {});
-      if (!layers.svgDir.empty())
-        for (const Layer& L : partLayers[i])
-          partTargets[i].push_back({L.z, sliceLevelSet(*r.part, L.z)});
-    }
-    PartOutputs po;
-    po.input = jp.file;
-    po.output = outFile(jp.name + ".stl");
-    po.layers = layers.output;
-    po.layerCount = partLayers[i].size();
-    po.layerThickness = layers.thickness;
-    po.voxelFlag = voxels[i];
-    po.adaptivity = job.adaptivity;
-    po.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - partStart).count();
-    json rep = json::parse(toJson(partReport(parts[i], jp.placement, machine, *shape, r, po)));
-    rep["name"] = jp.name;
-    rep["json_path"] = jp.jsonPath;
-    rep["vdb"] = job.vdb ? json(outFile(jp.name + ".vdb")) : json(nullptr);
-    rep["label_id"] = int(i + 1);
-    partReports[i] = std::move(rep);
-    progress.partDone(i, jp.name);
-  });
-  progress.finish();
+    layers_ = jobLayerFlags(job_, f_.layers);
+    inputs_ = {f_.job};
+    for (const nuoffset::JobPart& p : job_.parts) inputs_.push_back(p.file);
+  }
 
-  // ---- the combined outputs ----
-  size_t layerCount = 0;
-  if (layers.wanted()) {
+  /// Read, validate and place every part; its voxel (its own voxel or tolerance first, then
+  /// the job's, then the default) and its memory estimate.
+  void loadAndEstimateParts() {
+    using namespace nuoffset;
+    for (size_t i = 0; i < job_.parts.size(); ++i) {
+      const JobPart& p = job_.parts[i];
+      try {
+        parts_.push_back(
+            loadPart(p.file, job_.machine, p.placement, job_.meshUnit(p), {}, true, shape_.get()));
+      } catch (const BadInput& e) {
+        throw BadInput(partPrefix(i) + e.what());
+      }
+      const TriangleMesh& mesh = parts_.back().mesh;
+      bounds_.push_back(mesh.bounds());
+      CompensateOptions o;
+      ResolutionFlags::apply(p.voxel > 0       ? p.voxel
+                             : p.tolerance > 0 ? 0
+                                               : job_.voxel,
+                             p.tolerance > 0 ? p.tolerance : job_.tolerance, o, job_.machine);
+      const double voxel = resolvedVoxelSize(o, *shape_, bounds_.back());
+      voxels_.push_back(voxel);
+      estimates_.push_back(estimatePeakBytes(
+          mesh, voxel,
+          partBandFor(*shape_, mesh, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth))));
+    }
+    checkPartsApart(job_, bounds_);
+  }
+
+  /// Every part must fit the budget alone.
+  void checkMemory() {
+    budget_ = nuoffset::memoryBudgetOrDefault(g_.memoryBudgetBytes());
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      try {
+        nuoffset::checkMemoryBudget(estimates_[i], budget_, voxels_[i]);
+      } catch (const nuoffset::ResourceLimit& e) {
+        throw nuoffset::ResourceLimit(partPrefix(i) + e.what());
+      }
+    }
+  }
+
+  int printPlan() const {
+    std::printf("%-20s %-10s %-18s %-9s %s\n", "part", "voxel", "at", "est. GiB", "file");
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      const nuoffset::Vec3 c = bounds_[i].center();
+      std::printf(
+          "%-20s %-10g %-18s %-9.2f %s\n", job_.parts[i].name.c_str(), voxels_[i],
+          (nuoffset::detail::formatNumber(c.x) + "," + nuoffset::detail::formatNumber(c.y)).c_str(),
+          double(estimates_[i]) / double(1 << 30), job_.parts[i].file.c_str());
+    }
+    std::printf("memory budget %.2f GiB; outputs in %s\n", double(budget_) / double(1 << 30),
+                job_.outputDir.c_str());
+    return 0;
+  }
+
+  /// The output folder, and every output path checked before any work.
+  void prepareOutputs() const {
+    std::error_code ec;
+    fs::create_directories(job_.outputDir, ec);
+    if (ec)
+      throw nuoffset::IoError(job_.outputDir +
+                              ": cannot create the output folder: " + ec.message());
+    for (const nuoffset::JobPart& p : job_.parts) {
+      nuoffset::checkOutputPath(outFile(p.name + ".stl"), inputs_);
+      if (job_.vdb) nuoffset::checkOutputPath(outFile(p.name + ".vdb"), inputs_);
+    }
+    nuoffset::checkOutputPath(outFile("job_report.json"), inputs_);
+    if (layers_.wanted()) layers_.check(inputs_);
+  }
+
+  /// The parts, as many at once as the budget allows; each writes its own files.
+  void compensateParts() {
+    using namespace nuoffset;
+    JobProgress progress(g_.quiet, std::vector<double>(estimates_.begin(), estimates_.end()));
+    partLayers_.resize(parts_.size());
+    partTargets_.resize(parts_.size());
+    partReports_.resize(parts_.size());
+    const int workers =
+        g_.threads > 0 ? g_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    schedule_ = runWithinMemoryBudget(estimates_, budget_, workers, [&](size_t i) {
+      const JobPart& jp = job_.parts[i];
+      PartRun run;
+      run.input = jp.file;
+      run.stl = outFile(jp.name + ".stl");
+      run.vdb = job_.vdb ? outFile(jp.name + ".vdb") : "";
+      run.name = jp.name;
+      run.layers = &layers_;
+      run.labelId = int(i + 1);
+      run.voxelFlag = voxels_[i];
+      CompensateOptions o;
+      o.voxelSize = voxels_[i];
+      o.adaptivity = job_.adaptivity;
+      o.keepGrids = job_.vdb;
+      o.keepToolpathField = layers_.wanted();
+      o.memoryBudget = std::max(budget_, estimates_[i]);  // checked above for the whole job
+      o.progress = progress.forPart(i);
+      PartOutcome out;
+      try {
+        out = compensateAndWrite(parts_[i], job_.machine, *shape_, o, run, {});
+      } catch (const BadInput& e) {
+        throw BadInput(partPrefix(i) + e.what());
+      }
+      partLayers_[i] = std::move(out.layers);
+      partTargets_[i] = std::move(out.targets);
+      nlohmann::json& rep = out.report;
+      rep["name"] = jp.name;
+      rep["json_path"] = jp.jsonPath;
+      rep["vdb"] = job_.vdb ? nlohmann::json(run.vdb) : nlohmann::json(nullptr);
+      rep["label_id"] = int(i + 1);
+      partReports_[i] = std::move(rep);
+      progress.partDone(i, jp.name);
+    });
+    progress.finish();
+  }
+
+  /// One layer file for the platform, a `$$LABEL` per part, in the first part's mesh unit
+  /// (parts may differ; coordinates are converted, so any unit is exact).
+  void writeLayers() {
+    if (!layers_.wanted()) return;
     std::vector<std::pair<int, std::string>> labels;
-    for (size_t i = 0; i < parts.size(); ++i) labels.push_back({int(i + 1), job.parts[i].name});
-    std::vector<Layer> merged = mergeLayers(partLayers);
-    layerCount = merged.size();
-    // One mesh unit for the file: the first part's (parts may differ; coordinates are
-    // converted, so any unit is exact).
-    writeLayerOutputs(layers, std::move(merged), mergeLayers(partTargets), labels, machine,
-                      parts.front().meshUnit);
+    for (size_t i = 0; i < parts_.size(); ++i) labels.push_back({int(i + 1), job_.parts[i].name});
+    std::vector<nuoffset::Layer> merged = mergeLayers(partLayers_);
+    layerCount_ = merged.size();
+    writeLayerOutputs(layers_, std::move(merged), mergeLayers(partTargets_), labels, job_.machine,
+                      parts_.front().meshUnit);
   }
-  const double totalSeconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  size_t estimatedSum = 0;
-  for (size_t e : estimates) estimatedSum += e;
-  json report = {
-      {"tool", {{"name", "vdb_nuoffset"}, {"version", NUOFFSET_VERSION}}},
-      {"job", f.job},
-      {"units", unitName(machine.unit)},
-      {"machine", detail::machineJson(machine, shape->name())},
-      {"output_folder", job.outputDir},
-      {"parts_count", parts.size()},
-      {"layers", layers.wanted() ? json{{"file", layers.output},
-                                        {"count", layerCount},
-                                        {"thickness", layers.thickness},
-                                        {"first_layer", layers.firstLayer},
-                                        {"format", layers.format}}
-                                 : json(nullptr)},
-      {"memory_bytes",
-       {{"budget", budget},
-        {"estimated_sum", estimatedSum},
-        {"max_estimated_concurrent", stats.maxReservedBytes},
-        {"peak_rss", peakRssBytes()}}},
-      {"max_concurrent_parts", stats.maxConcurrent},
-      {"total_seconds", totalSeconds},
-      {"parts", partReports},
-  };
-  writeTextAtomically(reportPath, report.dump(2) + "\n", "job report");
-  if (!g.quiet)
-    std::fprintf(stderr, "job: %zu parts in %.1f s (at most %d at once), outputs in %s\n",
-                 parts.size(), totalSeconds, stats.maxConcurrent, job.outputDir.c_str());
-  return 0;
-}
+
+  void writeReport() const {
+    using nlohmann::json;
+    const double totalSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    size_t estimatedSum = 0;
+    for (size_t e : estimates_) estimatedSum += e;
+    const json report = {
+        {"tool", {{"name", "vdb_nuoffset"}, {"version", NUOFFSET_VERSION}}},
+        {"job", f_.job},
+        {"units", nuoffset::unitName(job_.machine.unit)},
+        {"machine", nuoffset::detail::machineJson(job_.machine, shape_->name())},
+        {"output_folder", job_.outputDir},
+        {"parts_count", parts_.size()},
+        {"layers", layers_.wanted() ? json{{"file", layers_.output},
+                                           {"count", layerCount_},
+                                           {"thickness", layers_.thickness},
+                                           {"first_layer", layers_.firstLayer},
+                                           {"format", layers_.format}}
+                                    : json(nullptr)},
+        {"memory_bytes",
+         {{"budget", budget_},
+          {"estimated_sum", estimatedSum},
+          {"max_estimated_concurrent", schedule_.maxReservedBytes},
+          {"peak_rss", nuoffset::peakRssBytes()}}},
+        {"max_concurrent_parts", schedule_.maxConcurrent},
+        {"total_seconds", totalSeconds},
+        {"parts", partReports_},
+    };
+    nuoffset::writeTextAtomically(outFile("job_report.json"), report.dump(2) + "\n", "job report");
+    if (!g_.quiet)
+      std::fprintf(stderr, "job: %zu parts in %.1f s (at most %d at once), outputs in %s\n",
+                   parts_.size(), totalSeconds, schedule_.maxConcurrent, job_.outputDir.c_str());
+  }
+
+  const JobFlags& f_;
+  const GlobalFlags& g_;
+  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  nuoffset::JobSpec job_;
+  LayerFlags layers_;
+  std::vector<std::string> inputs_;
+  std::unique_ptr<nuoffset::CureShape> shape_;
+  std::vector<LoadedPart> parts_;
+  std::vector<nuoffset::Box3> bounds_;
+  std::vector<double> voxels_;
+  std::vector<size_t> estimates_;
+  size_t budget_ = 0;
+  nuoffset::ScheduleStats schedule_;
+  std::vector<std::vector<nuoffset::Layer>> partLayers_, partTargets_;
+  std::vector<nlohmann::json> partReports_;
+  size_t layerCount_ = 0;
+};
 
 }  // namespace
 
@@ -309,7 +347,7 @@ Runner addJob(CLI::App& app, const GlobalFlags& global) {
   sub->add_flag("--dry-run", f->dryRun,
                 "Validate the job, print the plan and memory estimates, write nothing");
   f->layers.add(*sub, "--layers");
-  return [f, &global] { return runJob(*f, global); };
+  return [f, &global] { return JobRun(*f, global).run(); };
 }
 
 }  // namespace cli

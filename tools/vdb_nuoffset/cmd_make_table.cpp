@@ -2,7 +2,7 @@
 // cure model on a grid over the platform and write it as a calibration table or as sampled
 // profiles (the formats measured shapes use).
 #include "commands.h"
-#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/shape/calibration_table.h"
 #include "nuoffset/shape/sampled_profiles.h"
 
@@ -40,11 +40,13 @@ Runner addMakeTable(CLI::App& app, const GlobalFlags& global) {
     const MachineProfile machine = f->machine.load();
     const auto model = makeCureShape(machine, false);
     if (f->profiles)
-      writeTextAtomically(f->output,
-                          formatSampledProfiles(*model, machine, f->spacing, f->rings, f->perRing),
-                          "sampled profiles");
+      writeTextAtomically(
+          f->output,
+          formatSampledProfiles(*model, machine.platformSize(), f->spacing, f->rings, f->perRing),
+          "sampled profiles");
     else
-      writeTextAtomically(f->output, formatCalibrationTable(*model, machine, f->spacing),
+      writeTextAtomically(f->output,
+                          formatCalibrationTable(*model, machine.platformSize(), f->spacing),
                           "calibration table");
     if (!global.quiet)
       std::fprintf(stderr, "wrote %s: the %s model of '%s' every %g %s\n", f->output.c_str(),

@@ -2,8 +2,8 @@
 #include <filesystem>
 
 #include "commands.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 #include "nuoffset/io/read_vdb.h"
 #include "nuoffset/io/write_vdb.h"
 #include "nuoffset/mesh/read_mesh.h"

@@ -6,7 +6,7 @@
 #include "nuoffset/errors.h"
 #include "nuoffset/io/read_vdb.h"
 #include "nuoffset/io/write_vdb.h"
-#include "nuoffset/volume/slice.h"
+#include "nuoffset/layers/slice_level_set.h"
 
 namespace cli {
 

@@ -3,8 +3,8 @@
 #include <filesystem>
 #include <map>
 
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 #include "nuoffset/layers/cli_file.h"
 #include "nuoffset/layers/slice_layers.h"
 #include "nuoffset/layers/svg.h"

@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 
 namespace {
 extern "C" void onSignal(int sig) {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/units.h"
 
 namespace nuoffset::detail {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/progress.h"
 
 namespace nuoffset::detail {
 

@@ -6,8 +6,8 @@
 #include <memory>
 #include <vector>
 
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 
 namespace nuoffset {
 

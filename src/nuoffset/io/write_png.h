@@ -5,7 +5,7 @@
 #include <map>
 #include <string>
 
-#include "nuoffset/report/image.h"
+#include "nuoffset/io/image.h"
 
 namespace nuoffset {
 

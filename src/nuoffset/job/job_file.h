@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "nuoffset/machine/machine_profile.h"
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 
 namespace nuoffset {
 

@@ -10,8 +10,8 @@
 #include <limits>
 #include <sstream>
 
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 
 namespace nuoffset {
 

@@ -7,7 +7,7 @@
 
 #include "nuoffset/detail/progress_relay.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/volume/slice.h"
+#include "nuoffset/layers/slice_level_set.h"
 
 namespace nuoffset {
 

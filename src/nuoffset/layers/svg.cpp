@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
-#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/layers/cli_file.h"
 
 namespace nuoffset {

@@ -7,20 +7,9 @@
 #include <string>
 
 #include "nuoffset/shape/galvo_shape.h"
+#include "nuoffset/units.h"
 
 namespace nuoffset {
-
-/// Length unit of a profile or mesh file.
-enum class Unit { Inch, Millimetre };
-
-/// Parse "in"/"inch"/"mm"/... ; throws BadInput.
-Unit parseUnit(const std::string& text);
-/// "in" or "mm".
-std::string unitName(Unit u);
-/// Millimetres per unit (25.4 for inches).
-double millimetresPer(Unit u);
-/// Factor converting lengths in @a from to lengths in @a to.
-double unitScale(Unit from, Unit to);
 
 /// A machine profile. All lengths in @ref unit.
 struct MachineProfile {
@@ -42,6 +31,7 @@ struct MachineProfile {
   std::string sampledProfiles;
 
   BulletParams bullet() const { return {beamRadius, beamRadius, cureDepth}; }
+  PlatformSize platformSize() const { return {platformX, platformY, unit}; }
   /// Throws BadInput naming the offending field when a value is out of range.
   void validate() const;
 };

@@ -1,6 +1,7 @@
 /// @file read_mesh.h
-/// @brief Read triangle meshes: ASCII STL, OBJ, PLY and OFF through OpenMesh's parsers,
-///        binary STL with a bounded reader of our own.
+/// @brief Read triangle meshes by file extension: STL (binary and ASCII), PLY, OBJ and OFF.
+///        Each format has its own reader (read_stl.h, read_ply.h, read_obj.h, read_off.h);
+///        only ASCII STL's numbers are parsed by OpenMesh.
 #pragma once
 
 #include <string>
@@ -15,7 +16,8 @@ namespace nuoffset {
 /// STL type is decided from the file itself, not from its first word: a file is binary when
 /// its size is exactly 84 + 50 * (triangle count in the header), so binary files whose
 /// 80-byte header starts with "solid" are read correctly.
-/// Throws BadInput (naming the file) for unreadable, empty or malformed files.
+/// \throw BadInput naming the file for a missing, unreadable, empty or malformed file, an
+///        unknown extension, or one that holds no triangles.
 TriangleMesh readMesh(const std::string& path);
 
 }  // namespace nuoffset

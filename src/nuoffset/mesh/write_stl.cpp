@@ -4,8 +4,8 @@
 #include <fstream>
 #include <vector>
 
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
 
 namespace nuoffset {
 

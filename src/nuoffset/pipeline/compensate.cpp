@@ -10,6 +10,9 @@
 
 #include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
+#include "nuoffset/memory.h"
+#include "nuoffset/volume/compensation_field.h"
+#include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/renormalize.h"
 #include "nuoffset/volume/voxelize.h"
@@ -19,16 +22,7 @@ namespace nuoffset {
 double voxelSizeForTolerance(double tolerance, const LocalShape& centre) {
   if (!(tolerance > 0) || !std::isfinite(tolerance))
     throw BadInput("tolerance must be a positive length");
-  double smallest;
-  if (centre.isEllipsoid()) {
-    const auto& a = centre.axes();
-    smallest = std::min({length(a[0]), length(a[1]), length(a[2])});
-  } else {  // sampled: the smallest reach along the axes (half-widths and depth)
-    smallest = centre.depth();
-    for (const Vec3& n : {Vec3{1, 0, 0}, Vec3{-1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, -1, 0}})
-      smallest = std::min(smallest, centre.support(n));
-  }
-  return std::min(tolerance, smallest / 2);
+  return std::min(tolerance, centre.smallestReach() / 2);
 }
 
 BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
@@ -49,48 +43,9 @@ double erosionHalfWidth(double outputHalfWidth) {
   return std::min(outputHalfWidth, 2.0);
 }
 
-size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
-  const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
-  const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
-  // Active voxels: a shell of the band's thickness, but never more than the part's volume
-  // plus its exterior shell (thin parts).
-  const double active =
-      std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
-  // Measured peak on this pipeline: about 24 bytes per active part voxel (meshToVolume's
-  // index and mask grids, then part + toolpath grids side by side), plus the output mesh.
-  const double meshBytes = area * 2.2 * (12 + 12 + 24);  // ~2 triangles per voxel face
-  return size_t(active * 24.0 + meshBytes + 64e6);
-}
-
-size_t availableMemoryBytes() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  size_t kb = 0;
-  std::string unit;
-  while (in >> key >> kb >> unit)
-    if (key == "MemAvailable:") return kb * 1024;
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : size_t(8) << 30;
-}
-
-namespace {
-
-std::string gib(size_t bytes) {
-  std::ostringstream os;
-  os.precision(3);
-  os << double(bytes) / double(size_t(1) << 30) << " GiB";
-  return os.str();
-}
-}  // namespace
-
-void checkMemoryBudget(size_t estimate, size_t budget, double voxelSize) {
-  if (!budget) budget = size_t(0.9 * double(availableMemoryBytes()));
-  if (estimate <= budget) return;
-  std::ostringstream os;
-  os << "the job needs about " << gib(estimate) << " at voxel " << voxelSize
-     << " but the memory budget is " << gib(budget)
-     << "; use a larger --voxel (memory grows as 1/voxel^2) or raise --memory-budget";
-  throw ResourceLimit(os.str());
+double resolvedVoxelSize(const CompensateOptions& o, const CureShape& shape, const Box3& bounds) {
+  return o.voxelSize > 0 ? o.voxelSize
+                         : voxelSizeForTolerance(o.tolerance, shape.at(bounds.center()));
 }
 
 CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
@@ -99,8 +54,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   CompensateResult r;
   const Box3 box = part.bounds();
   shape.checkCovers(box, "compensate");
-  r.voxelSize =
-      o.voxelSize > 0 ? o.voxelSize : voxelSizeForTolerance(o.tolerance, shape.at(box.center()));
+  r.voxelSize = resolvedVoxelSize(o, shape, box);
   if (!std::isfinite(r.voxelSize) || r.voxelSize <= 0) throw BadInput("voxel size must be > 0");
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   if (!(o.extraExteriorBand >= 0) || !std::isfinite(o.extraExteriorBand))
@@ -116,7 +70,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   r.partActiveVoxels = partGrid->activeVoxelCount();
   clock.stop("voxelize");
 
-  ErodeOptions eo;
+  MorphologyOptions eo;
   eo.halfWidth = r.halfWidth;
   eo.interiorBand = r.partBand.interior;
   eo.progress = o.progress;

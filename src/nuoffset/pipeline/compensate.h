@@ -19,10 +19,11 @@
 #include <vector>
 
 #include "nuoffset/mesh/triangle_mesh.h"
+#include "nuoffset/pipeline/memory_estimate.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/shape/cure_shape.h"
-#include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/level_set.h"
+#include "nuoffset/volume/morphology.h"
 
 namespace nuoffset {
 
@@ -49,12 +50,6 @@ struct CompensateOptions {
   ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh
 };
 
-/// Wall time of one pipeline stage.
-struct StageTiming {
-  std::string stage;
-  double seconds = 0;
-};
-
 /// Output of compensate().
 struct CompensateResult {
   TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
@@ -68,7 +63,7 @@ struct CompensateResult {
   size_t partActiveVoxels = 0;
   size_t toolpathActiveVoxels = 0;
   size_t estimatedPeakBytes = 0;
-  ErodeStats erode;
+  MorphologyStats erode;
   std::vector<StageTiming> timings;
 };
 
@@ -80,11 +75,16 @@ struct CompensateResult {
 /// semi-axis, below which the cure shape is not resolved at all.
 double voxelSizeForTolerance(double tolerance, const LocalShape& centreShape);
 
+/// The voxel size (world units) compensate() works at for a part with XY bounds @a bounds:
+/// options.voxelSize when > 0, else voxelSizeForTolerance(options.tolerance, the shape at the
+/// centre of @a bounds). \throw BadInput when neither is a positive length.
+double resolvedVoxelSize(const CompensateOptions& options, const CureShape& shape,
+                         const Box3& bounds);
+
 /// The half-width (voxels) of the band the erosion computes exactly for grids handed out with
-/// @a outputHalfWidth: at most 2. The mesher only reads values within sqrt(3) voxels of the
-/// surface (its sign changes and the vertex projection's cells), so the toolpath mesh does not
-/// depend on it (measured: identical for a cube, within 5e-7 voxel for the armadillo between
-/// 2 and 3), while a band of 3 costs about 20% more voxels and 50% more exact ones.
+/// @a outputHalfWidth (voxels): at most 2. The mesher only reads values within sqrt(3) voxels
+/// of the surface (its sign changes and the vertex projection's cells), so the toolpath mesh
+/// does not depend on it (the README's "where compensate saves time" has the figures).
 double erosionHalfWidth(double outputHalfWidth);
 
 /// Part band widths (voxels) for a cure shape and the erosion's @a halfWidth: the exterior
@@ -93,18 +93,10 @@ double erosionHalfWidth(double outputHalfWidth);
 BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
                        double halfWidth);
 
-/// Estimated peak memory (bytes) of compensate() for this part and resolution.
-size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band);
-
-/// Memory available to this process now (bytes; MemAvailable, or physical memory).
-size_t availableMemoryBytes();
-
-/// Throw ResourceLimit, with the estimate and a remedy in the message, when @a estimate
-/// exceeds @a budget (bytes; 0 = 90% of the memory available now).
-void checkMemoryBudget(size_t estimate, size_t budget, double voxelSize);
-
 /// Compensate one closed, validated, placed part (world units, platform coordinates).
-/// Throws BadInput, ResourceLimit (before allocating), Cancelled.
+/// \throw BadInput for bad options or a part outside the cure model's domain; ResourceLimit
+/// when the estimate exceeds options.memoryBudget (before any grid is allocated); Cancelled
+/// when options.progress cancels.
 CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
                             const CompensateOptions& options);
 

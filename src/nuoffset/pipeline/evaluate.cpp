@@ -11,37 +11,6 @@
 
 namespace nuoffset {
 
-void DeviationStats::add(double v, double w) {
-  if (!std::isfinite(v)) return;
-  if (count == 0) min = max = v;
-  ++count;
-  area += w;
-  sum_ += v * w;
-  sum2_ += v * v * w;
-  min = std::min(min, v);
-  max = std::max(max, v);
-  maxAbs = std::max(maxAbs, std::fabs(v));
-}
-
-void DeviationStats::merge(const DeviationStats& o) {
-  if (o.count == 0) return;
-  if (count == 0) min = o.min, max = o.max;
-  count += o.count;
-  area += o.area;
-  sum_ += o.sum_;
-  sum2_ += o.sum2_;
-  min = std::min(min, o.min);
-  max = std::max(max, o.max);
-  maxAbs = std::max(maxAbs, o.maxAbs);
-}
-
-void DeviationStats::finish() {
-  if (area > 0) {
-    mean = sum_ / area;
-    rms = std::sqrt(sum2_ / area);
-  }
-}
-
 const char* surfaceGroupName(SurfaceGroup g) {
   switch (g) {
     case SurfaceGroup::UpFacing:
@@ -87,50 +56,32 @@ GroupedStats group(const EvaluateResult& r, const std::vector<double>& values) {
   return g;
 }
 
-}  // namespace
+/// Voxels to add to the part's exterior band so that the predictions, which may reach beyond
+/// the part by the uniform shape's error, stay inside the dilation's domain: the largest
+/// error over a 3 x 3 grid of the part's XY bounds, times 1.5, plus a voxel.
+double predictionRoom(const TriangleMesh& part, const CureShape& trueShape,
+                      const CureShape& uniformShape, const CompensateOptions& co) {
+  const Box3 b = part.bounds();
+  double worst = 0;
+  for (int i = 0; i < 9; ++i)
+    worst = std::max(worst, largestUniformError(trueShape, uniformShape,
+                                                b.min.x + (b.max.x - b.min.x) * (i % 3) / 2,
+                                                b.min.y + (b.max.y - b.min.y) * (i / 3) / 2));
+  return std::ceil(1.5 * worst / resolvedVoxelSize(co, trueShape, b)) + 1;
+}
 
-EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
-                        const CureShape& uniformShape, const EvaluateOptions& o) {
-  EvaluateResult r;
-  detail::StageClock clock(r.timings);
-  r.partVolume = part.signedVolume();
-
-  CompensateOptions co = o.compensate;
-  co.keepGrids = false;
-  co.keepToolpathField = true;  // simulated straight from the erosion's field
-  // The predictions may reach beyond the part by the uniform error: room for them in the
-  // part's exterior band (the dilation's domain), plus a voxel.
-  {
-    const Box3 b = part.bounds();
-    double worst = 0;
-    for (int i = 0; i < 9; ++i)
-      worst = std::max(worst, largestUniformError(trueShape, uniformShape,
-                                                  b.min.x + (b.max.x - b.min.x) * (i % 3) / 2,
-                                                  b.min.y + (b.max.y - b.min.y) * (i / 3) / 2));
-    const double dxGuess = co.voxelSize > 0
-                               ? co.voxelSize
-                               : voxelSizeForTolerance(co.tolerance, trueShape.at(b.center()));
-    co.extraExteriorBand = std::ceil(1.5 * worst / dxGuess) + 1;
-  }
-  // The target's level set comes with the first compensation (same lattice for both).
-  CompensateResult uni = compensate(part, uniformShape, co);
-  clock.stop("compensate uniform");
-  r.voxelSize = uni.voxelSize;
-  co.voxelSize = r.voxelSize;
-  CompensateResult loc = compensate(part, trueShape, co);
-  clock.stop("compensate " + trueShape.name());
-  const openvdb::FloatGrid& target = *uni.part;
-
+/// Samples of the target's surface every @a spacing (world units), each marked as in the
+/// edge zone or not and grouped by its normal; walls whose outward ray meets the part again
+/// (in the level set @a target) are inner walls.
+void sampleTarget(EvaluateResult& r, const TriangleMesh& part, const openvdb::FloatGrid& target,
+                  double spacing, size_t maxSamples) {
   const double dx = r.voxelSize;
-  r.edgeZoneWidth =
-      o.edgeZone > 0 ? o.edgeZone : trueShape.at(part.bounds().center()).extent() + 2 * dx;
-  r.samples = sampleSurface(part, o.sampleSpacing > 0 ? o.sampleSpacing : dx, o.maxSamples);
+  r.samples = sampleSurface(part, spacing, maxSamples);
   if (r.samples.empty()) throw BadInput("the part has no surface to sample");
   const std::vector<double> edgeDist = distanceToConvexEdges(part, r.samples, r.edgeZoneWidth);
   r.sampleInEdgeZone.resize(r.samples.size());
   for (size_t i = 0; i < r.samples.size(); ++i)
     r.sampleInEdgeZone[i] = edgeDist[i] < r.edgeZoneWidth;
-  // Groups: by normal, and walls whose outward ray meets the part again are inner walls.
   std::vector<int> triangleIsHole(part.triangles.size(), -1);
   const Box3 box = part.bounds();
   const double diag = length(box.max - box.min);
@@ -152,46 +103,81 @@ EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
       r.sampleGroup[i] = hole ? SurfaceGroup::Holes : SurfaceGroup::Walls;
     }
   }
-  clock.stop("sample");
+}
 
-  std::vector<Vec3> points, normals, inward;
+/// Simulate compensation @a c with the true shape and measure, at every sample along the
+/// target's normal, the predicted surface's deviation (+ = beyond the target) and the
+/// toolpath's offset (+ = inside the target), world units.
+ModelOutcome simulateAndMeasure(CompensateResult& c, const std::string& model,
+                                const EvaluateResult& r, const CureShape& trueShape,
+                                const openvdb::FloatGrid& target, const SimulateOptions& so,
+                                double reach, bool keepDeviationGrid) {
+  const double dx = r.voxelSize;
+  std::vector<Vec3> points, normals;
   points.reserve(r.samples.size());
   for (const SurfacePoint& s : r.samples) {
     points.push_back(s.position);
     normals.push_back(s.normal);
   }
+  ModelOutcome m;
+  m.model = model;
+  SimulateResult sim = simulateCompensation(c, trueShape, so);
+  m.toolpath = std::move(c.toolpath);
+  m.sampleDeviation = zeroCrossingsAlong(*sim.predictedGrid, points, normals, so.halfWidth * dx);
+  for (size_t i = 0; i < points.size(); ++i)
+    if (std::isnan(m.sampleDeviation[i]))
+      ++(r.sampleInEdgeZone[i] ? m.unresolvedEdgeZone : m.unresolved);
+  m.deviation = group(r, m.sampleDeviation);
+  std::vector<double> off = zeroCrossingsAlong(*sim.toolpathGrid, points, normals, reach);
+  for (double& v : off) v = -v;
+  m.offset = group(r, off);
+  if (keepDeviationGrid) {
+    m.deviationGrid = fieldDifference(target, *sim.predictedGrid, 3 * dx);
+    m.deviationGrid->setName("deviation_" + model);
+  }
+  m.toolpathVolume = m.toolpath.signedVolume();
+  return m;
+}
+
+}  // namespace
+
+EvaluateResult evaluate(const TriangleMesh& part, const CureShape& trueShape,
+                        const CureShape& uniformShape, const EvaluateOptions& o) {
+  EvaluateResult r;
+  detail::StageClock clock(r.timings);
+  r.partVolume = part.signedVolume();
+
+  // Both compensations on one lattice; the target's level set comes with the first.
+  CompensateOptions co = o.compensate;
+  co.keepGrids = false;
+  co.keepToolpathField = true;  // simulated straight from the erosion's field
+  co.extraExteriorBand = predictionRoom(part, trueShape, uniformShape, co);
+  CompensateResult uni = compensate(part, uniformShape, co);
+  clock.stop("compensate uniform");
+  r.voxelSize = uni.voxelSize;
+  co.voxelSize = r.voxelSize;
+  CompensateResult loc = compensate(part, trueShape, co);
+  clock.stop("compensate " + trueShape.name());
+  const openvdb::FloatGrid& target = *uni.part;
+
+  const double dx = r.voxelSize;
+  const Vec3 centre = part.bounds().center();
+  r.edgeZoneWidth = o.edgeZone > 0 ? o.edgeZone : trueShape.at(centre).extent() + 2 * dx;
+  sampleTarget(r, part, target, o.sampleSpacing > 0 ? o.sampleSpacing : dx, o.maxSamples);
+  clock.stop("sample");
+
   SimulateOptions so;
   so.voxelSize = dx;
   so.memoryBudget = co.memoryBudget;
   so.progress = co.progress;
   so.extractMesh = false;
   so.halfWidth = 6;  // resolves the corner rounding within the edge zone at common voxels
-  const double reach = trueShape.at(box.center()).extent() + 4 * dx;
-  auto outcome = [&](CompensateResult& c, const std::string& model) {
-    ModelOutcome m;
-    m.model = model;
-    SimulateResult sim = simulateCompensation(c, trueShape, so);
-    m.toolpath = std::move(c.toolpath);
-    // Deviation: the predicted surface along the target's normal (+ = beyond the target).
-    m.sampleDeviation = zeroCrossingsAlong(*sim.predictedGrid, points, normals, so.halfWidth * dx);
-    for (size_t i = 0; i < points.size(); ++i)
-      if (std::isnan(m.sampleDeviation[i]))
-        ++(r.sampleInEdgeZone[i] ? m.unresolvedEdgeZone : m.unresolved);
-    m.deviation = group(r, m.sampleDeviation);
-    // Offset: how far inside the target the toolpath surface lies.
-    std::vector<double> off = zeroCrossingsAlong(*sim.toolpathGrid, points, normals, reach);
-    for (double& v : off) v = -v;
-    m.offset = group(r, off);
-    if (o.keepDeviationGrids) {
-      m.deviationGrid = fieldDifference(target, *sim.predictedGrid, 3 * dx);
-      m.deviationGrid->setName("deviation_" + model);
-    }
-    m.toolpathVolume = m.toolpath.signedVolume();
-    return m;
-  };
-  r.uniform = outcome(uni, "uniform");
+  const double reach = trueShape.at(centre).extent() + 4 * dx;
+  r.uniform =
+      simulateAndMeasure(uni, "uniform", r, trueShape, target, so, reach, o.keepDeviationGrids);
   clock.stop("simulate uniform");
-  r.compensated = outcome(loc, trueShape.name());
+  r.compensated = simulateAndMeasure(loc, trueShape.name(), r, trueShape, target, so, reach,
+                                     o.keepDeviationGrids);
   clock.stop("simulate " + trueShape.name());
   return r;
 }

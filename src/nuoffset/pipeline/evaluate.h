@@ -13,22 +13,9 @@
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/weighted_stats.h"
 
 namespace nuoffset {
-
-/// Signed lengths (world units) over surface samples, area-weighted.
-struct DeviationStats {
-  size_t count = 0;
-  double area = 0;  ///< squared world units
-  double mean = 0, rms = 0, maxAbs = 0, min = 0, max = 0;
-  void add(double value, double weight);
-  /// Add another set's samples (before finish() on either).
-  void merge(const DeviationStats& other);
-  void finish();
-
- private:
-  double sum_ = 0, sum2_ = 0;
-};
 
 /// Where a surface sample of the target lies.
 enum class SurfaceGroup : uint8_t {
@@ -41,10 +28,10 @@ const char* surfaceGroupName(SurfaceGroup g);
 
 /// A statistic per group, over all faces, per axis direction and in the edge zone.
 struct GroupedStats {
-  DeviationStats faces;     ///< every sample outside the edge zone
-  DeviationStats edgeZone;  ///< samples within the edge-zone width of a convex edge
-  std::map<std::string, DeviationStats> groups;      ///< by surfaceGroupName, faces only
-  std::map<std::string, DeviationStats> directions;  ///< "+x" ... "-z": normal within 10 deg
+  WeightedStats faces;     ///< every sample outside the edge zone
+  WeightedStats edgeZone;  ///< samples within the edge-zone width of a convex edge
+  std::map<std::string, WeightedStats> groups;      ///< by surfaceGroupName, faces only
+  std::map<std::string, WeightedStats> directions;  ///< "+x" ... "-z": normal within 10 deg
 };
 
 /// One compensation model's outcome.

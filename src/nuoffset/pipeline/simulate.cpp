@@ -5,6 +5,7 @@
 
 #include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
+#include "nuoffset/memory.h"
 #include "nuoffset/volume/dilate.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/renormalize.h"
@@ -29,7 +30,7 @@ double extentAtCentre(const CureShape& shape, const openvdb::FloatGrid& grid) {
 /// The dilation of r.toolpathGrid and the optional mesh: the common tail of both entries.
 void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOptions& o) {
   detail::StageClock clock(r.timings);
-  ErodeOptions eo;
+  MorphologyOptions eo;
   eo.halfWidth = o.halfWidth;
   eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
   eo.progress = o.progress;
@@ -88,9 +89,7 @@ SimulateResult simulateLevelSet(const openvdb::FloatGrid& toolpath, const CureSh
   detail::StageClock clock(r.timings);
   const double extent = extentAtCentre(shape, toolpath);
   r.toolpathBand = {std::ceil(extent / r.voxelSize) + o.halfWidth + 1.0, o.halfWidth + 1.0};
-  const double band = std::max(1.0, 2 * toolpath.background() / r.voxelSize);
-  r.estimatedPeakBytes = size_t(double(toolpath.activeVoxelCount()) *
-                                (r.toolpathBand.exterior + r.toolpathBand.interior) / band * 24.0);
+  r.estimatedPeakBytes = estimateWidenedBytes(toolpath, r.toolpathBand);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
   r.toolpathGrid = widenExteriorBand(toolpath, r.toolpathBand.exterior);
   r.toolpathGrid->setName("toolpath");
@@ -111,7 +110,7 @@ SimulateResult simulateCompensation(CompensateResult& c, const CureShape& shape,
   detail::StageClock clock(r.timings);
   const double extent = extentAtCentre(shape, *c.part);
   r.toolpathBand = {std::ceil(extent / r.voxelSize) + c.halfWidth + 1.0, c.halfWidth};
-  r.estimatedPeakBytes = size_t(double(c.part->activeVoxelCount()) * 12.0);
+  r.estimatedPeakBytes = estimateExtendedFieldBytes(*c.part);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
   r.toolpathGrid = std::move(c.toolpathField);
   extendExteriorBand(*r.toolpathGrid, *c.part, shape, c.halfWidth, r.toolpathBand.exterior);

@@ -16,8 +16,8 @@
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/shape/cure_shape.h"
-#include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/level_set.h"
+#include "nuoffset/volume/morphology.h"
 
 namespace nuoffset {
 
@@ -45,7 +45,7 @@ struct SimulateResult {
   double voxelSize = 0;
   BandWidths toolpathBand;  ///< voxels
   size_t estimatedPeakBytes = 0;
-  ErodeStats dilate;
+  MorphologyStats dilate;
   std::vector<StageTiming> timings;
 };
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "nuoffset/io/image.h"
 #include "nuoffset/pipeline/evaluate.h"
-#include "nuoffset/report/image.h"
 #include "nuoffset/shape/cure_shape.h"
 
 namespace nuoffset {

@@ -2,8 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nuoffset/detail/placement_json.h"
-#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/atomic_file.h"
+#include "nuoffset/report/json_blocks.h"
 #include "nuoffset/report/report.h"
 
 namespace nuoffset {
@@ -11,7 +11,7 @@ namespace nuoffset {
 namespace {
 using nlohmann::json;
 
-json stats(const DeviationStats& s) {
+json stats(const WeightedStats& s) {
   return {{"samples", s.count},  {"area", s.area}, {"mean", s.mean}, {"rms", s.rms},
           {"max_abs", s.maxAbs}, {"min", s.min},   {"max", s.max}};
 }

@@ -5,27 +5,20 @@
 #include "nuoffset/mesh/triangle_mesh.h"
 #include "nuoffset/shape/cure_shape.h"
 #include "nuoffset/volume/level_set.h"
+#include "nuoffset/weighted_stats.h"
 
 namespace nuoffset {
 
-/// min / area-weighted mean / max of a length (world units) over a set of surface pieces.
-struct RangeStats {
-  size_t count = 0;
-  double area = 0;  ///< squared world units
-  double min = 0, mean = 0, max = 0;
-  void add(double value, double weight);
-  void finish();
-
- private:
-  double sum_ = 0;
-};
-
-/// Offset distance of the toolpath from the part (world units, >= 0 where the surface moved
-/// inward): at each toolpath triangle's centroid, -phi_F there, grouped by the triangle's
-/// normal: down-facing (n_z < -0.5), up-facing (n_z > 0.5), walls (the rest).
+/// The offset distance (world units, >= 0 where the toolpath lies inside the part) from the
+/// toolpath surface to the part surface, by toolpath triangle orientation, weighted by area.
 struct OffsetStats {
-  RangeStats upFacing, downFacing, walls;
+  WeightedStats upFacing;    ///< triangles with n_z > 0.5
+  WeightedStats downFacing;  ///< n_z < -0.5
+  WeightedStats walls;       ///< the others
 };
+
+/// -phi_F (trilinear in @a part, world units) at the centroid of every toolpath triangle of
+/// positive area, grouped by the triangle's normal.
 OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGrid& part);
 
 /// Range of the beam angle (degrees from vertical) over the part's vertices and the point

@@ -1,30 +1,22 @@
 #include "nuoffset/report/report.h"
 
-#include <sys/resource.h>
-
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "nuoffset/detail/placement_json.h"
+#include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
-#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/report/json_blocks.h"
 
 namespace nuoffset {
 
 namespace {
-nlohmann::json range(const RangeStats& s) {
+nlohmann::json range(const WeightedStats& s) {
   return {
       {"triangles", s.count}, {"area", s.area}, {"min", s.min}, {"mean", s.mean}, {"max", s.max}};
 }
 }  // namespace
 
-size_t peakRssBytes() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return size_t(u.ru_maxrss) * 1024;
-}
-
-std::string toJson(const CompensationReport& r) {
+nlohmann::json reportJson(const CompensationReport& r) {
   using nlohmann::json;
   const std::string u = unitName(r.machine.unit);
   json timings = json::object();
@@ -82,7 +74,11 @@ std::string toJson(const CompensationReport& r) {
   };
   j["input"].update(
       detail::placementJson(r.meshUnit, r.rotateDegrees, r.placed, r.atX, r.atY, r.partBounds));
-  return j.dump(2) + "\n";
+  return j;
+}
+
+std::string toJson(const CompensationReport& r) {
+  return reportJson(r).dump(2) + "\n";
 }
 
 void writeReport(const CompensationReport& r, const std::string& path) {

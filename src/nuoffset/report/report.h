@@ -2,6 +2,7 @@
 /// @brief The JSON report of a compensate run.
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,7 @@ struct CompensationReport {
   double adaptivity = 0;
   BandWidths partBand;
   size_t partActiveVoxels = 0, toolpathActiveVoxels = 0;
-  ErodeStats erode;
+  MorphologyStats erode;
   std::vector<StageTiming> timings;
   double totalSeconds = 0;
   size_t peakRssBytes = 0, estimatedPeakBytes = 0;
@@ -42,13 +43,14 @@ struct CompensationReport {
   double partVolume = 0, toolpathVolume = 0;  ///< cubed profile units
 };
 
-/// Serialize as JSON text (pretty-printed).
+/// The report as a JSON value (keys sorted; lengths in the profile's unit), for callers that
+/// add to it (a job's per-part entries).
+nlohmann::json reportJson(const CompensationReport& r);
+
+/// reportJson(r) as text: pretty-printed with two spaces, ending in a newline.
 std::string toJson(const CompensationReport& r);
 
 /// Write the report atomically to @a path. Throws IoError.
 void writeReport(const CompensationReport& r, const std::string& path);
-
-/// Peak resident memory of this process so far (bytes).
-size_t peakRssBytes();
 
 }  // namespace nuoffset

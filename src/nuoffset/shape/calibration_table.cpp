@@ -118,18 +118,19 @@ std::string formatCalibrationTable(const CalibrationTable& t, Unit unit) {
   return os.str();
 }
 
-std::string formatCalibrationTable(const CureShape& model, const MachineProfile& machine,
+std::string formatCalibrationTable(const CureShape& model, const PlatformSize& platform,
                                    double spacing) {
   CalibrationTable t;
-  t.xs = detail::platformNodes(machine.platformX, spacing);
-  t.ys = detail::platformNodes(machine.platformY, spacing);
+  t.xs = detail::platformNodes(platform.x, spacing);
+  t.ys = detail::platformNodes(platform.y, spacing);
   for (double y : t.ys)
     for (double x : t.xs) {
       const LocalShape E = model.at({x, y, 0});
-      if (!E.isEllipsoid())
+      const auto axes = E.semiAxes();
+      if (!axes)
         throw BadInput("a calibration table holds ellipsoids; " + model.source() +
                        " is sampled (write its profiles instead)");
-      const auto A = E.axes();
+      const auto& A = *axes;
       CalibrationNode n;
       n.a = length(A[0]);
       n.b = length(A[1]);
@@ -137,7 +138,7 @@ std::string formatCalibrationTable(const CureShape& model, const MachineProfile&
       n.W = A[2] / n.c;
       t.nodes.push_back(n);
     }
-  return formatCalibrationTable(t, machine.unit);
+  return formatCalibrationTable(t, platform.unit);
 }
 
 TableShape::TableShape(CalibrationTable table) : table_(std::move(table)) {

@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/units.h"
 
 namespace nuoffset {
 
@@ -47,9 +47,9 @@ CalibrationTable parseCalibrationTable(const std::string& text, const std::strin
 CalibrationTable readCalibrationTable(const std::string& path, Unit unit);
 
 /// Sample @a model (E_v = a clipped ellipsoid with semi-axes a U, b V, c W) at nodes every
-/// @a spacing (world units) over the platform of @a machine, edges included, and format it
+/// @a spacing (world units) over @a platform, edges included, and format it
 /// as a table (x,y,a,b,c,wx,wy,wz, 10 significant digits, with a `# unit:` line).
-std::string formatCalibrationTable(const CureShape& model, const MachineProfile& machine,
+std::string formatCalibrationTable(const CureShape& model, const PlatformSize& platform,
                                    double spacing);
 /// Format @a table as CSV (x,y,a,b,c,wx,wy,wz), @a unit named in the `# unit:` line.
 std::string formatCalibrationTable(const CalibrationTable& table, Unit unit);

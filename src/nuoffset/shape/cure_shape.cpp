@@ -139,9 +139,21 @@ double LocalShape::extent() const {
   return std::max({length(axes_[0]), length(axes_[1]), length(axes_[2])});
 }
 
-double LocalShape::lateralReach() const {
-  return std::max(
-      {support({1, 0, 0}), support({-1, 0, 0}), support({0, 1, 0}), support({0, -1, 0})});
+double LocalShape::smallestReach() const {
+  if (!sets_) return std::min({length(axes_[0]), length(axes_[1]), length(axes_[2])});
+  double smallest = depth();
+  for (const Vec3& n : {Vec3{1, 0, 0}, Vec3{-1, 0, 0}, Vec3{0, 1, 0}, Vec3{0, -1, 0}})
+    smallest = std::min(smallest, support(n));
+  return smallest;
+}
+
+LocalShape::Rim LocalShape::rim() const {
+  Rim r;
+  if (sets_)
+    r.sampled_ = this;
+  else
+    r.slice_ = sliceAt(0);
+  return r;
 }
 
 void CureShape::checkCovers(const Box3& b, const std::string& what) const {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nuoffset/geometry.h"
+#include "nuoffset/units.h"
 
 namespace nuoffset {
 
@@ -46,11 +47,13 @@ class LocalShape {
                             const std::array<uint32_t, 4>& nodes,
                             const std::array<double, 4>& weights, int count);
 
-  /// Whether this is the ellipsoid form (axes(), sliceAt() and verticalReach() need it).
-  bool isEllipsoid() const { return !sets_; }
-
-  /// The semi-axes (ellipsoid form; zero vectors for the sampled form).
-  const std::array<Vec3, 3>& axes() const { return axes_; }
+  /// The three semi-axis vectors a U, b V, c W (in this shape's units; the third is along
+  /// the beam, pointing up toward the mirror): the ellipsoid form's. None for the sampled
+  /// form, which has no axes (and no slices: sliceAt() needs the axes).
+  std::optional<std::array<Vec3, 3>> semiAxes() const {
+    if (sets_) return std::nullopt;
+    return axes_;
+  }
   /// True for the upper half (z >= 0), i.e. the reflection of a cure shape.
   bool keepsAbove() const { return keepAbove_; }
   /// The point reflection -E = { -u : u in E } (the ellipsoid is symmetric, so only the kept
@@ -115,8 +118,17 @@ class LocalShape {
 
   /// Reach below the path point: max over E of -u_z (world units, >= 0).
   double depth() const { return support({0, 0, -1}); }
-  /// Reach sideways: the largest of the supports along +-x and +-y (world units).
-  double lateralReach() const;
+
+  /// The smallest half-size of the shape (world units, > 0 for a proper shape): the shortest
+  /// semi-axis of the ellipsoid form; for the sampled form the smallest reach along +-x, +-y
+  /// and down. What a voxel must resolve (voxelSizeForTolerance).
+  double smallestReach() const;
+
+  /// The point of the rim (E's boundary on the cut plane z = 0) that maximises n.u, for a
+  /// horizontal direction @a n (n_z ignored for the ellipsoid form; world units, relative to
+  /// the path point). For the sampled form, whose widest points along horizontal
+  /// directions lie on the rim, the support point of @a n. (rim() for several directions.)
+  Vec3 rimSupportPoint(const Vec3& n) const { return rim().supportPoint(n); }
 
   /// Reach above the path point: max over E of u_z (world units, >= 0; 0 unless reflected).
   double height() const { return support({0, 0, 1}); }
@@ -131,10 +143,24 @@ class LocalShape {
     /// Point of the slice maximising n.u for a horizontal direction n (n_z ignored).
     Vec3 supportPoint(const Vec3& n) const;
   };
+  /// \pre the ellipsoid form (semiAxes() is set).
   Slice sliceAt(double h) const;
 
-  /// Vertical reach of the full ellipsoid, |A^T e_z| (world units).
-  double verticalReach() const { return std::sqrt(kk_); }
+  /// The rim of E: its boundary on the cut plane z = 0 (see rimSupportPoint), computed once
+  /// for several queries.
+  class Rim {
+   public:
+    /// The rim point maximising n.u for a horizontal direction @a n.
+    Vec3 supportPoint(const Vec3& n) const {
+      return sampled_ ? sampled_->supportPoint(n) : slice_.supportPoint(n);
+    }
+
+   private:
+    friend class LocalShape;
+    const LocalShape* sampled_ = nullptr;  ///< the sampled form (it must outlive the rim)
+    Slice slice_;                          ///< the ellipsoid form's slice at height 0
+  };
+  Rim rim() const;
 
  private:
   double sampledSupport(const Vec3& n) const;
@@ -156,6 +182,12 @@ class LocalShape {
 /// A rectangle of the platform (world units, platform coordinates).
 struct PlatformRegion {
   double xMin = 0, xMax = 0, yMin = 0, yMax = 0;
+};
+
+/// A platform centred on the origin: [-x/2, x/2] x [-y/2, y/2], lengths in @ref unit.
+struct PlatformSize {
+  double x = 0, y = 0;
+  Unit unit = Unit::Inch;
 };
 
 /// A location-dependent cure-shape model: for every platform point v, the shape E_v.

@@ -86,17 +86,17 @@ SampledProfiles readSampledProfiles(const std::string& path, Unit unit) {
   return parseSampledProfiles(detail::readTextFile(path, "sampled profiles"), path, unit);
 }
 
-std::string formatSampledProfiles(const CureShape& model, const MachineProfile& machine,
+std::string formatSampledProfiles(const CureShape& model, const PlatformSize& platform,
                                   double spacing, int rings, int perRing) {
   if (rings < 1 || perRing < 3 || rings * perRing > 10000)
     throw BadInput("profile sampling: rings >= 1, points per ring >= 3, at most 10000 points");
   std::ostringstream os;
   os.precision(10);
   os << "# vdb_nuoffset sampled cure profiles: boundary points per platform node\n"
-     << "# unit: " << unitName(machine.unit) << "\n"
+     << "# unit: " << unitName(platform.unit) << "\n"
      << "x,y,px,py,pz\n";
-  const std::vector<double> xs = detail::platformNodes(machine.platformX, spacing),
-                            ys = detail::platformNodes(machine.platformY, spacing);
+  const std::vector<double> xs = detail::platformNodes(platform.x, spacing),
+                            ys = detail::platformNodes(platform.y, spacing);
   for (double y : ys)
     for (double x : xs)
       for (const Vec3& p : model.at({x, y, 0}).boundarySamples(rings, perRing))

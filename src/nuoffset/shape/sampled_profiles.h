@@ -24,8 +24,8 @@
 #include <string>
 #include <vector>
 
-#include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/units.h"
 
 namespace nuoffset {
 
@@ -43,9 +43,9 @@ SampledProfiles parseSampledProfiles(const std::string& text, const std::string&
 SampledProfiles readSampledProfiles(const std::string& path, Unit unit);
 
 /// Sample the boundary of @a model's shapes (ellipsoid or sampled) at nodes every @a spacing
-/// over the platform of @a machine: @a rings latitude rings of @a perRing points on the lower
+/// over @a platform: @a rings latitude rings of @a perRing points on the lower
 /// surface plus the rim, per node (see LocalShape::boundarySamples).
-std::string formatSampledProfiles(const CureShape& model, const MachineProfile& machine,
+std::string formatSampledProfiles(const CureShape& model, const PlatformSize& platform,
                                   double spacing, int rings, int perRing);
 
 /// The cure-shape model of sampled profiles (see the file comment). Parts outside the grid

@@ -4,8 +4,8 @@
 #pragma once
 
 #include "nuoffset/shape/cure_shape.h"
-#include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/level_set.h"
+#include "nuoffset/volume/morphology.h"
 
 namespace nuoffset {
 
@@ -20,8 +20,8 @@ namespace nuoffset {
 ///                  shape reaches into) and interior band at least halfWidth voxels.
 /// @return          a level set named "predicted" with the output band options.halfWidth.
 openvdb::FloatGrid::Ptr dilateByCureShape(const openvdb::FloatGrid& toolpath,
-                                          const CureShape& shape, const ErodeOptions& options,
-                                          ErodeStats* stats = nullptr);
+                                          const CureShape& shape, const MorphologyOptions& options,
+                                          MorphologyStats* stats = nullptr);
 
 /// Give the erosion's own field @a toolpath (phi_H exact where |phi_H| < @a halfWidth voxels,
 /// settled to +-halfWidth elsewhere; erodeByCureShape of @a part) the wide exterior band that
@@ -47,6 +47,7 @@ void extendExteriorBand(openvdb::FloatGrid& toolpath, const openvdb::FloatGrid& 
 /// continuous but not a distance field.
 openvdb::FloatGrid::Ptr dilateLayered(const openvdb::FloatGrid& toolpath, const CureShape& shape,
                                       double layerThickness, double firstLayer,
-                                      const ErodeOptions& options, ErodeStats* stats = nullptr);
+                                      const MorphologyOptions& options,
+                                      MorphologyStats* stats = nullptr);
 
 }  // namespace nuoffset

@@ -28,8 +28,10 @@ struct IndexSpaceMesh {
 /// Signed distance level set of a closed mesh (world units, negative inside), on the lattice
 /// whose voxel centres are at integer multiples of @a voxelSize (world units), shifted up by
 /// @a zOffset (world units; the layered simulation puts layer planes between voxel rows).
-/// Wraps OpenVDB's meshToVolume; the mesh must be closed (validate it first).
-/// Progress stage: "voxelize".
+/// Wraps OpenVDB's meshToVolume. Progress stage: "voxelize".
+/// \pre @a mesh is closed (validateMesh): an open surface has no inside.
+/// \throw BadInput for a voxel size that is not positive; ResourceLimit when the part lies
+/// more than 1e9 voxels from the origin; Cancelled when @a progress cancels.
 openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
                                      const BandWidths& band, const ProgressFn& progress = {},
                                      double zOffset = 0);

@@ -1,4 +1,4 @@
-/// @file slice.h
+/// @file slice_level_set.h
 /// @brief Horizontal slices of a level set: closed contours by marching squares.
 #pragma once
 

@@ -1,4 +1,4 @@
-#include "nuoffset/mesh/place_mesh.h"
+#include "nuoffset/machine/place_on_platform.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,5 +1,5 @@
 // Marching squares on one horizontal plane of a level set (OpenVDB core only).
-#include "nuoffset/volume/slice.h"
+#include "nuoffset/layers/slice_level_set.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,6 @@
 /// @file cover_balls.h
-/// @brief (internal) Balls that cover a cure shape, for a cheap upper bound of a field over it.
+/// @brief (internal, volume/) Balls that cover a cure shape, for a cheap upper bound of a field
+/// over it.
 #pragma once
 
 #include <algorithm>
@@ -8,7 +9,7 @@
 
 #include "nuoffset/shape/cure_shape.h"
 
-namespace nuoffset::detail {
+namespace nuoffset::kernel {
 
 /// Balls covering an ellipsoid-form shape (in its units): the ellipsoid cut into 8 slabs
 /// along its longest semi-axis, each slab inside the ball around its middle; slabs that lie
@@ -19,8 +20,9 @@ struct CoverBalls {
   std::array<double, 8> radius{};
 
   explicit CoverBalls(const LocalShape& E) {
-    if (!E.isEllipsoid()) return;
-    const auto& A = E.axes();
+    const auto axes = E.semiAxes();
+    if (!axes) return;
+    const auto& A = *axes;
     int j = 0;
     for (int i = 1; i < 3; ++i)
       if (length(A[i]) > length(A[j])) j = i;
@@ -46,4 +48,4 @@ struct CoverBalls {
   }
 };
 
-}  // namespace nuoffset::detail
+}  // namespace nuoffset::kernel

@@ -1,4 +1,4 @@
-/// @file place_mesh.h
+/// @file place_on_platform.h
 /// @brief Units and placement of a part on the platform.
 #pragma once
 

@@ -1,4 +1,4 @@
-#include "nuoffset/io/atomic_file.h"
+#include "nuoffset/atomic_file.h"
 
 #include <chrono>
 #include <cstdlib>

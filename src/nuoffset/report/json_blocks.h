@@ -1,4 +1,4 @@
-/// @file placement_json.h
+/// @file json_blocks.h
 /// @brief The placement and machine fields both JSON reports share (internal; needs
 /// nlohmann-json).
 #pragma once

@@ -1,4 +1,4 @@
-#include "nuoffset/report/image.h"
+#include "nuoffset/io/image.h"
 
 #include <algorithm>
 #include <cctype>

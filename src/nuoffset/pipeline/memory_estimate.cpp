@@ -1,0 +1,29 @@
+#include "nuoffset/pipeline/memory_estimate.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace nuoffset {
+
+size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
+  const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
+  const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
+  // Active voxels: a shell of the band's thickness, but never more than the part's volume
+  // plus its exterior shell (thin parts).
+  const double active =
+      std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
+  const double meshBytes = area * 2.2 * (12 + 12 + 24);  // ~2 triangles per voxel face
+  return size_t(active * kPeakBytesPerBandVoxel + meshBytes + 64e6);
+}
+
+size_t estimateWidenedBytes(const openvdb::FloatGrid& toolpath, const BandWidths& band) {
+  const double given = std::max(1.0, 2 * toolpath.background() / toolpath.voxelSize()[0]);
+  return size_t(double(toolpath.activeVoxelCount()) * (band.exterior + band.interior) / given *
+                kPeakBytesPerBandVoxel);
+}
+
+size_t estimateExtendedFieldBytes(const openvdb::FloatGrid& part) {
+  return size_t(double(part.activeVoxelCount()) * kExtendedFieldBytesPerVoxel);
+}
+
+}  // namespace nuoffset

@@ -1,0 +1,110 @@
+#include "part_run.h"
+
+#include <cmath>
+#include <string>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/io/write_vdb.h"
+#include "nuoffset/layers/slice_level_set.h"
+#include "nuoffset/memory.h"
+#include "nuoffset/mesh/write_stl.h"
+#include "nuoffset/report/report.h"
+
+namespace cli {
+
+namespace {
+
+using namespace nuoffset;
+
+/// The part, toolpath and compensation grids of @a r (with descriptions), lengths scaled by
+/// @a back (profile unit to mesh unit).
+void writeCompensationVdb(const std::string& path, const CompensateResult& r,
+                          const std::map<std::string, std::string>& meta, double back) {
+  r.part->insertMeta("description",
+                     openvdb::StringMetadata("level set of the target part F (negative inside)"));
+  r.toolpathGrid->insertMeta(
+      "description",
+      openvdb::StringMetadata("level set of the laser toolpath H (negative inside)"));
+  r.compensation->insertMeta(
+      "description",
+      openvdb::StringMetadata("local offset distance sigma_v(n) along the part normal (length "
+                              "units; surface moves inward by this much)"));
+  writeVdb(path, {r.part, r.toolpathGrid, r.compensation}, meta, back);
+}
+
+/// The report of one compensated part.
+nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
+                          const CureShape& shape, const CompensateOptions& options,
+                          const PartRun& run, const PartOutcome& out) {
+  const CompensateResult& r = out.result;
+  const Placement& placement = part.placement;
+  CompensationReport rep;
+  rep.toolVersion = NUOFFSET_VERSION;
+  rep.input = run.input;
+  rep.output = run.stl;
+  rep.meshUnit = unitName(part.meshUnit);
+  rep.model = shape.name();
+  rep.machine = machine;
+  rep.rotateDegrees = placement.rotateDegrees;
+  rep.placed = placement.at.has_value();
+  if (rep.placed) rep.atX = (*placement.at)[0], rep.atY = (*placement.at)[1];
+  rep.partBounds = part.mesh.bounds();
+  rep.validation = part.validation;
+  rep.voxelSize = r.voxelSize;
+  rep.tolerance = run.voxelFlag > 0 ? 0 : run.tolerance;
+  rep.adaptivity = options.adaptivity;
+  rep.partBand = r.partBand;
+  rep.partActiveVoxels = r.partActiveVoxels;
+  rep.toolpathActiveVoxels = r.toolpathActiveVoxels;
+  rep.erode = r.erode;
+  rep.timings = r.timings;
+  rep.estimatedPeakBytes = r.estimatedPeakBytes;
+  rep.beamAngle = beamAngleRange(part.mesh, shape);
+  rep.offsets = measureOffsets(r.toolpath, *r.part);
+  rep.toolpathTriangles = r.toolpath.triangles.size();
+  if (run.layers && run.layers->wanted()) {
+    rep.layers = run.layers->output;
+    rep.layerCount = out.layers.size();
+    rep.layerThickness = run.layers->thickness;
+  }
+  rep.partVolume = std::fabs(part.mesh.signedVolume());
+  rep.toolpathVolume = r.toolpath.signedVolume();
+  rep.peakRssBytes = peakRssBytes();
+  rep.totalSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count();
+  return reportJson(rep);
+}
+
+}  // namespace
+
+PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& machine,
+                               const CureShape& shape, const CompensateOptions& options,
+                               const PartRun& run, const ProgressFn& layerProgress) {
+  PartOutcome out;
+  out.result = compensate(part.mesh, shape, options);
+  const CompensateResult& r = out.result;
+  if (r.toolpath.triangles.empty())
+    throw BadInput(run.input +
+                   ": nothing is left to draw: the part is thinner than the cure shape "
+                   "everywhere (beam radius " +
+                   std::to_string(machine.beamRadius) + ", cure depth " +
+                   std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
+  const double back = unitScale(machine.unit, part.meshUnit);
+  const std::string title = run.name.empty() ? "toolpath" : "toolpath " + run.name;
+  writeStl(r.toolpath, run.stl, back,
+           "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit));
+  if (!run.vdb.empty()) {
+    auto meta = vdbMetadata(machine, shape, part.meshUnit, r.voxelSize, run.input);
+    if (!run.name.empty()) meta["part_name"] = run.name;
+    writeCompensationVdb(run.vdb, r, meta, back);
+  }
+  if (run.layers && run.layers->wanted()) {
+    out.layers = sliceToolpath(*r.toolpathField, *run.layers, run.labelId, layerProgress);
+    if (!run.layers->svgDir.empty())
+      for (const Layer& L : out.layers) out.targets.push_back({L.z, sliceLevelSet(*r.part, L.z)});
+  }
+  if (run.report) out.report = partReport(part, machine, shape, options, run, out);
+  return out;
+}
+
+}  // namespace cli

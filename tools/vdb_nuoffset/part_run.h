@@ -1,0 +1,49 @@
+// Compensate one loaded part and write what belongs to it alone: shared by `compensate` and
+// `job`.
+#pragma once
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "layer_output.h"
+#include "nuoffset/layers/contour.h"
+#include "nuoffset/pipeline/compensate.h"
+
+namespace cli {
+
+/// Where one part's outputs go, and what its report states besides the compensation.
+struct PartRun {
+  std::string input;  ///< mesh file read
+  std::string stl;    ///< toolpath STL to write
+  std::string vdb;    ///< part, toolpath and compensation grids to write ("" = none)
+  std::string name;   ///< the part's name in a job ("" = none): STL header, .vdb `part_name`
+  /// Slice the toolpath with these flags when they want layers (nullptr = no layers).
+  const LayerFlags* layers = nullptr;
+  int labelId = 1;       ///< the layers' part label
+  bool report = true;    ///< build the report (its offsets cost a pass over the mesh)
+  double voxelFlag = 0;  ///< voxel as requested (profile unit; report)
+  double tolerance = 0;  ///< tolerance as requested (profile unit; report)
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+
+/// What a part's run produced.
+struct PartOutcome {
+  nuoffset::CompensateResult result;
+  std::vector<nuoffset::Layer> layers;   ///< the toolpath's slices (if run.layers wants them)
+  std::vector<nuoffset::Layer> targets;  ///< the part's slices at the same heights (SVGs)
+  nlohmann::json report;                 ///< the part's report (if run.report)
+};
+
+/// Compensate @a part with @a options, then write its toolpath STL (in the mesh's unit) and,
+/// if asked, its .vdb; slice its layers and build its report.
+/// \throw BadInput naming run.input when nothing is left to draw (the part is thinner than
+/// the cure shape everywhere); whatever compensate() and the writers throw.
+PartOutcome compensateAndWrite(const LoadedPart& part, const nuoffset::MachineProfile& machine,
+                               const nuoffset::CureShape& shape,
+                               const nuoffset::CompensateOptions& options, const PartRun& run,
+                               const nuoffset::ProgressFn& layerProgress);
+
+}  // namespace cli
