@@ -16,7 +16,7 @@ target_include_directories(nuoffset_parsers PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(nuoffset_parsers PRIVATE ${FUZZ_FLAGS})
 target_compile_definitions(nuoffset_parsers PUBLIC NUOFFSET_VERSION="${PROJECT_VERSION}"
   PRIVATE NUOFFSET_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-target_link_libraries(nuoffset_parsers PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
+target_link_libraries(nuoffset_parsers PUBLIC OpenMeshCore nlohmann_json::nlohmann_json TBB::tbb
   Threads::Threads)
 foreach(target fuzz_stl fuzz_obj fuzz_ply fuzz_off fuzz_machine_profile fuzz_cli_file
     fuzz_calibration_table fuzz_sampled_profiles fuzz_job)

@@ -17,6 +17,7 @@ add_library(nuoffset STATIC
   nuoffset/mesh/read_obj.cpp
   nuoffset/mesh/read_off.cpp
   nuoffset/mesh/validate_mesh.cpp
+  nuoffset/mesh/repair_mesh.cpp
   nuoffset/mesh/write_stl.cpp
   nuoffset/mesh/primitives.cpp
   nuoffset/mesh/surface_samples.cpp

@@ -2,7 +2,7 @@
 /// @brief The library's error contract: typed, std-derived exceptions.
 ///
 /// The library throws; only the CLI's `main` maps these to exit codes
-/// (BadInput -> 2, ResourceLimit -> 3, IoError -> 1, Cancelled -> 130).
+/// (BadInput -> 2, ResourceLimit -> 3, IoError -> 1, DefectiveOutput -> 1, Cancelled -> 130).
 #pragma once
 
 #include <stdexcept>
@@ -18,6 +18,12 @@ class BadInput : public std::invalid_argument {
 
 /// Reading or writing a file failed for reasons outside the input's content.
 class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// An output would be invalid for its readers (a mesh a slicer rejects) and was not written.
+class DefectiveOutput : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };

@@ -152,16 +152,12 @@ TEST(Cli, SharedRealPartsRunAndBadOnesAreRefused) {
         run("-q compensate " + in + " --units in --at 6,-4 --voxel 0.004 -o " + d + "/tp.stl");
     EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.err;
     if (r.code == 0) {
-      // Closed (no boundary edges) and outward. volumeToMesh can join two sheets of the
-      // toolpath that touch diagonally inside one voxel into a non-manifold edge (seen on the
-      // Menger sponge); those are counted here, not hidden.
-      const TriangleMesh tp = readMesh(d + "/tp.stl");
-      const MeshTopology t = analyzeTopology(tp);
-      EXPECT_EQ(t.boundaryEdges, 0u) << e.path();
-      EXPECT_EQ(t.misorientedEdges, 0u) << e.path();
-      EXPECT_GT(tp.signedVolume(), 0) << e.path();
-      std::printf("%-45s %8zu triangles, %zu non-manifold edges\n", e.path().filename().c_str(),
-                  tp.triangles.size(), t.nonManifoldEdges);
+      // What a slicer checks, read independently of the library: closed, manifold (edges and
+      // vertices), oriented, no zero-area triangles; and outward.
+      size_t n = 0;
+      EXPECT_EQ(checks::stlSlicerDefects(d + "/tp.stl", &n), "") << e.path();
+      EXPECT_GT(readMesh(d + "/tp.stl").signedVolume(), 0) << e.path();
+      std::printf("%-45s %8zu triangles, valid\n", e.path().filename().c_str(), n);
     }
   }
   for (const char* bad : {"hourglass_missing_facet.stl", "stanford_bunny_open_scan.stl",
@@ -170,6 +166,44 @@ TEST(Cli, SharedRealPartsRunAndBadOnesAreRefused) {
     EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
     EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(d + "/bad.stl"));
+  }
+}
+
+TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
+  // At its own size (mm) thingi10k_99865 gave 8 non-manifold edges, 21 misoriented edges
+  // and 10 zero-area triangles before the writer repaired the mesher's output; the other
+  // parts at their own size on the same corner of the platform.
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const std::string d = checks::scratchDir("cli_real_size");
+  struct Case {
+    const char* file;
+    const char* flags;
+  };
+  for (const Case& c :
+       {Case{"thingi10k_99865.stl", "--units mm --at -12,-10 --voxel 0.005"},
+        Case{"thingi10k_99865.stl", "--units mm --at 10,8 --rotate 30 --voxel 0.004"},
+        Case{"prusa_M3x10_screw.stl", "--units mm --at 13,-11 --voxel 0.002"},
+        Case{"xyz_calibration_cube_20mm.stl",
+             "--units mm --at -13,11 --rotate 17 --voxel 0.004"}}) {
+    const std::string out = d + "/tp.stl", rep = d + "/tp.json";
+    const CliRun r = run(std::string("-q compensate ") + models + "/parts/" + c.file + " " +
+                         c.flags + " -o " + out + " --report " + rep);
+    ASSERT_EQ(r.code, 0) << c.file << " " << c.flags << "\n" << r.err;
+    size_t n = 0;
+    EXPECT_EQ(checks::stlSlicerDefects(out, &n), "") << c.file << " " << c.flags;
+    std::ifstream in(rep);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto& before = j["output"]["mesh_defects"]["before_repair"];
+    const auto& written = j["output"]["mesh_defects"]["written"];
+    for (const char* k : {"boundary_edges", "non_manifold_edges", "misoriented_edges",
+                          "non_manifold_vertices", "zero_area_triangles"})
+      EXPECT_EQ(written[k].get<size_t>(), 0u) << c.file << " " << k;
+    // Self-intersections are counted, not yet repaired (see the README).
+    std::printf(
+        "%-32s %-50s %8zu triangles; before repair: %s; self-intersecting pairs "
+        "written: %s\n",
+        c.file, c.flags, n, before.dump().c_str(), written["self_intersections"].dump().c_str());
   }
 }
 

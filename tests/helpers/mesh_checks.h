@@ -12,6 +12,13 @@ namespace checks {
 /// bubbles inside a part are separate shells). Returns "" when all hold, else what failed.
 std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells = 1);
 
+/// What a slicer finds in the binary STL file @a path, read here independently of the
+/// library (own parser; vertices welded on exact float coordinates, as slicers do):
+/// "" when it is a closed, consistently oriented 2-manifold (every edge in exactly two
+/// triangles, in opposite directions; the triangles around every vertex one fan) without
+/// zero-area triangles, else a list of the defects found. @a triangles gets the count.
+std::string stlSlicerDefects(const std::string& path, size_t* triangles = nullptr);
+
 /// A fresh build folder for one test's files (removed and recreated).
 std::string scratchDir(const std::string& name);
 

@@ -30,6 +30,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   run.vdb = f.vdb;
   run.layers = &f.layers;
   run.report = !f.report.empty();
+  run.checkSelfIntersections = !f.skipSelfIntersections;
   run.voxelFlag = f.resolution.voxel;
   run.tolerance = f.resolution.tolerance;
   // Check every output before any work, so a bad path fails fast and writes nothing.
@@ -82,8 +83,9 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
       ->check(CLI::Range(0.0, 1.0));
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
-  sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
-                "Skip counting self-intersections (faster on large meshes)");
+  sub->add_flag(
+      "--no-self-intersection-check", flags->skipSelfIntersections,
+      "Skip counting self-intersections of the input and the toolpath (faster on large meshes)");
   flags->layers.add(*sub, "--layers");
   return [flags, &global] { return runCompensate(*flags, global); };
 }

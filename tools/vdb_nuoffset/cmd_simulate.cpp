@@ -66,8 +66,9 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   SimulateResult r = simulate(toolpath, *shape, o);
 
   const double back = unitScale(machine.unit, unit);
-  writeStl(r.predicted, f.output, back,
-           "vdb_nuoffset " NUOFFSET_VERSION " predicted part, unit " + unitName(unit));
+  writeValidStl(r.predicted, f.output, back,
+                "vdb_nuoffset " NUOFFSET_VERSION " predicted part, unit " + unitName(unit),
+                kSheetSeparationVoxels * voxel * back);
   if (!f.vdb.empty()) {
     auto meta = vdbMetadata(machine, *shape, unit, voxel, f.input);
     meta["simulation"] = f.layered > 0 ? "layered, layer " + std::to_string(f.layered * back)

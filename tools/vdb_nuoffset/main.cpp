@@ -1,7 +1,7 @@
 // vdb_nuoffset: location-dependent laser-beam compensation for SLA.
 // main alone maps the library's exceptions to exit codes:
-//   0 success, 1 I/O failure or internal error, 2 bad input or usage,
-//   3 refused for resources, 130 / 143 interrupted (SIGINT / SIGTERM).
+//   0 success, 1 I/O failure, defective output (not written) or internal error, 2 bad input or
+//   usage, 3 refused for resources, 130 / 143 interrupted (SIGINT / SIGTERM).
 #include <unistd.h>
 #include <csignal>
 #include <cstdio>
@@ -60,6 +60,8 @@ int main(int argc, char** argv) {
     return fail(3, "refused: ", e.what());
   } catch (const nuoffset::Cancelled& e) {
     return fail(130, "", e.what());
+  } catch (const nuoffset::DefectiveOutput& e) {
+    return fail(1, "error: ", e.what());
   } catch (const nuoffset::IoError& e) {
     return fail(1, "I/O error: ", e.what());
   } catch (const std::bad_alloc&) {

@@ -62,6 +62,7 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.beamAngle = beamAngleRange(part.mesh, shape);
   rep.offsets = measureOffsets(r.toolpath, *r.part);
   rep.toolpathTriangles = r.toolpath.triangles.size();
+  rep.meshRepair = out.meshRepair;
   if (run.layers && run.layers->wanted()) {
     rep.layers = run.layers->output;
     rep.layerCount = out.layers.size();
@@ -91,8 +92,10 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
                    std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
   const double back = unitScale(machine.unit, part.meshUnit);
   const std::string title = run.name.empty() ? "toolpath" : "toolpath " + run.name;
-  writeStl(r.toolpath, run.stl, back,
-           "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit));
+  out.meshRepair = writeValidStl(
+      r.toolpath, run.stl, back,
+      "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit),
+      kSheetSeparationVoxels * r.voxelSize * back, run.checkSelfIntersections);
   if (!run.vdb.empty()) {
     auto meta = vdbMetadata(machine, shape, part.meshUnit, r.voxelSize, run.input);
     if (!run.name.empty()) meta["part_name"] = run.name;

@@ -10,6 +10,7 @@
 #include "cli_common.h"
 #include "layer_output.h"
 #include "nuoffset/layers/contour.h"
+#include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/pipeline/compensate.h"
 
 namespace cli {
@@ -22,10 +23,11 @@ struct PartRun {
   std::string name;   ///< the part's name in a job ("" = none): STL header, .vdb `part_name`
   /// Slice the toolpath with these flags when they want layers (nullptr = no layers).
   const LayerFlags* layers = nullptr;
-  int labelId = 1;       ///< the layers' part label
-  bool report = true;    ///< build the report (its offsets cost a pass over the mesh)
-  double voxelFlag = 0;  ///< voxel as requested (profile unit; report)
-  double tolerance = 0;  ///< tolerance as requested (profile unit; report)
+  int labelId = 1;                     ///< the layers' part label
+  bool report = true;                  ///< build the report (its offsets cost a pass over the mesh)
+  bool checkSelfIntersections = true;  ///< also refuse a toolpath mesh that intersects itself
+  double voxelFlag = 0;                ///< voxel as requested (profile unit; report)
+  double tolerance = 0;                ///< tolerance as requested (profile unit; report)
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
 };
 
@@ -35,12 +37,16 @@ struct PartOutcome {
   std::vector<nuoffset::Layer> layers;   ///< the toolpath's slices (if run.layers wants them)
   std::vector<nuoffset::Layer> targets;  ///< the part's slices at the same heights (SVGs)
   nlohmann::json report;                 ///< the part's report (if run.report)
+  nuoffset::MeshRepair meshRepair;       ///< the toolpath mesh's defects and repairs
 };
 
 /// Compensate @a part with @a options, then write its toolpath STL (in the mesh's unit) and,
 /// if asked, its .vdb; slice its layers and build its report.
+/// The STL is written only when valid (writeValidStl: closed, oriented, manifold, no zero-area
+/// triangles, and no self-intersections with run.checkSelfIntersections).
 /// \throw BadInput naming run.input when nothing is left to draw (the part is thinner than
-/// the cure shape everywhere); whatever compensate() and the writers throw.
+/// the cure shape everywhere); DefectiveOutput when the mesh cannot be made valid; whatever
+/// compensate() and the writers throw.
 PartOutcome compensateAndWrite(const LoadedPart& part, const nuoffset::MachineProfile& machine,
                                const nuoffset::CureShape& shape,
                                const nuoffset::CompensateOptions& options, const PartRun& run,

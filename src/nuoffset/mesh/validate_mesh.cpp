@@ -1,6 +1,12 @@
 #include "nuoffset/mesh/validate_mesh.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <unordered_map>
@@ -100,53 +106,85 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
   if (nt < 2) return 0;
   const Box3 box = mesh.bounds();
   const Vec3 ext = box.size();
-  // A uniform grid with about one triangle per cell.
-  const double vol = std::max(ext.x, 1e-30) * std::max(ext.y, 1e-30) * std::max(ext.z, 1e-30);
-  double cell = std::cbrt(vol / double(nt)) * 2.0;
+  // A uniform grid: every triangle is listed in each cell its bounding box touches, so two
+  // triangles whose boxes overlap share a cell whatever the cell size; the size only sets the
+  // cost. Start at four average edge lengths (a surface mesh: a few dozen triangles per cell)
+  // and grow it while the lists would exceed eight entries per triangle (large CAD faces).
   double avgEdge = 0;
   for (const auto& t : mesh.triangles) avgEdge += length(mesh.vertices[t[1]] - mesh.vertices[t[0]]);
   avgEdge /= double(nt);
-  cell = std::max(cell, avgEdge);
+  const double vol = std::max(ext.x, 1e-30) * std::max(ext.y, 1e-30) * std::max(ext.z, 1e-30);
+  const double coarsest = std::max(std::cbrt(vol / double(nt)) * 2.0, avgEdge);
+  double cell = std::min(coarsest, 4 * avgEdge);
   if (!(cell > 0)) return 0;
-  auto cellOf = [&](double v, double lo) { return int64_t(std::floor((v - lo) / cell)); };
-  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
-  grid.reserve(nt * 2);
+  std::vector<std::array<int64_t, 6>> span(nt);
+  auto spans = [&](double c) {
+    uint64_t entries = 0;
+    for (uint32_t ti = 0; ti < nt; ++ti) {
+      Box3 b;
+      for (auto vi : mesh.triangles[ti]) b.expand(mesh.vertices[vi]);
+      auto& s = span[ti];
+      s = {int64_t(std::floor((b.min.x - box.min.x) / c)),
+           int64_t(std::floor((b.max.x - box.min.x) / c)),
+           int64_t(std::floor((b.min.y - box.min.y) / c)),
+           int64_t(std::floor((b.max.y - box.min.y) / c)),
+           int64_t(std::floor((b.min.z - box.min.z) / c)),
+           int64_t(std::floor((b.max.z - box.min.z) / c))};
+      entries += uint64_t(s[1] - s[0] + 1) * uint64_t(s[3] - s[2] + 1) * uint64_t(s[5] - s[4] + 1);
+    }
+    return entries;
+  };
+  uint64_t entries = spans(cell);
+  while (entries > 8 * uint64_t(nt) && cell < coarsest) {
+    cell = std::min(coarsest, cell * 2);
+    entries = spans(cell);
+  }
   auto key = [](int64_t i, int64_t j, int64_t k) {
     return (uint64_t(i & 0x1fffff) << 42) | (uint64_t(j & 0x1fffff) << 21) | uint64_t(k & 0x1fffff);
   };
+  std::vector<std::pair<uint64_t, uint32_t>> listed;
+  listed.reserve(size_t(entries));
   for (uint32_t ti = 0; ti < nt; ++ti) {
-    Box3 b;
-    for (auto vi : mesh.triangles[ti]) b.expand(mesh.vertices[vi]);
-    for (int64_t i = cellOf(b.min.x, box.min.x); i <= cellOf(b.max.x, box.min.x); ++i)
-      for (int64_t j = cellOf(b.min.y, box.min.y); j <= cellOf(b.max.y, box.min.y); ++j)
-        for (int64_t k = cellOf(b.min.z, box.min.z); k <= cellOf(b.max.z, box.min.z); ++k)
-          grid[key(i, j, k)].push_back(ti);
+    const auto& s = span[ti];
+    for (int64_t i = s[0]; i <= s[1]; ++i)
+      for (int64_t j = s[2]; j <= s[3]; ++j)
+        for (int64_t k = s[4]; k <= s[5]; ++k) listed.push_back({key(i, j, k), ti});
   }
+  std::vector<std::array<int64_t, 6>>().swap(span);
+  tbb::parallel_sort(listed.begin(), listed.end());
+  std::vector<size_t> cellStart;
+  for (size_t n = 0; n < listed.size(); ++n)
+    if (n == 0 || listed[n].first != listed[n - 1].first) cellStart.push_back(n);
+  cellStart.push_back(listed.size());
+  tbb::enumerable_thread_specific<std::vector<uint64_t>> found;
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, cellStart.size() - 1, 64),
+      [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<uint64_t>& pairs = found.local();
+        for (size_t c = r.begin(); c != r.end(); ++c)
+          for (size_t a = cellStart[c]; a < cellStart[c + 1]; ++a)
+            for (size_t b = a + 1; b < cellStart[c + 1]; ++b) {
+              const uint32_t ta = listed[a].second, tb = listed[b].second;
+              const auto& A = mesh.triangles[ta];
+              const auto& B = mesh.triangles[tb];
+              bool shares = false;
+              for (auto x : A)
+                for (auto y : B) shares |= (x == y);
+              if (shares) continue;
+              const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
+              const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
+              Box3 ba, bb;
+              for (const auto& p : t1) ba.expand(p);
+              for (const auto& p : t2) bb.expand(p);
+              if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
+                  bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
+                continue;
+              if (trianglesIntersect(t1, t2))
+                pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
+            }
+      });
   std::vector<uint64_t> pairs;
-  for (const auto& [k, tris] : grid) {
-    for (size_t a = 0; a < tris.size(); ++a) {
-      for (size_t b = a + 1; b < tris.size(); ++b) {
-        const auto& A = mesh.triangles[tris[a]];
-        const auto& B = mesh.triangles[tris[b]];
-        bool shares = false;
-        for (auto x : A)
-          for (auto y : B) shares |= (x == y);
-        if (shares) continue;
-        const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
-        const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
-        Box3 ba, bb;
-        for (const auto& p : t1) ba.expand(p);
-        for (const auto& p : t2) bb.expand(p);
-        if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
-            bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
-          continue;
-        if (trianglesIntersect(t1, t2)) {
-          const uint32_t lo = std::min(tris[a], tris[b]), hi = std::max(tris[a], tris[b]);
-          pairs.push_back((uint64_t(lo) << 32) | hi);
-        }
-      }
-    }
-  }
+  for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
   std::sort(pairs.begin(), pairs.end());
   return size_t(std::unique(pairs.begin(), pairs.end()) - pairs.begin());
 }

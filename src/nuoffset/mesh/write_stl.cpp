@@ -46,4 +46,21 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale,
   });
 }
 
+MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, double scale,
+                         const std::string& header, double separation,
+                         bool countSelfIntersections) {
+  TriangleMesh out = roundedAsWritten(mesh, scale);
+  MeshRepair repair = repairMesh(out, separation, countSelfIntersections);
+  if (repair.before.topological()) {
+    out = roundedAsWritten(out, 1.0);
+    repair.after = findDefects(out, countSelfIntersections);
+  }
+  if (repair.after.topological())
+    throw DefectiveOutput(
+        path + ": not written: the mesh has " + repair.after.describe() +
+        " that the repair could not remove (before it: " + repair.before.describe() + ")");
+  writeStl(out, path, 1.0, header);
+  return repair;
+}
+
 }  // namespace nuoffset

@@ -10,6 +10,17 @@
 namespace nuoffset {
 
 namespace {
+nlohmann::json defects(const MeshDefects& d) {
+  using nlohmann::json;
+  return {{"boundary_edges", d.boundaryEdges},
+          {"non_manifold_edges", d.nonManifoldEdges},
+          {"misoriented_edges", d.misorientedEdges},
+          {"non_manifold_vertices", d.nonManifoldVertices},
+          {"zero_area_triangles", d.zeroAreaTriangles},
+          {"self_intersections",
+           d.selfIntersectionsCounted ? json(d.selfIntersections) : json(nullptr)}};
+}
+
 nlohmann::json range(const WeightedStats& s) {
   return {
       {"triangles", s.count}, {"area", s.area}, {"min", s.min}, {"mean", s.mean}, {"max", s.max}};
@@ -66,7 +77,17 @@ nlohmann::json reportJson(const CompensationReport& r) {
         {"down_facing", range(r.offsets.downFacing)},
         {"walls", range(r.offsets.walls)}}},
       {"output",
-       {{"file", r.output}, {"triangles", r.toolpathTriangles}, {"volume", r.toolpathVolume}}},
+       {{"file", r.output},
+        {"triangles", r.toolpathTriangles},
+        {"volume", r.toolpathVolume},
+        {"mesh_defects",
+         {{"before_repair", defects(r.meshRepair.before)},
+          {"written", defects(r.meshRepair.after)},
+          {"repairs",
+           {{"zero_area_triangles_removed", r.meshRepair.removedTriangles},
+            {"neighbours_split", r.meshRepair.splitTriangles},
+            {"coincident_vertices_merged", r.meshRepair.mergedVertices},
+            {"vertex_copies_for_sheets", r.meshRepair.splitVertices}}}}}}},
       {"layers",
        r.layers.empty()
            ? json(nullptr)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/report/metrics.h"
@@ -37,7 +38,8 @@ struct CompensationReport {
   AngleRange beamAngle;
   OffsetStats offsets;
   size_t toolpathTriangles = 0;
-  std::string layers;  ///< CLI file written, "" if none
+  MeshRepair meshRepair;  ///< the toolpath mesh's defects before the repair and in the file
+  std::string layers;     ///< CLI file written, "" if none
   size_t layerCount = 0;
   double layerThickness = 0;
   double partVolume = 0, toolpathVolume = 0;  ///< cubed profile units

@@ -1,0 +1,416 @@
+// Defects and repairs of a mesher's output, vertex by vertex: each vertex's corners, the edges
+// to its neighbours and the fans they form are examined locally (in parallel), so the cost is
+// linear and no global edge map is built.
+#include "nuoffset/mesh/repair_mesh.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
+
+#include "nuoffset/mesh/validate_mesh.h"
+
+namespace nuoffset {
+
+namespace {
+
+/// The triangles around every vertex: corners (triangle * 3 + k) in CSR form.
+struct VertexCorners {
+  std::vector<uint32_t> offset;  ///< corners of vertex v: corner[offset[v] .. offset[v + 1])
+  std::vector<uint32_t> corner;
+
+  explicit VertexCorners(const TriangleMesh& m) {
+    offset.assign(m.vertices.size() + 1, 0);
+    for (const auto& t : m.triangles)
+      for (uint32_t v : t) ++offset[v + 1];
+    std::partial_sum(offset.begin(), offset.end(), offset.begin());
+    corner.resize(m.triangles.size() * 3);
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (uint32_t t = 0; t < m.triangles.size(); ++t)
+      for (uint32_t k = 0; k < 3; ++k) corner[fill[m.triangles[t][k]]++] = t * 3 + k;
+  }
+};
+
+/// Union-find over a vertex's few corners.
+struct SmallUnionFind {
+  std::vector<uint32_t> parent;
+  void reset(size_t n) {
+    parent.resize(n);
+    std::iota(parent.begin(), parent.end(), 0u);
+  }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
+};
+
+/// One use of an edge (v, w) by a corner of v: outgoing (v -> w, the corner's next vertex) or
+/// incoming (w -> v, the corner's previous vertex), with the triangle's third vertex.
+struct EdgeUse {
+  uint32_t w;      ///< the other end
+  uint32_t local;  ///< index of the corner in v's list
+  uint32_t third;  ///< the triangle's third vertex
+  bool outgoing;
+};
+
+/// The angle of a triangle's third vertex @a c around the edge from @a a to @a b (a < b by
+/// index, so that both ends compute the same value).
+double angleAround(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e = b - a;
+  const double ee = dot(e, e);
+  Vec3 w = c - a;
+  w -= e * (ee > 0 ? dot(w, e) / ee : 0.0);
+  const Vec3 u1 =
+      normalize(std::fabs(e.x) < 0.9 * std::sqrt(ee) ? cross(e, {1, 0, 0}) : cross(e, {0, 1, 0}));
+  const Vec3 u2 = normalize(cross(e, u1));
+  return std::atan2(dot(w, u2), dot(w, u1));
+}
+
+/// What one vertex's corners form: its fans (a fan id per corner) and the defects of its
+/// edges (counted on the edges to larger neighbours only, so each edge counts once).
+struct VertexAnalysis {
+  size_t boundary = 0, nonManifold = 0, misoriented = 0;
+  uint32_t fans = 0;
+  std::vector<uint32_t> fanOfCorner;  ///< fan id (0 .. fans-1) of each corner of the vertex
+};
+
+class VertexExaminer {
+ public:
+  VertexExaminer(const TriangleMesh& m, const VertexCorners& vc) : m_(m), vc_(vc) {}
+
+  /// Examine vertex @a v; @a uses and @a uf are scratch space.
+  void examine(uint32_t v, VertexAnalysis& out, std::vector<EdgeUse>& uses,
+               SmallUnionFind& uf) const {
+    const uint32_t begin = vc_.offset[v], n = vc_.offset[v + 1] - begin;
+    out.boundary = out.nonManifold = out.misoriented = 0;
+    out.fans = 0;
+    out.fanOfCorner.assign(n, 0);
+    if (n == 0) return;
+    uses.clear();
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t c = vc_.corner[begin + i], t = c / 3, k = c % 3;
+      const auto& tri = m_.triangles[t];
+      const uint32_t next = tri[(k + 1) % 3], prev = tri[(k + 2) % 3];
+      if (next != v) uses.push_back({next, i, prev, true});
+      if (prev != v) uses.push_back({prev, i, next, false});
+    }
+    std::sort(uses.begin(), uses.end(), [](const EdgeUse& a, const EdgeUse& b) {
+      return a.w != b.w ? a.w < b.w : a.local < b.local;
+    });
+    uf.reset(n);
+    for (size_t i = 0; i < uses.size();) {
+      size_t j = i;
+      while (j < uses.size() && uses[j].w == uses[i].w) ++j;
+      linkEdge(v, &uses[i], j - i, out, uf);
+      i = j;
+    }
+    // Fans: the union-find's roots, numbered in the order of the corners.
+    std::vector<uint32_t>& fan = out.fanOfCorner;
+    std::vector<uint32_t> rootFan(n, UINT32_MAX);
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t r = uf.find(i);
+      if (rootFan[r] == UINT32_MAX) rootFan[r] = out.fans++;
+      fan[i] = rootFan[r];
+    }
+  }
+
+ private:
+  /// The @a count uses of the edge (v, w): join the corners a sheet connects across it.
+  void linkEdge(uint32_t v, EdgeUse* use, size_t count, VertexAnalysis& out,
+                SmallUnionFind& uf) const {
+    const uint32_t w = use[0].w;
+    const bool counts = v < w;  // each edge counted at its smaller end
+    size_t outs = 0;
+    for (size_t i = 0; i < count; ++i) outs += use[i].outgoing;
+    const size_t ins = count - outs;
+    if (count == 1) {
+      out.boundary += counts;
+      return;
+    }
+    if (count == 2) {
+      if (outs == 1) {
+        uf.unite(use[0].local, use[1].local);
+      } else {
+        out.misoriented += counts;
+      }
+      return;
+    }
+    out.nonManifold += counts;
+    if (outs != ins) return;  // no consistent pairing: leave the sheets apart
+    // Pair the uses across the solid's wedges: sorted by angle around the edge (oriented from
+    // the smaller vertex index to the larger), a face whose solid side is counter-clockwise
+    // joins the next face, whose solid side is clockwise.
+    const uint32_t lo = std::min(v, w), hi = std::max(v, w);
+    const Vec3 &a = m_.vertices[lo], &b = m_.vertices[hi];
+    struct Around {
+      double angle;
+      bool solidCcw;
+      uint32_t local;
+    };
+    std::vector<Around> around(count);
+    for (size_t i = 0; i < count; ++i) {
+      // The use's direction along lo -> hi: forward faces have their solid side clockwise.
+      const bool fromLo = use[i].outgoing == (v == lo);
+      around[i] = {angleAround(a, b, m_.vertices[use[i].third]), !fromLo, use[i].local};
+    }
+    std::sort(around.begin(), around.end(),
+              [](const Around& x, const Around& y) { return x.angle < y.angle; });
+    for (size_t i = 0; i < count; ++i) {
+      const Around& x = around[i];
+      const Around& y = around[(i + 1) % count];
+      if (x.solidCcw && !y.solidCcw) uf.unite(x.local, y.local);
+    }
+  }
+
+  const TriangleMesh& m_;
+  const VertexCorners& vc_;
+};
+
+double zeroAreaTolerance(const TriangleMesh& m) {
+  const double diag = length(m.bounds().size());
+  return 1e-12 * diag * diag;
+}
+
+double doubleArea(const TriangleMesh& m, const std::array<uint32_t, 3>& t) {
+  return length(cross(m.vertices[t[1]] - m.vertices[t[0]], m.vertices[t[2]] - m.vertices[t[0]]));
+}
+
+/// Examine every vertex in parallel; @a visit(v, analysis) is called for each (any thread).
+template <class Visit>
+void examineVertices(const TriangleMesh& m, const VertexCorners& vc, Visit&& visit) {
+  const VertexExaminer ex(m, vc);
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(m.vertices.size()), 4096),
+                    [&](const tbb::blocked_range<uint32_t>& r) {
+                      VertexAnalysis a;
+                      std::vector<EdgeUse> uses;
+                      SmallUnionFind uf;
+                      for (uint32_t v = r.begin(); v != r.end(); ++v) {
+                        ex.examine(v, a, uses, uf);
+                        visit(v, a);
+                      }
+                    });
+}
+
+/// Drop zero-area triangles (see repairMesh); returns false when one could not be removed.
+void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep) {
+  const double tol = zeroAreaTolerance(m);
+  for (int pass = 0; pass < 8; ++pass) {
+    std::vector<uint32_t> bad;
+    for (uint32_t t = 0; t < m.triangles.size(); ++t)
+      if (!(doubleArea(m, m.triangles[t]) > tol)) bad.push_back(t);
+    if (bad.empty()) return;
+    // Coincident corners: merge them (the edge between them has no length).
+    std::vector<uint32_t> remap(m.vertices.size());
+    std::iota(remap.begin(), remap.end(), 0u);
+    auto root = [&](uint32_t v) {
+      while (remap[v] != v) v = remap[v] = remap[remap[v]];
+      return v;
+    };
+    for (uint32_t t : bad) {
+      const auto& tri = m.triangles[t];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = root(tri[k]), b = root(tri[(k + 1) % 3]);
+        if (a != b && m.vertices[a].x == m.vertices[b].x && m.vertices[a].y == m.vertices[b].y &&
+            m.vertices[a].z == m.vertices[b].z) {
+          remap[std::max(a, b)] = std::min(a, b);
+          ++rep.mergedVertices;
+        }
+      }
+    }
+    for (auto& tri : m.triangles)
+      for (uint32_t& v : tri) v = root(v);
+    // Collinear caps: split the neighbour across the long edge at the middle vertex.
+    std::unordered_map<uint64_t, uint32_t> wanted;  // directed edge (b -> a) -> cap
+    std::vector<uint8_t> remove(m.triangles.size(), 0);
+    for (uint32_t t : bad) {
+      const auto& tri = m.triangles[t];
+      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
+        remove[t] = 1;
+        continue;
+      }
+      // The middle vertex is the one opposite the longest edge.
+      int mid = 0;
+      double longest = -1;
+      for (int k = 0; k < 3; ++k) {
+        const double l = length(m.vertices[tri[(k + 1) % 3]] - m.vertices[tri[(k + 2) % 3]]);
+        if (l > longest) longest = l, mid = k;
+      }
+      const uint32_t a = tri[(mid + 1) % 3], b = tri[(mid + 2) % 3];
+      wanted.emplace((uint64_t(b) << 32) | a, t);
+    }
+    std::vector<std::array<uint32_t, 3>> added;
+    if (!wanted.empty()) {
+      for (uint32_t t = 0; t < m.triangles.size(); ++t) {
+        if (remove[t]) continue;
+        const auto tri = m.triangles[t];
+        for (int k = 0; k < 3; ++k) {
+          const auto it = wanted.find((uint64_t(tri[k]) << 32) | tri[(k + 1) % 3]);
+          if (it == wanted.end() || it->second == t || remove[it->second]) continue;
+          // tri = (b, a, d) in rotation; the cap (a, b, c) has c on segment ab.
+          const auto& cap = m.triangles[it->second];
+          uint32_t c = cap[0];
+          for (uint32_t x : cap)
+            if (x != tri[k] && x != tri[(k + 1) % 3]) c = x;
+          const uint32_t b = tri[k], a = tri[(k + 1) % 3], d = tri[(k + 2) % 3];
+          m.triangles[t] = {b, c, d};
+          added.push_back({c, a, d});
+          remove[it->second] = 1;
+          ++rep.splitTriangles;
+          wanted.erase(it);
+          break;
+        }
+      }
+    }
+    size_t kept = 0;
+    for (uint32_t t = 0; t < m.triangles.size(); ++t)
+      if (!remove[t])
+        m.triangles[kept++] = m.triangles[t];
+      else
+        ++rep.removedTriangles;
+    m.triangles.resize(kept);
+    m.triangles.insert(m.triangles.end(), added.begin(), added.end());
+  }
+}
+
+/// Give every fan of a vertex beyond its first its own copy of the vertex; with
+/// @a separation > 0 (mesh units) move every copy that far (at most a quarter of the way)
+/// toward the centroid of its fan's other vertices, into its own sheet.
+void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep) {
+  const VertexCorners vc(m);
+  struct Split {
+    uint32_t v;
+    std::vector<uint32_t> fanOfCorner;
+    uint32_t fans;
+  };
+  tbb::combinable<std::vector<Split>> found;
+  examineVertices(m, vc, [&](uint32_t v, const VertexAnalysis& a) {
+    if (a.fans > 1) found.local().push_back({v, a.fanOfCorner, a.fans});
+  });
+  std::vector<Split> splits;
+  found.combine_each(
+      [&](const std::vector<Split>& s) { splits.insert(splits.end(), s.begin(), s.end()); });
+  std::sort(splits.begin(), splits.end(), [](const Split& a, const Split& b) { return a.v < b.v; });
+  std::vector<Vec3> sum;
+  std::vector<uint32_t> count;
+  for (const Split& s : splits) {
+    const Vec3 p = m.vertices[s.v];
+    const uint32_t first = uint32_t(m.vertices.size());
+    for (uint32_t f = 1; f < s.fans; ++f) m.vertices.push_back(p);
+    rep.splitVertices += s.fans - 1;
+    const uint32_t begin = vc.offset[s.v];
+    sum.assign(s.fans, Vec3{});
+    count.assign(s.fans, 0);
+    for (uint32_t i = 0; i < s.fanOfCorner.size(); ++i) {
+      const uint32_t f = s.fanOfCorner[i];
+      const uint32_t c = vc.corner[begin + i];
+      const auto& tri = m.triangles[c / 3];
+      sum[f] += m.vertices[tri[(c % 3 + 1) % 3]] + m.vertices[tri[(c % 3 + 2) % 3]];
+      count[f] += 2;
+      if (f != 0) m.triangles[c / 3][c % 3] = first + f - 1;
+    }
+    if (!(separation > 0)) continue;
+    for (uint32_t f = 0; f < s.fans; ++f) {
+      const Vec3 toward = sum[f] / double(count[f]) - p;
+      const double len = length(toward);
+      if (!(len > 0)) continue;
+      m.vertices[f == 0 ? s.v : first + f - 1] =
+          p + toward * (std::min(separation, 0.25 * len) / len);
+    }
+  }
+}
+
+/// Vertices no triangle uses are dropped (merging leaves them behind).
+void dropUnusedVertices(TriangleMesh& m) {
+  std::vector<uint32_t> index(m.vertices.size(), UINT32_MAX);
+  for (const auto& t : m.triangles)
+    for (uint32_t v : t) index[v] = 0;
+  uint32_t n = 0;
+  for (uint32_t v = 0; v < m.vertices.size(); ++v)
+    if (index[v] == 0) {
+      m.vertices[n] = m.vertices[v];
+      index[v] = n++;
+    }
+  if (n == m.vertices.size()) return;
+  m.vertices.resize(n);
+  for (auto& t : m.triangles)
+    for (uint32_t& v : t) v = index[v];
+}
+
+}  // namespace
+
+std::string MeshDefects::describe() const {
+  std::ostringstream os;
+  auto item = [&](size_t n, const char* one, const char* many) {
+    if (!n) return;
+    if (os.tellp() > 0) os << ", ";
+    os << n << " " << (n == 1 ? one : many);
+  };
+  item(boundaryEdges, "boundary edge", "boundary edges");
+  item(nonManifoldEdges, "non-manifold edge", "non-manifold edges");
+  item(misorientedEdges, "misoriented edge", "misoriented edges");
+  item(nonManifoldVertices, "non-manifold vertex", "non-manifold vertices");
+  item(zeroAreaTriangles, "zero-area triangle", "zero-area triangles");
+  item(selfIntersections, "self-intersecting triangle pair", "self-intersecting triangle pairs");
+  return os.tellp() > 0 ? os.str() : "no defects";
+}
+
+MeshDefects findDefects(const TriangleMesh& m, bool countSelf) {
+  MeshDefects d;
+  const VertexCorners vc(m);
+  struct Counts {
+    size_t boundary = 0, nonManifold = 0, misoriented = 0, pinched = 0;
+  };
+  tbb::combinable<Counts> counts;
+  examineVertices(m, vc, [&](uint32_t, const VertexAnalysis& a) {
+    Counts& c = counts.local();
+    c.boundary += a.boundary;
+    c.nonManifold += a.nonManifold;
+    c.misoriented += a.misoriented;
+    c.pinched += a.fans > 1;
+  });
+  counts.combine_each([&](const Counts& c) {
+    d.boundaryEdges += c.boundary;
+    d.nonManifoldEdges += c.nonManifold;
+    d.misorientedEdges += c.misoriented;
+    d.nonManifoldVertices += c.pinched;
+  });
+  const double tol = zeroAreaTolerance(m);
+  for (const auto& t : m.triangles) d.zeroAreaTriangles += !(doubleArea(m, t) > tol);
+  if (countSelf) {
+    d.selfIntersections = countSelfIntersections(m);
+    d.selfIntersectionsCounted = true;
+  }
+  return d;
+}
+
+MeshRepair repairMesh(TriangleMesh& m, double separation, bool countSelf) {
+  MeshRepair rep;
+  rep.before = findDefects(m, countSelf);
+  if (!rep.before.topological()) {
+    rep.after = rep.before;
+    return rep;
+  }
+  if (rep.before.zeroAreaTriangles) removeZeroAreaTriangles(m, rep);
+  splitPinchedVertices(m, separation, rep);
+  dropUnusedVertices(m);
+  rep.after = findDefects(m, countSelf);
+  return rep;
+}
+
+TriangleMesh roundedAsWritten(const TriangleMesh& mesh, double scale) {
+  TriangleMesh out = mesh;
+  for (Vec3& v : out.vertices)
+    v = {double(float(v.x * scale)), double(float(v.y * scale)), double(float(v.z * scale))};
+  weldExactDuplicates(out);
+  return out;
+}
+
+}  // namespace nuoffset

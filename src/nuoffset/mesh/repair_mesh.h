@@ -1,0 +1,71 @@
+/// @file repair_mesh.h
+/// @brief Find what makes a mesh unfit for a slicer, and repair what a level-set mesher
+/// leaves (pinched vertices and edges, zero-area triangles) without moving its geometry.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+
+namespace nuoffset {
+
+/// The defects a slicer rejects a mesh for. A closed, oriented 2-manifold has none.
+struct MeshDefects {
+  size_t boundaryEdges = 0;        ///< edges used by exactly one triangle
+  size_t nonManifoldEdges = 0;     ///< edges used by more than two triangles
+  size_t misorientedEdges = 0;     ///< two-triangle edges traversed the same way by both
+  size_t nonManifoldVertices = 0;  ///< vertices whose triangles form more than one fan
+  size_t zeroAreaTriangles = 0;    ///< area below 1e-12 * (bounding-box diagonal)^2
+  size_t selfIntersections = 0;    ///< intersecting triangle pairs that share no vertex
+  bool selfIntersectionsCounted = false;
+
+  /// A defect of the surface's topology or a zero-area triangle: what makes a slicer refuse
+  /// the file (self-intersections are counted apart).
+  bool topological() const {
+    return boundaryEdges || nonManifoldEdges || misorientedEdges || nonManifoldVertices ||
+           zeroAreaTriangles;
+  }
+  bool any() const { return topological() || selfIntersections; }
+  /// "8 non-manifold edges, 10 zero-area triangles", or "no defects".
+  std::string describe() const;
+};
+
+/// Count @a mesh's defects; self-intersections only with @a countSelfIntersections (an
+/// O(n log n) pass over all triangles).
+MeshDefects findDefects(const TriangleMesh& mesh, bool countSelfIntersections = true);
+
+/// How far (voxels) the STL writers move the copies of a pinched vertex apart, each into its
+/// own sheet, so that they stay distinct in a float STL file: far below a toolpath's accuracy
+/// (faces within 0.1 voxel).
+constexpr double kSheetSeparationVoxels = 0.01;
+
+/// What repairMesh found and did.
+struct MeshRepair {
+  MeshDefects before, after;
+  size_t removedTriangles = 0;  ///< zero-area triangles dropped
+  size_t splitTriangles = 0;    ///< neighbours split at a zero-area triangle's middle vertex
+  size_t mergedVertices = 0;    ///< coincident vertices of zero-length edges merged
+  size_t splitVertices = 0;     ///< copies made so that each sheet keeps its own vertex
+};
+
+/// Repair @a mesh in place, moving no point of its surface:
+/// - drop zero-area triangles: one with a repeated or coincident vertex is removed (its
+///   coincident vertices merged); one whose vertices are collinear is removed after its
+///   neighbour across the long edge is split at the middle vertex;
+/// - split pinched vertices and edges: where sheets touch at a vertex or along an edge, each
+///   sheet gets its own copy of the vertex (the triangles around a non-manifold edge are
+///   paired across the solid's wedges, by angle around the edge). A format with vertex
+///   indices (3MF) keeps the copies coincident (@a separation 0); STL has none, and a reader
+///   welds equal coordinates, so for STL each copy moves @a separation (mesh units; at most a
+///   quarter of the way) toward the centroid of its own fan: the sheets part by that much.
+/// \pre @a mesh is the closed, outward-oriented surface of a solid up to these defects.
+/// \return the defects before and after (self-intersections counted with
+///         @a countSelfIntersections) and what was done.
+MeshRepair repairMesh(TriangleMesh& mesh, double separation, bool countSelfIntersections = true);
+
+/// @a mesh as a binary STL stores and a reader sees it: coordinates times @a scale, rounded
+/// to float, vertices with equal rounded coordinates welded.
+TriangleMesh roundedAsWritten(const TriangleMesh& mesh, double scale);
+
+}  // namespace nuoffset

@@ -1,0 +1,154 @@
+// Repairs of a mesher's defects (mesh/repair_mesh.h) and the STL writer that writes only valid
+// meshes, checked against an independent reading of the written file
+// (checks::stlSlicerDefects: own parser, float welding, edge and fan counts).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "helpers/mesh_checks.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/mesh/repair_mesh.h"
+#include "nuoffset/mesh/write_stl.h"
+
+namespace {
+
+using namespace nuoffset;
+namespace fs = std::filesystem;
+
+/// Two meshes as one, vertices with equal coordinates welded (as an STL reader would).
+TriangleMesh joined(const TriangleMesh& a, const TriangleMesh& b) {
+  TriangleMesh m = a;
+  const uint32_t n = uint32_t(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto t : b.triangles) m.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  weldExactDuplicates(m);
+  return m;
+}
+
+double largestMove(const TriangleMesh& before, const TriangleMesh& after) {
+  // Every vertex after the repair lies near some vertex before it (brute force: small meshes).
+  double worst = 0;
+  for (const Vec3& p : after.vertices) {
+    double best = HUGE_VAL;
+    for (const Vec3& q : before.vertices) best = std::min(best, length(p - q));
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+TEST(RepairMesh, TwoBoxesTouchingAlongAnEdgeArePartedIntoTwoValidSheets) {
+  const TriangleMesh m0 =
+      joined(makeBox({0.5, 0.5, 0.5}, {1, 1, 1}), makeBox({1.5, 1.5, 0.5}, {1, 1, 1}));
+  const MeshDefects d = findDefects(m0);
+  EXPECT_EQ(d.nonManifoldEdges, 1u);
+  EXPECT_EQ(d.nonManifoldVertices, 2u);
+  EXPECT_EQ(d.boundaryEdges, 0u);
+  TriangleMesh m = m0;
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_EQ(r.splitVertices, 2u);
+  EXPECT_LE(largestMove(m0, m), 1e-3 + 1e-12);
+  EXPECT_NEAR(m.signedVolume(), 2.0, 2e-3);
+  const std::string d2 = checks::scratchDir("repair_edge");
+  const MeshRepair w = writeValidStl(m0, d2 + "/two.stl", 1.0, "two boxes", 1e-3);
+  EXPECT_TRUE(w.before.any());
+  EXPECT_FALSE(w.after.any());
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(d2 + "/two.stl", &n), "");
+  EXPECT_EQ(n, 24u);
+}
+
+TEST(RepairMesh, TwoBoxesTouchingAtACornerGetACornerEach) {
+  const TriangleMesh m0 =
+      joined(makeBox({0.5, 0.5, 0.5}, {1, 1, 1}), makeBox({1.5, 1.5, 1.5}, {1, 1, 1}));
+  const MeshDefects d = findDefects(m0);
+  EXPECT_EQ(d.nonManifoldEdges, 0u);
+  EXPECT_EQ(d.nonManifoldVertices, 1u);
+  const std::string dir = checks::scratchDir("repair_corner");
+  writeValidStl(m0, dir + "/two.stl", 25.4, "two boxes", 1e-3 * 25.4);
+  EXPECT_EQ(checks::stlSlicerDefects(dir + "/two.stl"), "");
+}
+
+TEST(RepairMesh, CoincidentCopiesAreWeldedAgainByAnStlReader) {
+  // Without separation the split is right by vertex index (an indexed format; the sheets
+  // still touch, which a geometric self-intersection test reports) but a reader of STL, which
+  // welds equal coordinates, sees the pinch again: the writer must part the copies.
+  TriangleMesh m = joined(makeBox({0.5, 0.5, 0.5}, {1, 1, 1}), makeBox({1.5, 1.5, 0.5}, {1, 1, 1}));
+  const MeshRepair r = repairMesh(m, 0.0, /*countSelfIntersections=*/false);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_GT(findDefects(m).selfIntersections, 0u);
+  const std::string dir = checks::scratchDir("repair_coincident");
+  writeStl(m, dir + "/coincident.stl");
+  EXPECT_NE(checks::stlSlicerDefects(dir + "/coincident.stl"), "");
+}
+
+TEST(RepairMesh, AZeroAreaCapIsRemovedAndItsNeighbourSplitWithoutMovingTheSurface) {
+  // A box whose edge (a, b) carries a midpoint m on one side: the triangle (a, b, c) beside
+  // it becomes (a, m, c) + (m, b, c), and the cap (a, b, m) closes the mesh.
+  TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
+  const auto t1 = m.triangles[0];
+  const uint32_t a = t1[0], b = t1[1], c = t1[2];
+  const uint32_t mid = uint32_t(m.vertices.size());
+  m.vertices.push_back((m.vertices[a] + m.vertices[b]) * 0.5);
+  m.triangles[0] = {a, mid, c};
+  m.triangles.push_back({mid, b, c});
+  m.triangles.push_back({a, b, mid});  // zero area
+  const MeshDefects d = findDefects(m);
+  EXPECT_EQ(d.zeroAreaTriangles, 1u);
+  EXPECT_EQ(d.boundaryEdges + d.nonManifoldEdges + d.misorientedEdges, 0u);
+  const TriangleMesh before = m;
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_EQ(r.splitTriangles, 1u);
+  EXPECT_EQ(r.removedTriangles, 1u);
+  EXPECT_EQ(m.triangles.size(), before.triangles.size());
+  EXPECT_NEAR(m.signedVolume(), 1.0, 1e-12);
+  EXPECT_EQ(largestMove(before, m), 0.0);
+}
+
+TEST(RepairMesh, ATriangleWithACollapsedEdgeIsDropped) {
+  // A box whose top-face vertex v is doubled into v and v' at the same point, with the
+  // triangle (v, v', w) between them: the needle is removed and v' merged into v.
+  TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
+  const auto t = m.triangles[0];
+  const uint32_t v = t[0], w = t[1], vv = uint32_t(m.vertices.size());
+  m.vertices.push_back(m.vertices[v]);
+  m.triangles[0] = {vv, w, t[2]};
+  for (size_t i = 1; i < m.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (m.triangles[i][k] == v && m.triangles[i][(k + 2) % 3] == w) m.triangles[i][k] = vv;
+  m.triangles.push_back({v, w, vv});
+  TriangleMesh r = m;
+  const MeshRepair rep = repairMesh(r, 1e-3);
+  EXPECT_GE(rep.before.zeroAreaTriangles, 1u);
+  EXPECT_FALSE(rep.after.any()) << rep.after.describe();
+  EXPECT_NEAR(r.signedVolume(), 1.0, 1e-12);
+}
+
+TEST(RepairMesh, AMeshWithAHoleIsNotWrittenAndTheDefectIsNamed) {
+  TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
+  m.triangles.pop_back();
+  const std::string dir = checks::scratchDir("repair_hole");
+  const std::string path = dir + "/open.stl";
+  try {
+    writeValidStl(m, path, 1.0, "open", 1e-3);
+    FAIL() << "an open mesh was written";
+  } catch (const DefectiveOutput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("3 boundary edges"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(fs::exists(path));
+}
+
+TEST(RepairMesh, DefectsAreDescribedInWords) {
+  MeshDefects d;
+  EXPECT_EQ(d.describe(), "no defects");
+  d.nonManifoldEdges = 8;
+  d.zeroAreaTriangles = 1;
+  EXPECT_EQ(d.describe(), "8 non-manifold edges, 1 zero-area triangle");
+}
+
+}  // namespace
