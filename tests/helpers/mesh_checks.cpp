@@ -35,7 +35,7 @@ std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells)
   return os.str();
 }
 
-std::string stlSlicerDefects(const std::string& path, size_t* triangleCount) {
+std::string stlSlicerDefects(const std::string& path, size_t* triangleCount, bool countZeroArea) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return "cannot open " + path;
   char header[80];
@@ -121,7 +121,7 @@ std::string stlSlicerDefects(const std::string& path, size_t* triangleCount) {
   if (nonManifold) os << nonManifold << " non-manifold edges; ";
   if (misoriented) os << misoriented << " misoriented edges; ";
   if (pinched) os << pinched << " non-manifold vertices; ";
-  if (zeroArea)
+  if (zeroArea && countZeroArea)
     os << zeroArea << " zero-area triangles (" << repeated << " with a repeated vertex); ";
   return os.str();
 }

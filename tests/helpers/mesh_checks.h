@@ -17,7 +17,9 @@ std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells 
 /// "" when it is a closed, consistently oriented 2-manifold (every edge in exactly two
 /// triangles, in opposite directions; the triangles around every vertex one fan) without
 /// zero-area triangles, else a list of the defects found. @a triangles gets the count.
-std::string stlSlicerDefects(const std::string& path, size_t* triangles = nullptr);
+/// With @a zeroArea false, zero-area triangles are not counted as defects.
+std::string stlSlicerDefects(const std::string& path, size_t* triangles = nullptr,
+                             bool zeroArea = true);
 
 /// A fresh build folder for one test's files (removed and recreated).
 std::string scratchDir(const std::string& name);

@@ -394,7 +394,7 @@ MeshDefects findDefects(const TriangleMesh& m, bool countSelf) {
 MeshRepair repairMesh(TriangleMesh& m, double separation, bool countSelf) {
   MeshRepair rep;
   rep.before = findDefects(m, countSelf);
-  if (!rep.before.topological()) {
+  if (!rep.before.topological() && !rep.before.zeroAreaTriangles) {
     rep.after = rep.before;
     return rep;
   }

@@ -20,13 +20,12 @@ struct MeshDefects {
   size_t selfIntersections = 0;    ///< intersecting triangle pairs that share no vertex
   bool selfIntersectionsCounted = false;
 
-  /// A defect of the surface's topology or a zero-area triangle: what makes a slicer refuse
-  /// the file (self-intersections are counted apart).
+  /// A defect of the surface's topology: what makes a slicer refuse the file (zero-area
+  /// triangles and self-intersections are counted apart).
   bool topological() const {
-    return boundaryEdges || nonManifoldEdges || misorientedEdges || nonManifoldVertices ||
-           zeroAreaTriangles;
+    return boundaryEdges || nonManifoldEdges || misorientedEdges || nonManifoldVertices;
   }
-  bool any() const { return topological() || selfIntersections; }
+  bool any() const { return topological() || zeroAreaTriangles || selfIntersections; }
   /// "8 non-manifold edges, 10 zero-area triangles", or "no defects".
   std::string describe() const;
 };

@@ -15,11 +15,11 @@ namespace nuoffset {
 void writeStl(const TriangleMesh& mesh, const std::string& path, double scale = 1.0,
               const std::string& header = "vdb_nuoffset toolpath");
 
-/// Write @a mesh as writeStl does, but only as a closed, oriented 2-manifold without
-/// zero-area triangles, as a slicer checks it: the mesh is rounded as the file stores it
-/// (roundedAsWritten), repaired (repairMesh; split copies parted by @a separation, in the
-/// file's unit), rounded again and checked once more. Self-intersections (counted with
-/// @a countSelfIntersections) are reported, not refused: the repair does not remove them.
+/// Write @a mesh as writeStl does, but only as a closed, oriented 2-manifold, as a slicer
+/// checks it: the mesh is rounded as the file stores it (roundedAsWritten), repaired
+/// (repairMesh; split copies parted by @a separation, in the file's unit), rounded again and
+/// checked once more. Zero-area triangles the repair could not remove and self-intersections
+/// (counted with @a countSelfIntersections) are reported, not refused.
 /// \return the defects found before the repair and those of the file (no topological one).
 /// \throw DefectiveOutput naming @a path and the defects left, with nothing written; IoError.
 MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, double scale,
