@@ -199,7 +199,7 @@ void examineVertices(const TriangleMesh& m, const VertexCorners& vc, Visit&& vis
                     });
 }
 
-/// Drop zero-area triangles (see repairMesh); returns false when one could not be removed.
+/// Drop zero-area triangles (see repairMesh), in up to 8 passes; any left are counted later.
 void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep) {
   const double tol = zeroAreaTolerance(m);
   for (int pass = 0; pass < 8; ++pass) {
@@ -394,7 +394,7 @@ MeshDefects findDefects(const TriangleMesh& m, bool countSelf) {
 MeshRepair repairMesh(TriangleMesh& m, double separation, bool countSelf) {
   MeshRepair rep;
   rep.before = findDefects(m, countSelf);
-  if (!rep.before.topological() && !rep.before.zeroAreaTriangles) {
+  if (!rep.before.repairable()) {
     rep.after = rep.before;
     return rep;
   }

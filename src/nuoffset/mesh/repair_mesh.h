@@ -25,7 +25,9 @@ struct MeshDefects {
   bool topological() const {
     return boundaryEdges || nonManifoldEdges || misorientedEdges || nonManifoldVertices;
   }
-  bool any() const { return topological() || zeroAreaTriangles || selfIntersections; }
+  /// What repairMesh acts on: topological defects and zero-area triangles.
+  bool repairable() const { return topological() || zeroAreaTriangles; }
+  bool any() const { return repairable() || selfIntersections; }
   /// "8 non-manifold edges, 10 zero-area triangles", or "no defects".
   std::string describe() const;
 };

@@ -51,7 +51,7 @@ MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, doub
                          bool countSelfIntersections) {
   TriangleMesh out = roundedAsWritten(mesh, scale);
   MeshRepair repair = repairMesh(out, separation, countSelfIntersections);
-  if (repair.before.topological() || repair.before.zeroAreaTriangles) {
+  if (repair.before.repairable()) {
     out = roundedAsWritten(out, 1.0);
     repair.after = findDefects(out, countSelfIntersections);
   }

@@ -124,12 +124,6 @@ class LocalShape {
   /// and down. What a voxel must resolve (voxelSizeForTolerance).
   double smallestReach() const;
 
-  /// The point of the rim (E's boundary on the cut plane z = 0) that maximises n.u, for a
-  /// horizontal direction @a n (n_z ignored for the ellipsoid form; world units, relative to
-  /// the path point). For the sampled form, whose widest points along horizontal
-  /// directions lie on the rim, the support point of @a n. (rim() for several directions.)
-  Vec3 rimSupportPoint(const Vec3& n) const { return rim().supportPoint(n); }
-
   /// Reach above the path point: max over E of u_z (world units, >= 0; 0 unless reflected).
   double height() const { return support({0, 0, 1}); }
 
@@ -146,11 +140,13 @@ class LocalShape {
   /// \pre the ellipsoid form (semiAxes() is set).
   Slice sliceAt(double h) const;
 
-  /// The rim of E: its boundary on the cut plane z = 0 (see rimSupportPoint), computed once
-  /// for several queries.
+  /// The rim of E: its boundary on the cut plane z = 0, computed once for several queries.
   class Rim {
    public:
-    /// The rim point maximising n.u for a horizontal direction @a n.
+    /// The rim point maximising n.u for a horizontal direction @a n (n_z ignored for the
+    /// ellipsoid form; relative to the path point, in the shape's units). For the sampled
+    /// form, whose widest points along horizontal directions lie on the rim, the support
+    /// point of @a n.
     Vec3 supportPoint(const Vec3& n) const {
       return sampled_ ? sampled_->supportPoint(n) : slice_.supportPoint(n);
     }
