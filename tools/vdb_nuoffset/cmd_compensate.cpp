@@ -1,4 +1,5 @@
 // vdb_nuoffset compensate PART -o TOOLPATH.stl [--vdb F] [--report R.json] ...
+#include <cmath>
 #include <filesystem>
 
 #include "commands.h"
@@ -17,7 +18,9 @@ struct CompensateFlags {
   LayerFlags layers;
   PlacementFlags placement;
   ResolutionFlags resolution;
-  double adaptivity = 0;
+  double adaptivity = std::nan("");  ///< NaN: not given
+  double maxDeviation = 0;           ///< 0: no bound
+  bool sharpFeatures = false;
   bool uniform = false;
   bool skipSelfIntersections = false;
 };
@@ -59,7 +62,9 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
 
   CompensateOptions o;
   f.resolution.apply(o, machine);
-  o.adaptivity = f.adaptivity;
+  if (!std::isnan(f.adaptivity)) o.adaptivity = f.adaptivity;
+  o.maxDeviation = f.maxDeviation;
+  o.sharpFeatures = f.sharpFeatures;
   o.measureDeviation = !f.report.empty();
   o.keepGrids = !f.vdb.empty();
   o.keepToolpathField = f.layers.wanted();
@@ -92,8 +97,20 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
   flags->machine.add(*sub);
   flags->placement.add(*sub);
   flags->resolution.add(*sub);
-  sub->add_option("--adaptivity", flags->adaptivity, "Mesh adaptivity in [0, 1] (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
+  CLI::Option* bound =
+      sub->add_option("--max-deviation", flags->maxDeviation,
+                      "Adaptive mesh: bound on the toolpath mesh's distance from its level "
+                      "set's zero set (profile unit; a tenth of a voxel is a good value): cells "
+                      "merge into larger triangles only within it")
+          ->check(CLI::PositiveNumber);
+  sub->add_option("--adaptivity", flags->adaptivity,
+                  "Expert override: OpenVDB mesh adaptivity in [0, 1], used as it is instead "
+                  "of --max-deviation (0: one vertex per surface voxel)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->excludes(bound);
+  sub->add_flag("--sharp-features", flags->sharpFeatures,
+                "Put vertices on the toolpath's sharp edges and corners (quadratic-error "
+                "points of the erosion's Hermite normals) instead of bevelling them");
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
   sub->add_flag(

@@ -289,6 +289,8 @@ class JobRun {
       CompensateOptions o;
       o.voxelSize = voxels_[i];
       o.adaptivity = job_.adaptivity;
+      o.maxDeviation = job_.maxDeviation;
+      o.sharpFeatures = job_.sharpFeatures;
       o.measureDeviation = true;  // the job report states every part's
       o.keepGrids = job_.vdb;
       o.keepToolpathField = layers_.wanted();

@@ -71,7 +71,9 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.validation = part.validation;
   rep.voxelSize = r.voxelSize;
   rep.tolerance = run.voxelFlag > 0 ? 0 : run.tolerance;
-  rep.adaptivity = options.adaptivity;
+  rep.adaptivity = r.adaptivity;
+  rep.maxDeviation = r.maxDeviation;
+  rep.mesh = r.mesh;
   rep.partBand = r.partBand;
   rep.partActiveVoxels = r.partActiveVoxels;
   rep.toolpathActiveVoxels = r.toolpathActiveVoxels;

@@ -148,8 +148,8 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
     r.fail("", std::string("not valid JSON: ") + e.what());
   }
   r.keys(j, "",
-         {"machine", "output", "units", "voxel", "tolerance", "adaptivity", "vdb", "mesh_format",
-          "layers", "parts"});
+         {"machine", "output", "units", "voxel", "tolerance", "adaptivity", "max_deviation",
+          "sharp_features", "vdb", "mesh_format", "layers", "parts"});
   JobSpec s;
   s.origin = origin;
   if (!j.contains("machine")) r.fail("", "missing 'machine' (a profile name, file or object)");
@@ -171,8 +171,13 @@ JobSpec parseJob(const std::string& text, const std::string& origin) {
   if (s.voxel > 0 && s.tolerance > 0) r.fail("tolerance", "give either 'voxel' or 'tolerance'");
   if (j.contains("adaptivity")) {
     s.adaptivity = r.number(j, "", "adaptivity");
-    if (!(s.adaptivity >= 0 && s.adaptivity <= 1)) r.fail("adaptivity", "must lie in [0, 1]");
+    if (!(*s.adaptivity >= 0 && *s.adaptivity <= 1)) r.fail("adaptivity", "must lie in [0, 1]");
   }
+  if (j.contains("max_deviation")) {
+    s.maxDeviation = r.positive(j, "", "max_deviation");
+    if (s.adaptivity) r.fail("max_deviation", "give either 'max_deviation' or 'adaptivity'");
+  }
+  if (j.contains("sharp_features")) s.sharpFeatures = r.flag(j, "", "sharp_features");
   if (j.contains("vdb")) s.vdb = r.flag(j, "", "vdb");
   if (j.contains("mesh_format")) {
     s.meshFormat = r.text(j, "", "mesh_format");

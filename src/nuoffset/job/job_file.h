@@ -64,7 +64,11 @@ struct JobSpec {
   MachineProfile machine;
   std::string outputDir;  ///< resolved
   std::optional<Unit> unit;
-  double voxel = 0, tolerance = 0, adaptivity = 0;  ///< world units (adaptivity in [0, 1])
+  double voxel = 0, tolerance = 0;  ///< world units
+  /// Bound on the toolpath meshes' deviation (world units; 0: none, adaptivity 0).
+  double maxDeviation = 0;
+  bool sharpFeatures = false;        ///< vertices on sharp edges (CompensateOptions::sharpFeatures)
+  std::optional<double> adaptivity;  ///< expert override in [0, 1] (no bound)
   bool vdb = true;
   std::string meshFormat = "stl";  ///< toolpath meshes: "stl" or "3mf" (with unit and metadata)
   std::optional<JobLayers> layers;

@@ -102,27 +102,41 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
 }  // namespace
 
 size_t countSelfIntersections(const TriangleMesh& mesh) {
-  const size_t nt = mesh.triangles.size();
-  if (nt < 2) return 0;
-  const Box3 box = mesh.bounds();
+  return selfIntersectingPairs(mesh).size();
+}
+
+std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& mesh,
+                                                           const std::vector<uint32_t>* among) {
+  std::vector<uint32_t> all;
+  if (!among) {
+    all.resize(mesh.triangles.size());
+    for (uint32_t t = 0; t < all.size(); ++t) all[t] = t;
+  }
+  const std::vector<uint32_t>& tri = among ? *among : all;
+  const size_t nt = tri.size();
+  if (nt < 2) return {};
+  Box3 box;
+  for (uint32_t t : tri)
+    for (auto vi : mesh.triangles[t]) box.expand(mesh.vertices[vi]);
   const Vec3 ext = box.size();
   // A uniform grid: every triangle is listed in each cell its bounding box touches, so two
   // triangles whose boxes overlap share a cell whatever the cell size; the size only sets the
   // cost. Start at four average edge lengths (a surface mesh: a few dozen triangles per cell)
   // and grow it while the lists would exceed eight entries per triangle (large CAD faces).
   double avgEdge = 0;
-  for (const auto& t : mesh.triangles) avgEdge += length(mesh.vertices[t[1]] - mesh.vertices[t[0]]);
+  for (uint32_t t : tri)
+    avgEdge += length(mesh.vertices[mesh.triangles[t][1]] - mesh.vertices[mesh.triangles[t][0]]);
   avgEdge /= double(nt);
   const double vol = std::max(ext.x, 1e-30) * std::max(ext.y, 1e-30) * std::max(ext.z, 1e-30);
   const double coarsest = std::max(std::cbrt(vol / double(nt)) * 2.0, avgEdge);
   double cell = std::min(coarsest, 4 * avgEdge);
-  if (!(cell > 0)) return 0;
+  if (!(cell > 0)) return {};
   std::vector<std::array<int64_t, 6>> span(nt);
   auto spans = [&](double c) {
     uint64_t entries = 0;
     for (uint32_t ti = 0; ti < nt; ++ti) {
       Box3 b;
-      for (auto vi : mesh.triangles[ti]) b.expand(mesh.vertices[vi]);
+      for (auto vi : mesh.triangles[tri[ti]]) b.expand(mesh.vertices[vi]);
       auto& s = span[ti];
       s = {int64_t(std::floor((b.min.x - box.min.x) / c)),
            int64_t(std::floor((b.max.x - box.min.x) / c)),
@@ -164,7 +178,7 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
         for (size_t c = r.begin(); c != r.end(); ++c)
           for (size_t a = cellStart[c]; a < cellStart[c + 1]; ++a)
             for (size_t b = a + 1; b < cellStart[c + 1]; ++b) {
-              const uint32_t ta = listed[a].second, tb = listed[b].second;
+              const uint32_t ta = tri[listed[a].second], tb = tri[listed[b].second];
               const auto& A = mesh.triangles[ta];
               const auto& B = mesh.triangles[tb];
               bool shares = false;
@@ -186,7 +200,10 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
   std::vector<uint64_t> pairs;
   for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
   std::sort(pairs.begin(), pairs.end());
-  return size_t(std::unique(pairs.begin(), pairs.end()) - pairs.begin());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  std::vector<std::array<uint32_t, 2>> out(pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) out[i] = {uint32_t(pairs[i] >> 32), uint32_t(pairs[i])};
+  return out;
 }
 
 MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,

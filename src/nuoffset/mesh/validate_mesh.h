@@ -2,6 +2,8 @@
 /// @brief Check that a mesh can be voxelized: closed, manifold, finite, with volume.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -36,5 +38,10 @@ MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
 
 /// Count intersecting pairs of triangles that share no vertex (grid-accelerated).
 size_t countSelfIntersections(const TriangleMesh& mesh);
+
+/// The intersecting pairs of triangles that share no vertex (triangle indices, lower first,
+/// sorted), among all triangles or only those listed in @a among.
+std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(
+    const TriangleMesh& mesh, const std::vector<uint32_t>* among = nullptr);
 
 }  // namespace nuoffset

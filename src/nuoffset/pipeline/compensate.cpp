@@ -48,6 +48,21 @@ double resolvedVoxelSize(const CompensateOptions& o, const CureShape& shape, con
                          : voxelSizeForTolerance(o.tolerance, shape.at(bounds.center()));
 }
 
+void resolveMeshBound(const CompensateOptions& o, double voxelSize, double& maxDeviation,
+                      double& adaptivity) {
+  if (o.adaptivity) {
+    if (!(*o.adaptivity >= 0 && *o.adaptivity <= 1))
+      throw BadInput("adaptivity must lie in [0, 1]");
+    maxDeviation = 0;
+    adaptivity = *o.adaptivity;
+    return;
+  }
+  if (!std::isfinite(o.maxDeviation) || o.maxDeviation < 0)
+    throw BadInput("max deviation must be a positive length");
+  maxDeviation = o.maxDeviation;
+  adaptivity = maxDeviation > 0 ? adaptivityForDeviation(maxDeviation / voxelSize) : 0;
+}
+
 CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
                             const CompensateOptions& o) {
   initializeOpenVdb();
@@ -74,7 +89,9 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   eo.halfWidth = r.halfWidth;
   eo.interiorBand = r.partBand.interior;
   eo.progress = o.progress;
-  openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partGrid, shape, eo, &r.erode);
+  openvdb::Vec3SGrid::Ptr normals;
+  openvdb::FloatGrid::Ptr eroded =
+      erodeByCureShape(*partGrid, shape, eo, &r.erode, o.sharpFeatures ? &normals : nullptr);
   clock.stop("erode");
 
   // The mesher and the vertex projection only use zero crossings along voxel edges and
@@ -82,16 +99,21 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   // 1-Lipschitz, so the eroded field is meshed as it is. Renormalization (a true distance
   // field) is done only for the grids handed out.
   ExtractOptions xo;
-  xo.adaptivity = o.adaptivity;
+  resolveMeshBound(o, r.voxelSize, r.maxDeviation, r.adaptivity);
+  xo.adaptivity = r.adaptivity;
+  xo.maxDeviation = r.maxDeviation;
+  xo.normals = normals.get();
   xo.projectionSteps = o.projectionSteps;
   xo.progress = o.progress;
-  r.toolpath = extractSurface(*eroded, xo);
+  r.toolpath = extractSurface(*eroded, xo, &r.mesh);
   r.toolpathActiveVoxels = eroded->activeVoxelCount();
+  r.deviation = r.mesh.deviation;
   clock.stop("mesh");
-  if (o.measureDeviation) {
-    r.deviation = measureMeshDeviation(r.toolpath, *eroded);
+  if (o.measureDeviation && !r.deviation) {
+    r.deviation = measureMeshDeviation(r.toolpath, *eroded, normals.get());
     clock.stop("measure");
   }
+  normals.reset();
 
   if (o.keepGrids) {
     r.toolpathGrid = renormalizeLevelSet(*eroded, o.halfWidth, o.progress);

@@ -24,6 +24,7 @@
 #include "nuoffset/pipeline/memory_estimate.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/shape/cure_shape.h"
+#include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/level_set.h"
 #include "nuoffset/volume/morphology.h"
 #include "nuoffset/volume/probe.h"
@@ -32,9 +33,21 @@ namespace nuoffset {
 
 /// Options of compensate(). Lengths in world units (the machine profile's unit).
 struct CompensateOptions {
-  double voxelSize = 0;   ///< world units; 0 = derive from @ref tolerance
-  double tolerance = 0;   ///< world units; used when voxelSize == 0 (see voxelSizeForTolerance)
-  double adaptivity = 0;  ///< volumeToMesh adaptivity in [0, 1]
+  double voxelSize = 0;  ///< world units; 0 = derive from @ref tolerance
+  double tolerance = 0;  ///< world units; used when voxelSize == 0 (see voxelSizeForTolerance)
+  /// Bound (world units) on the toolpath mesh's distance to its level set's zero set, which
+  /// sets how far the mesher may merge cells (adaptivityForDeviation, then refinement where
+  /// a triangle is measured beyond it). 0: no bound, one vertex per surface cell (adaptivity
+  /// 0). kDefaultMaxDeviationVoxels is the value the issue asks for as a default.
+  double maxDeviation = 0;
+  /// Expert override: volumeToMesh adaptivity in [0, 1], used as it is (no bound; the
+  /// deviation is still measured). Unset: derived from maxDeviation.
+  std::optional<double> adaptivity;
+  /// Place vertices on sharp edges and corners of the toolpath by the quadratic-error point
+  /// of the erosion's Hermite normals (DESIGN section 7), instead of the mean of crossings.
+  /// Off by default: see the README (self-intersections it can leave on parts made of
+  /// voxel-sized features, and its cost there).
+  bool sharpFeatures = false;
   /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion
   /// itself computes erosionHalfWidth(halfWidth) voxels, all the mesher needs.
   double halfWidth = 3;
@@ -43,7 +56,8 @@ struct CompensateOptions {
   double extraExteriorBand = 0;
   int projectionSteps = 3;
   /// Measure the toolpath mesh's distance to the zero set of its level set
-  /// (measureMeshDeviation on the eroded field) into CompensateResult::deviation.
+  /// (measureMeshDeviation on the eroded field, with its normals) into
+  /// CompensateResult::deviation. Always done when the mesh is bounded (maxDeviation >= 0).
   bool measureDeviation = false;
   /// Also return the renormalized toolpath grid and the compensation field (for .vdb output).
   bool keepGrids = true;
@@ -70,9 +84,21 @@ struct CompensateResult {
   size_t toolpathActiveVoxels = 0;
   size_t estimatedPeakBytes = 0;
   MorphologyStats erode;
-  std::optional<MeshDeviation> deviation;  ///< of the toolpath mesh (if measureDeviation)
+  std::optional<MeshDeviation> deviation;  ///< of the toolpath mesh (if measured)
+  double maxDeviation = 0;                 ///< the bound used, world units (0: none)
+  double adaptivity = 0;                   ///< the adaptivity the mesher started from
+  ExtractStats mesh;                       ///< sharp vertices, meshings, refined cells
   std::vector<StageTiming> timings;
 };
+
+/// The suggested mesh bound, voxels (a tenth of a voxel).
+constexpr double kDefaultMaxDeviationVoxels = 0.1;
+
+/// The bound (world units; 0 = none) and starting adaptivity the mesher uses for @a o at
+/// voxel size @a voxelSize (world units). \throw BadInput for an adaptivity outside [0, 1]
+/// or a non-finite bound.
+void resolveMeshBound(const CompensateOptions& o, double voxelSize, double& maxDeviation,
+                      double& adaptivity);
 
 /// Voxel size (world units) for a requested accuracy @a tolerance (world units):
 ///     voxel = min(tolerance, min(beam radius, cure depth) / 2)

@@ -34,14 +34,18 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
   eo.halfWidth = o.halfWidth;
   eo.interiorBand = r.toolpathBand.exterior;  // the side the reflected shape reaches into
   eo.progress = o.progress;
-  r.predictedGrid = o.layerThickness > 0 ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness,
-                                                         o.firstLayer, eo, &r.dilate)
-                                         : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate);
+  openvdb::Vec3SGrid::Ptr normals;
+  r.predictedGrid =
+      o.layerThickness > 0
+          ? dilateLayered(*r.toolpathGrid, shape, o.layerThickness, o.firstLayer, eo, &r.dilate)
+          : dilateByCureShape(*r.toolpathGrid, shape, eo, &r.dilate,
+                              o.sharpFeatures && o.extractMesh ? &normals : nullptr);
   clock.stop("dilate");
 
   if (o.extractMesh) {
     ExtractOptions xo;
     xo.adaptivity = o.adaptivity;
+    xo.normals = normals.get();
     xo.projectionSteps = o.projectionSteps;
     xo.progress = o.progress;
     r.predicted = extractSurface(*r.predictedGrid, xo);

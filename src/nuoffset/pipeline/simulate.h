@@ -30,6 +30,9 @@ struct SimulateOptions {
   double layerThickness = 0;
   double firstLayer = 0;
   double adaptivity = 0;
+  /// Place the predicted mesh's vertices on sharp edges and corners by the dilation's Hermite
+  /// normals (continuous dilation only; the layered prediction has none).
+  bool sharpFeatures = false;
   int projectionSteps = 3;
   bool extractMesh = true;  ///< also mesh the prediction
   size_t memoryBudget = 0;  ///< bytes; 0 = 90% of the memory available now

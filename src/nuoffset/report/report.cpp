@@ -10,6 +10,22 @@
 namespace nuoffset {
 
 namespace {
+/// The toolpath mesh's measured distance from its level set's zero set (world and voxels).
+nlohmann::json deviationJson(const MeshDeviation& d, double voxel) {
+  return {{"max", d.max},
+          {"rms", d.rms},
+          {"max_voxels", d.max / voxel},
+          {"rms_voxels", d.rms / voxel},
+          {"samples", d.samples},
+          {"sharp_features",
+           {{"note",
+             "samples in sharp-feature cells, measured against the erosion's Hermite "
+             "planes"},
+            {"max", d.featureMax},
+            {"max_voxels", d.featureMax / voxel},
+            {"samples", d.featureSamples}}}};
+}
+
 nlohmann::json defects(const MeshDefects& d) {
   using nlohmann::json;
   return {{"boundary_edges", d.boundaryEdges},
@@ -74,6 +90,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
        {{"voxel_size", r.voxelSize},
         {"tolerance", r.tolerance > 0 ? json(r.tolerance) : json(nullptr)},
         {"adaptivity", r.adaptivity},
+        {"max_deviation", r.maxDeviation > 0 ? json(r.maxDeviation) : json(nullptr)},
         {"part_band_voxels",
          {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}}}},
       {"voxels",
@@ -103,12 +120,12 @@ nlohmann::json reportJson(const CompensationReport& r) {
        {{"file", r.output},
         {"triangles", r.toolpathTriangles},
         {"volume", r.toolpathVolume},
-        {"deviation", r.deviation ? json{{"max", r.deviation->max},
-                                         {"rms", r.deviation->rms},
-                                         {"max_voxels", r.deviation->max / r.voxelSize},
-                                         {"rms_voxels", r.deviation->rms / r.voxelSize},
-                                         {"samples", r.deviation->samples}}
-                                  : json(nullptr)},
+        {"deviation", r.deviation ? deviationJson(*r.deviation, r.voxelSize) : json(nullptr)},
+        {"mesh",
+         {{"meshings", r.mesh.meshings},
+          {"sharp_vertices", r.mesh.sharpVertices},
+          {"sharp_vertices_undone", r.mesh.untangledVertices},
+          {"cells_kept_unmerged", r.mesh.refinedCells}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},
           {"written", defects(r.meshRepair.after)},

@@ -39,7 +39,9 @@ struct CompensationReport {
   MeshValidation validation;
   double voxelSize = 0;
   double tolerance = 0;  ///< 0 when --voxel was given
-  double adaptivity = 0;
+  double adaptivity = 0;    ///< the mesher's starting adaptivity
+  double maxDeviation = 0;  ///< the mesh bound, profile units (0: none)
+  ExtractStats mesh;        ///< sharp vertices, meshings
   BandWidths partBand;
   size_t partActiveVoxels = 0, toolpathActiveVoxels = 0;
   MorphologyStats erode;

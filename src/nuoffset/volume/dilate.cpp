@@ -31,14 +31,18 @@ using openvdb::Coord;
 using openvdb::FloatGrid;
 
 openvdb::FloatGrid::Ptr dilateByCureShape(const FloatGrid& toolpath, const CureShape& shape,
-                                          const MorphologyOptions& options,
-                                          MorphologyStats* stats) {
+                                          const MorphologyOptions& options, MorphologyStats* stats,
+                                          openvdb::Vec3SGrid::Ptr* normals) {
   checkUniform(toolpath, "dilateByCureShape");
-  const kernel::CureKernel<kernel::Morphology::Dilate> dilation(toolpath, shape, options);
-  return kernel::cookLeaves(
+  kernel::CureKernel<kernel::Morphology::Dilate> dilation(toolpath, shape, options);
+  kernel::NormalRecorder recorder;
+  if (normals) dilation.recordNormals(&recorder);
+  FloatGrid::Ptr out = kernel::cookLeaves(
       toolpath, std::cref(dilation), options.progress,
       {"dilate", "predicted", "cancelled during the simulation", dilation.constants().background},
       stats);
+  if (normals) *normals = recorder.grid(toolpath.transform());
+  return out;
 }
 
 namespace {

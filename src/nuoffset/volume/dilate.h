@@ -18,10 +18,13 @@ namespace nuoffset {
 /// @param toolpath  a level set of H whose exterior band is at least extent(E)/voxel +
 ///                  halfWidth + 1 voxels deep (pass it as options.interiorBand: the side the
 ///                  shape reaches into) and interior band at least halfWidth voxels.
+/// @param normals   if given, receives the Hermite normals of the result, as for
+///                  erodeByCureShape (the gradient of phi_H at each voxel's minimiser).
 /// @return          a level set named "predicted" with the output band options.halfWidth.
 openvdb::FloatGrid::Ptr dilateByCureShape(const openvdb::FloatGrid& toolpath,
                                           const CureShape& shape, const MorphologyOptions& options,
-                                          MorphologyStats* stats = nullptr);
+                                          MorphologyStats* stats = nullptr,
+                                          openvdb::Vec3SGrid::Ptr* normals = nullptr);
 
 /// Give the erosion's own field @a toolpath (phi_H exact where |phi_H| < @a halfWidth voxels,
 /// settled to +-halfWidth elsewhere; erodeByCureShape of @a part) the wide exterior band that

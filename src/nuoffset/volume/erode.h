@@ -26,9 +26,14 @@ namespace nuoffset {
 ///       at least halfWidth voxels.
 /// \return a grid named "toolpath" with the part's topology; voxels outside the output band
 ///       are inactive and hold +-halfWidth * voxelSize (world units).
+///       With @a normals, also the Hermite normals of the result (DESIGN section 7): at every
+///       voxel computed exactly, the unit gradient of phi_F at the voxel's maximiser, which is
+///       grad phi_H there by the envelope theorem (a grid named "normals"; a leaf whose normals
+///       agree within half a degree is one active leaf-sized tile holding their mean).
 /// \throw BadInput for non-uniform voxels; Cancelled when options.progress cancels.
 openvdb::FloatGrid::Ptr erodeByCureShape(const openvdb::FloatGrid& part, const CureShape& shape,
                                          const MorphologyOptions& options = {},
-                                         MorphologyStats* stats = nullptr);
+                                         MorphologyStats* stats = nullptr,
+                                         openvdb::Vec3SGrid::Ptr* normals = nullptr);
 
 }  // namespace nuoffset

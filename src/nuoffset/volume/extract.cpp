@@ -1,16 +1,22 @@
 // volumeToMesh lives here and only here.
 #include "nuoffset/volume/extract.h"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <vector>
 
 #include "nuoffset/detail/trilinear.h"
+#include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/volume/kernel/hermite_cell.h"
 
 namespace nuoffset {
 
@@ -33,28 +39,87 @@ struct TrilinearField {
   }
 };
 
-}  // namespace
-
-TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions& options) {
-  initializeOpenVdb();
-  reportProgress(options.progress, "mesh", 0.0);
+/// volumeToMesh's output: world-space points, triangles and quads (OpenVDB's winding).
+struct RawMesh {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0,
-                               std::clamp(options.adaptivity, 0.0, 1.0),
-                               /*relaxDisorientedTriangles=*/true);
-  reportProgress(options.progress, "mesh", 0.6);
+};
+
+/// Mesh @a grid with @a adaptivity, never merging the cells in @a keep.
+RawMesh meshPolygons(const openvdb::FloatGrid& grid, double adaptivity,
+                     const openvdb::BoolTree::Ptr& keep) {
+  openvdb::tools::VolumeToMesh mesher(0.0, std::clamp(adaptivity, 0.0, 1.0),
+                                      /*relaxDisorientedTriangles=*/true);
+  if (keep) mesher.setAdaptivityMask(keep);
+  mesher(grid);
+  RawMesh m;
+  m.points.resize(mesher.pointListSize());
+  std::copy(mesher.pointList().get(), mesher.pointList().get() + m.points.size(), m.points.begin());
+  mesher.pointList().reset(nullptr);
+  openvdb::tools::PolygonPoolList& pools = mesher.polygonPoolList();
+  size_t nq = 0, nt = 0;
+  for (size_t n = 0; n < mesher.polygonPoolListSize(); ++n)
+    nq += pools[n].numQuads(), nt += pools[n].numTriangles();
+  m.quads.reserve(nq);
+  m.tris.reserve(nt);
+  for (size_t n = 0; n < mesher.polygonPoolListSize(); ++n) {
+    for (size_t i = 0; i < pools[n].numQuads(); ++i) m.quads.push_back(pools[n].quad(i));
+    for (size_t i = 0; i < pools[n].numTriangles(); ++i) m.tris.push_back(pools[n].triangle(i));
+  }
+  return m;
+}
+
+/// The cell (lowest corner) of an index-space point.
+openvdb::Coord cellOf(const openvdb::Vec3d& p) {
+  return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+}
+
+/// Cells that hold more than one mesher point (several sheets: no single quadratic-error
+/// point serves them), as a sorted list.
+std::vector<openvdb::Coord> sharedCells(const std::vector<openvdb::Vec3s>& points,
+                                        const openvdb::math::Transform& xform) {
+  std::vector<openvdb::Coord> cells(points.size());
+  tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
+    cells[i] = cellOf(xform.worldToIndex(openvdb::Vec3d(points[i])));
+  });
+  tbb::parallel_sort(cells.begin(), cells.end());
+  std::vector<openvdb::Coord> shared;
+  for (size_t i = 0; i + 1 < cells.size(); ++i)
+    if (cells[i] == cells[i + 1] && (shared.empty() || shared.back() != cells[i]))
+      shared.push_back(cells[i]);
+  return shared;
+}
+
+/// Where each vertex went: out[i] (world units); for vertices at a quadratic-error point
+/// (sharp[i]), smooth[i] is where the projection would have put it.
+struct Placement {
+  std::vector<Vec3> smooth;
+  std::vector<uint8_t> sharp;
+  size_t sharpCount() const { return size_t(std::count(sharp.begin(), sharp.end(), 1)); }
+};
+
+/// Place every vertex (world units): at its cell's quadratic-error point in sharp-feature
+/// cells (with normals), else the mesher's point moved onto the trilinear zero crossing.
+void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
+                   const ExtractOptions& options, std::vector<Vec3>& out, Placement& placed) {
   const openvdb::math::Transform& xform = grid.transform();
-  TriangleMesh out;
-  out.vertices.resize(points.size());
-  // Index-space vertices, projected onto the trilinear zero crossing in double precision.
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096),
+  const double invVoxel = 1.0 / grid.voxelSize()[0];
+  const std::vector<openvdb::Coord> shared =
+      options.normals ? sharedCells(raw.points, xform) : std::vector<openvdb::Coord>{};
+  out.resize(raw.points.size());
+  placed.sharp.assign(options.normals ? raw.points.size() : 0, 0);
+  placed.smooth.resize(options.normals ? raw.points.size() : 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, raw.points.size(), 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
                       TrilinearField field{grid.getConstAccessor()};
+                      std::optional<openvdb::Vec3SGrid::ConstAccessor> normals;
+                      if (options.normals) normals.emplace(options.normals->getConstAccessor());
+                      kernel::HermiteCell cell;
                       for (size_t i = r.begin(); i != r.end(); ++i) {
-                        openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(points[i]));
-                        const openvdb::Vec3d p0 = p;
+                        const openvdb::Vec3d p0 = xform.worldToIndex(openvdb::Vec3d(raw.points[i]));
+                        openvdb::Vec3d p = p0;
+                        const openvdb::Coord c = cellOf(p0);
                         for (int s = 0; s < options.projectionSteps; ++s) {
                           openvdb::Vec3d g;
                           const double f = field.valueGrad(p, g);
@@ -65,7 +130,16 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
                           p = q;
                         }
                         const openvdb::Vec3d w = xform.indexToWorld(p);
-                        out.vertices[i] = {w.x(), w.y(), w.z()};
+                        out[i] = {w.x(), w.y(), w.z()};
+                        openvdb::Vec3d x;
+                        if (normals && !std::binary_search(shared.begin(), shared.end(), c) &&
+                            cell.gather(field.acc, *normals, c, invVoxel) && cell.feature() &&
+                            (cell.solve(p0, x) || cell.projectOntoNearestPlane(p0, x))) {
+                          placed.smooth[i] = out[i];
+                          placed.sharp[i] = 1;
+                          const openvdb::Vec3d ws = xform.indexToWorld(x);
+                          out[i] = {ws.x(), ws.y(), ws.z()};
+                        }
                       }
                     });
   // Projection may pull two vertices onto one point at a sharp crease; STL stores float32 and
@@ -76,9 +150,9 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       float x, y, z;
       uint32_t id;
     };
-    std::vector<Key> keys(out.vertices.size());
+    std::vector<Key> keys(out.size());
     for (uint32_t i = 0; i < keys.size(); ++i) {
-      const Vec3& v = out.vertices[i];
+      const Vec3& v = out[i];
       keys[i] = {float(v.x), float(v.y), float(v.z), i};
     }
     tbb::parallel_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
@@ -89,28 +163,146 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       const Key &a = keys[i], &b = keys[i + 1];
       if (a.x != b.x || a.y != b.y || a.z != b.z) continue;
       for (uint32_t id : {a.id, b.id}) {
-        out.vertices[id] = {points[id].x(), points[id].y(), points[id].z()};
+        out[id] = {raw.points[id].x(), raw.points[id].y(), raw.points[id].z()};
+        if (!placed.sharp.empty()) placed.sharp[id] = 0;
         ++restored;
       }
     }
     if (!restored) break;
   }
-  std::vector<openvdb::Vec3s>().swap(points);  // the peak is the triangle list being filled
-  out.triangles.reserve(tris.size() + 2 * quads.size());
+}
+
+/// Undo the quadratic-error placement of the vertices of triangles that cross another
+/// (a sharp vertex can fold a thin sliver over its neighbour): they go back to the projected
+/// position, and the triangles around the remaining sharp vertices are checked again.
+/// \return the number of vertices moved back.
+size_t untangleSharpVertices(TriangleMesh& mesh, Placement& placed) {
+  if (placed.sharp.empty()) return 0;
+  size_t undone = 0;
+  for (int pass = 0; pass < 4; ++pass) {
+    // Triangles within two rings of a sharp vertex: where a fold can be.
+    std::vector<uint8_t> near(mesh.vertices.size(), 0);
+    for (const auto& t : mesh.triangles)
+      if (placed.sharp[t[0]] || placed.sharp[t[1]] || placed.sharp[t[2]])
+        for (uint32_t v : t) near[v] = 1;
+    std::vector<uint32_t> among;
+    for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+      const auto& tri = mesh.triangles[t];
+      if (near[tri[0]] || near[tri[1]] || near[tri[2]]) among.push_back(t);
+    }
+    size_t moved = 0;
+    for (const auto& pair : selfIntersectingPairs(mesh, &among))
+      for (uint32_t t : pair)
+        for (uint32_t v : mesh.triangles[t])
+          if (placed.sharp[v]) {
+            mesh.vertices[v] = placed.smooth[v];
+            placed.sharp[v] = 0;
+            ++moved;
+          }
+    undone += moved;
+    if (!moved) break;
+  }
+  return undone;
+}
+
+/// The triangles of @a raw, outward (STL's winding), quads split along the shorter diagonal.
+std::vector<std::array<uint32_t, 3>> triangulate(const RawMesh& raw,
+                                                 const std::vector<Vec3>& vertices) {
+  std::vector<std::array<uint32_t, 3>> tris;
+  tris.reserve(raw.tris.size() + 2 * raw.quads.size());
   // OpenVDB winds its polygons clockwise seen from outside; reverse for STL's convention.
-  for (const auto& t : tris) out.triangles.push_back({t[0], t[2], t[1]});
-  for (const auto& q : quads) {
-    const double d02 = length(out.vertices[q[0]] - out.vertices[q[2]]);
-    const double d13 = length(out.vertices[q[1]] - out.vertices[q[3]]);
+  for (const auto& t : raw.tris) tris.push_back({t[0], t[2], t[1]});
+  for (const auto& q : raw.quads) {
+    const double d02 = length(vertices[q[0]] - vertices[q[2]]);
+    const double d13 = length(vertices[q[1]] - vertices[q[3]]);
     if (d02 <= d13) {
-      out.triangles.push_back({q[0], q[2], q[1]});
-      out.triangles.push_back({q[0], q[3], q[2]});
+      tris.push_back({q[0], q[2], q[1]});
+      tris.push_back({q[0], q[3], q[2]});
     } else {
-      out.triangles.push_back({q[0], q[3], q[1]});
-      out.triangles.push_back({q[1], q[3], q[2]});
+      tris.push_back({q[0], q[3], q[1]});
+      tris.push_back({q[1], q[3], q[2]});
     }
   }
+  return tris;
+}
+
+/// The voxels whose Hermite normal differs from a face neighbour's by more than
+/// kernel::kFeatureCos: sharp edges and corners (and tightly curved regions), where cells
+/// must not merge (a merged region's one vertex would cut the edge). Only leaves of
+/// @a normals hold such voxels: a leaf-sized tile is one flat normal.
+openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
+  openvdb::BoolTree::Ptr mask(new openvdb::BoolTree(false));
+  std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
+  for (auto it = normals.tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+  tbb::enumerable_thread_specific<openvdb::BoolTree> locals(openvdb::BoolTree(false));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 16),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      openvdb::BoolTree& local = locals.local();
+                      openvdb::tree::ValueAccessor<openvdb::BoolTree> out(local);
+                      openvdb::Vec3SGrid::ConstAccessor acc = normals.getConstAccessor();
+                      for (size_t i = r.begin(); i != r.end(); ++i)
+                        for (auto v = leaves[i]->cbeginValueOn(); v; ++v) {
+                          const openvdb::Coord c = v.getCoord();
+                          for (int axis = 0; axis < 3; ++axis) {
+                            openvdb::Coord nb = c;
+                            nb[axis] += 1;
+                            openvdb::Vec3f n;
+                            if (acc.probeValue(nb, n) && n.dot(*v) < kernel::kFeatureCos) {
+                              out.setValueOn(c);
+                              out.setValueOn(nb);
+                            }
+                          }
+                        }
+                    });
+  for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
+  return mask;
+}
+
+}  // namespace
+
+double adaptivityForDeviation(double maxDeviationVoxels) {
+  return std::clamp(0.5 * maxDeviationVoxels * maxDeviationVoxels, 0.0, 1.0);
+}
+
+TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions& options,
+                            ExtractStats* stats) {
+  initializeOpenVdb();
+  reportProgress(options.progress, "mesh", 0.0);
+  ExtractStats st;
+  // Sharp features stay unmerged: their vertices go to quadratic-error points, and a merged
+  // region there would bridge the edge with one large triangle.
+  openvdb::BoolTree::Ptr keep;
+  if (options.normals && options.adaptivity > 0) keep = featureVoxels(*options.normals);
+  TriangleMesh out;
+  const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
+  for (int round = 0;; ++round) {
+    RawMesh raw = meshPolygons(grid, options.adaptivity, keep);
+    ++st.meshings;
+    reportProgress(options.progress, "mesh", 0.3 + 0.2 * round);
+    out = TriangleMesh{};
+    Placement placed;
+    placeVertices(grid, raw, options, out.vertices, placed);
+    out.triangles = triangulate(raw, out.vertices);
+    st.untangledVertices = untangleSharpVertices(out, placed);
+    st.sharpVertices = placed.sharpCount();
+    if (options.maxDeviation <= 0) break;
+    std::vector<float> perTriangle;
+    st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle);
+    if (!bounded || st.deviation->max <= options.maxDeviation || round == kMaxRefinements) break;
+    // Keep the cells of every vertex of a triangle beyond the bound from merging.
+    if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+    openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
+    const size_t before = keep->activeVoxelCount();
+    for (size_t t = 0; t < perTriangle.size(); ++t) {
+      if (perTriangle[t] <= options.maxDeviation) continue;
+      for (uint32_t v : out.triangles[t])
+        acc.setValueOn(cellOf(grid.transform().worldToIndex(openvdb::Vec3d(raw.points[v]))));
+    }
+    st.refinedCells = keep->activeVoxelCount();
+    if (st.refinedCells == before) break;  // nothing left to split: the cells are single
+  }
   reportProgress(options.progress, "mesh", 1.0);
+  if (stats) *stats = st;
   return out;
 }
 

@@ -2,24 +2,59 @@
 /// @brief Level set -> watertight, outward-oriented triangle mesh.
 #pragma once
 
+#include <optional>
+
 #include "nuoffset/mesh/triangle_mesh.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/volume/level_set.h"
+#include "nuoffset/volume/probe.h"
 
 namespace nuoffset {
 
 /// Options of extractSurface.
 struct ExtractOptions {
-  double adaptivity = 0.0;  ///< OpenVDB volumeToMesh adaptivity in [0, 1]
-  /// Newton steps moving each vertex onto the zero of the trilinear field (removes the
+  /// OpenVDB volumeToMesh adaptivity in [0, 1]: cells merge where the surface's normals agree
+  /// within 1 - adaptivity (cosine). With maxDeviation > 0 it is the starting value.
+  double adaptivity = 0.0;
+  /// World units; > 0 bounds the mesh: every triangle whose sampled distance to the zero set
+  /// (measureMeshDeviation, with the normals if given) exceeds it is meshed again without
+  /// merging around its vertices, up to kMaxRefinements times. 0: adaptivity as given.
+  double maxDeviation = 0.0;
+  /// Hermite normals of the grid (erodeByCureShape / dilateByCureShape): vertices in
+  /// sharp-feature cells go to their cell's quadratic-error point, on the edge or corner,
+  /// instead of the mean of the crossings, which bevels it. Null: no sharp features.
+  const openvdb::Vec3SGrid* normals = nullptr;
+  /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
   ProgressFn progress;  ///< stage "mesh"
 };
 
+/// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
+constexpr int kMaxRefinements = 1;
+
+/// What extractSurface did.
+struct ExtractStats {
+  size_t sharpVertices = 0;  ///< placed at a quadratic-error point
+  /// Moved back from their quadratic-error point because a triangle around them crossed
+  /// another.
+  size_t untangledVertices = 0;
+  int meshings = 0;         ///< 1 + refinements
+  size_t refinedCells = 0;  ///< cells kept from merging for the bound
+  /// The final mesh's distance to the zero set (only with maxDeviation > 0).
+  std::optional<MeshDeviation> deviation;
+};
+
+/// The adaptivity whose merged cells stay within @a maxDeviationVoxels (voxels) of a smooth
+/// surface: a region of L <= 8 voxels merges when its normals agree within angle theta,
+/// 1 - cos theta ~ theta^2 / 2, and its chord's sagitta is L^2 / (8 R) with R = L / theta, so
+/// theta <= 8 D / L gives adaptivity 32 D^2 / L^2, at L = 8: D^2 / 2 (capped at 1).
+double adaptivityForDeviation(double maxDeviationVoxels);
+
 /// Mesh the zero iso-surface of @a grid (world units). Quads are split into triangles along
 /// their shorter diagonal, and the winding is made outward (counter-clockwise seen from
 /// outside, as STL wants; OpenVDB's own winding is the reverse).
-TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions& options = {});
+TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions& options = {},
+                            ExtractStats* stats = nullptr);
 
 }  // namespace nuoffset

@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "nuoffset/detail/trilinear.h"
+#include "nuoffset/volume/kernel/hermite_cell.h"
 
 namespace nuoffset {
 
@@ -136,59 +138,136 @@ openvdb::FloatGrid::Ptr fieldDifference(const openvdb::FloatGrid& a, const openv
 namespace nuoffset {
 
 namespace {
-/// |phi| / |grad phi| of the trilinear field at world point @a p (world units).
-double firstOrderDistance(const openvdb::FloatGrid::ConstAccessor& acc,
-                          const openvdb::math::Transform& xform, double dx, const Vec3& p) {
-  const openvdb::Vec3d q = xform.worldToIndex(toVdb(p));
-  const openvdb::Coord ijk(int(std::floor(q.x())), int(std::floor(q.y())), int(std::floor(q.z())));
-  detail::CellCorners c;
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j)
-      for (int k = 0; k < 2; ++k) c[i][j][k] = acc.getValue(ijk.offsetBy(i, j, k));
-  double g[3];
-  const double f =
-      detail::trilinearValueGrad(c, q.x() - ijk.x(), q.y() - ijk.y(), q.z() - ijk.z(), g);
-  const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / dx;  // per world unit
-  return std::fabs(f) / std::max(gl, 1e-3);
-}
+
+/// The distance (world units) from a point to a level set's zero set: first order in the
+/// trilinear field, or against the Hermite planes in sharp-feature cells (with normals).
+class SampleDistance {
+ public:
+  SampleDistance(const openvdb::FloatGrid& grid, const openvdb::Vec3SGrid* normals)
+      : acc_(grid.getConstAccessor()),
+        xform_(grid.transform()),
+        dx_(grid.voxelSize()[0]),
+        normals_(normals
+                     ? std::optional<openvdb::Vec3SGrid::ConstAccessor>(normals->getConstAccessor())
+                     : std::nullopt) {}
+
+  /// Distance of @a p (world units); @a feature tells whether it was measured in a
+  /// sharp-feature cell against the Hermite planes.
+  double operator()(const Vec3& p, bool& feature) {
+    feature = false;
+    const openvdb::Vec3d q = xform_.worldToIndex(toVdb(p));
+    const openvdb::Coord ijk(int(std::floor(q.x())), int(std::floor(q.y())),
+                             int(std::floor(q.z())));
+    if (normals_) {
+      // Neighbouring samples share cells: keep each cell's planes and sharp point.
+      const uint32_t h = (uint32_t(ijk.x()) * 73856093u) ^ (uint32_t(ijk.y()) * 19349663u) ^
+                         (uint32_t(ijk.z()) * 83492791u);
+      Cached& e = cache_[h & (cache_.size() - 1)];
+      if (!e.valid || e.ijk != ijk) {
+        e.valid = true;
+        e.ijk = ijk;
+        e.feature = e.cell.gather(acc_, *normals_, ijk, 1.0 / dx_) && e.cell.feature() &&
+                    e.cell.solve(ijk.asVec3d() + openvdb::Vec3d(0.5), e.sharp);
+      }
+      if (e.feature) {
+        feature = true;
+        return e.cell.planeDistance(q, e.sharp) * dx_;
+      }
+    }
+    detail::CellCorners c;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) c[i][j][k] = acc_.getValue(ijk.offsetBy(i, j, k));
+    double g[3];
+    const double f =
+        detail::trilinearValueGrad(c, q.x() - ijk.x(), q.y() - ijk.y(), q.z() - ijk.z(), g);
+    const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / dx_;  // per world unit
+    return std::fabs(f) / std::max(gl, 1e-3);
+  }
+
+ private:
+  openvdb::FloatGrid::ConstAccessor acc_;
+  const openvdb::math::Transform& xform_;
+  double dx_;
+  std::optional<openvdb::Vec3SGrid::ConstAccessor> normals_;
+  struct Cached {
+    bool valid = false, feature = false;
+    openvdb::Coord ijk;
+    kernel::HermiteCell cell;
+    openvdb::Vec3d sharp;
+  };
+  std::vector<Cached> cache_ = std::vector<Cached>(256);
+};
+
 }  // namespace
 
-MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid) {
+MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
+                                   const openvdb::Vec3SGrid* normals,
+                                   std::vector<float>* perTriangle) {
   const double dx = grid.voxelSize()[0];
   struct Part {
-    double max = 0, sum2 = 0;
-    size_t n = 0;
-    void add(double d) { max = std::max(max, d), sum2 += d * d, ++n; }
+    double max = 0, sum2 = 0, featureMax = 0;
+    size_t n = 0, features = 0;
+    /// Count a sample; \return its distance if it bounds the mesh (not a feature's), else 0.
+    double add(double d, bool feature) {
+      if (feature) {
+        featureMax = std::max(featureMax, d), ++features;
+        return 0;
+      }
+      max = std::max(max, d), sum2 += d * d, ++n;
+      return d;
+    }
   };
+  std::vector<float> vertexDistance(perTriangle ? mesh.vertices.size() : 0);
+  if (perTriangle) perTriangle->assign(mesh.triangles.size(), 0.f);
   const size_t items = mesh.vertices.size() + mesh.triangles.size();
   const size_t chunks = std::max<size_t>(1, std::min<size_t>(256, items / 4096));
   std::vector<Part> parts(chunks);
-  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    const openvdb::FloatGrid::ConstAccessor acc = grid.getConstAccessor();
-    Part& out = parts[c];
-    for (size_t i = items * c / chunks, end = items * (c + 1) / chunks; i < end; ++i) {
-      if (i < mesh.vertices.size()) {
-        out.add(firstOrderDistance(acc, grid.transform(), dx, mesh.vertices[i]));
-        continue;
+  // Vertices first (every chunk of them), then triangles, which read the vertices' values.
+  auto run = [&](size_t from, size_t to) {
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+      SampleDistance distance(grid, normals);
+      Part& out = parts[c];
+      const size_t n = to - from;
+      for (size_t i = from + n * c / chunks, end = from + n * (c + 1) / chunks; i < end; ++i) {
+        bool feature = false;
+        if (i < mesh.vertices.size()) {
+          const double d = out.add(distance(mesh.vertices[i], feature), feature);
+          if (perTriangle) vertexDistance[i] = float(d);
+          continue;
+        }
+        const size_t ti = i - mesh.vertices.size();
+        const auto& t = mesh.triangles[ti];
+        const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &e = mesh.vertices[t[2]];
+        double worst = 0;
+        const double longest = std::max({length(b - a), length(e - b), length(a - e)});
+        const int L = int(std::min(256.0, std::ceil(longest / dx)));
+        if (L <= 1) {
+          const double d = distance((a + b + e) * (1.0 / 3), feature);
+          worst = out.add(d, feature);
+        } else {
+          for (int u = 0; u <= L; ++u)  // the lattice of spacing longest / L, vertices left out
+            for (int v = 0; u + v <= L; ++v)
+              if (!((u == 0 && v == 0) || (u == L && v == 0) || (u == 0 && v == L))) {
+                const double d =
+                    distance(a + (b - a) * (double(u) / L) + (e - a) * (double(v) / L), feature);
+                worst = std::max(worst, out.add(d, feature));
+              }
+        }
+        if (perTriangle)
+          (*perTriangle)[ti] = std::max(
+              {float(worst), vertexDistance[t[0]], vertexDistance[t[1]], vertexDistance[t[2]]});
       }
-      const auto& t = mesh.triangles[i - mesh.vertices.size()];
-      const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &e = mesh.vertices[t[2]];
-      const double longest = std::max({length(b - a), length(e - b), length(a - e)});
-      const int L = int(std::min(256.0, std::ceil(longest / dx)));
-      if (L <= 1) {
-        out.add(firstOrderDistance(acc, grid.transform(), dx, (a + b + e) * (1.0 / 3)));
-        continue;
-      }
-      for (int u = 0; u <= L; ++u)  // the lattice of spacing longest / L, vertices left out
-        for (int v = 0; u + v <= L; ++v)
-          if (!((u == 0 && v == 0) || (u == L && v == 0) || (u == 0 && v == L)))
-            out.add(firstOrderDistance(acc, grid.transform(), dx,
-                                       a + (b - a) * (double(u) / L) + (e - a) * (double(v) / L)));
-    }
-  });
+    });
+  };
+  run(0, mesh.vertices.size());
+  run(mesh.vertices.size(), items);
   MeshDeviation r;
   double sum2 = 0;
-  for (const Part& p : parts) r.max = std::max(r.max, p.max), sum2 += p.sum2, r.samples += p.n;
+  for (const Part& p : parts) {
+    r.max = std::max(r.max, p.max), sum2 += p.sum2, r.samples += p.n;
+    r.featureMax = std::max(r.featureMax, p.featureMax), r.featureSamples += p.features;
+  }
   r.rms = r.samples ? std::sqrt(sum2 / double(r.samples)) : 0;
   return r;
 }

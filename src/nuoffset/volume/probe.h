@@ -26,9 +26,13 @@ bool rayEntersInside(const openvdb::FloatGrid& grid, const Vec3& p, const Vec3& 
 
 /// How far a mesh lies from a level set's zero set (world units).
 struct MeshDeviation {
-  double max = 0;  ///< over every sample point
+  double max = 0;  ///< over every sample point off sharp features
   double rms = 0;
   size_t samples = 0;
+  /// Samples in sharp-feature cells (with normals), measured against the cell's Hermite
+  /// planes: bounded by the sharp-feature placement, not by the mesh's bound.
+  double featureMax = 0;
+  size_t featureSamples = 0;
 };
 
 /// The distance from @a mesh to the zero set of @a grid (world units), estimated to first
@@ -36,7 +40,15 @@ struct MeshDeviation {
 /// (exact for a planar zero set of a linear field), at every vertex and at points on each
 /// triangle no more than a voxel apart (the centroid of a small one). Parallel;
 /// deterministic. \pre @a grid's values near the zero set vary like a distance (|grad| near 1).
-MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid);
+/// With @a normals (Hermite normals of @a grid, as erodeByCureShape gives them), samples in
+/// sharp-feature cells (corner normals more than 8 degrees apart) are measured against the
+/// cell's Hermite planes instead (exact at the edges and corners of polyhedra), where the
+/// trilinear field is bevelled, and counted apart (featureMax, featureSamples). With
+/// @a perTriangle, also each triangle's largest sample distance off features, its vertices
+/// included (world units).
+MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
+                                   const openvdb::Vec3SGrid* normals = nullptr,
+                                   std::vector<float>* perTriangle = nullptr);
 
 /// A float grid "deviation" with @a a's topology restricted to |phi_a| < band (world units):
 /// phi_a - phi_b, i.e. how far b's surface lies beyond a's (world units, positive where b is

@@ -16,6 +16,7 @@
 #include "nuoffset/volume/kernel/cover_balls.h"
 #include "nuoffset/volume/kernel/leaf_block.h"
 #include "nuoffset/volume/kernel/leaf_driver.h"
+#include "nuoffset/volume/kernel/normal_recorder.h"
 #include "nuoffset/volume/kernel/support_maximizer.h"
 #include "nuoffset/volume/morphology.h"
 
@@ -69,6 +70,10 @@ class CureKernel {
 
   const KernelConstants& constants() const { return k_; }
 
+  /// Record the normal of the result's level set at every voxel it computes exactly (the
+  /// input's gradient at the voxel's maximiser, times the mode's sign) into @a recorder.
+  void recordNormals(NormalRecorder* recorder) { normals_ = recorder; }
+
   /// One leaf of the output (a copy of the input's leaf): every active voxel settled by a
   /// bound or maximised, then, in kinked leaves of the erosion, the neighbours' optima
   /// propagated.
@@ -77,6 +82,7 @@ class CureKernel {
     LeafPass pass(*this, leaf, acc, block, st);
     for (auto it = leaf.beginValueOn(); it; ++it) pass.voxel(it);
     pass.propagateOptima();
+    if (normals_) normals_->add(leaf.origin(), pass.normals());
   }
 
  private:
@@ -122,6 +128,13 @@ class CureKernel {
       extent_ = centre_.extent();
       curvatureMargin_ = 1.5 * K.options_.kinkTolerance * extent_ * extent_ + 0.1;
       st_.smoothLeaves += smooth_;
+      if (K.normals_) normals().clear();
+    }
+
+    /// The normals recorded in this leaf so far (with recordNormals).
+    static LeafNormals& normals() {
+      thread_local LeafNormals n;
+      return n;
     }
 
     /// Settle by bounds, or seed, refine, record and store one active voxel.
@@ -140,7 +153,7 @@ class CureKernel {
       st_.samples += m.samples;
       st_.lineSearches += m.lineSearched;
       record(it.pos(), m);
-      store(it.pos(), m.best);
+      store(it.pos(), m);
       count(m.best, +1);
     }
 
@@ -203,7 +216,7 @@ class CureKernel {
           count(old, -1);
           count(m.best, +1);
           ++st_.propagated;
-          store(openvdb::Index(idx), m.best);
+          store(openvdb::Index(idx), m);
         }
       }
     }
@@ -318,14 +331,34 @@ class CureKernel {
       anyMaximised_ = true;
     }
 
-    /// Write a maximised voxel's result, @a best (block units, max over the shape of
-    /// sign * phi): settled at the band's clamp and inactive, or exact (world units).
-    void store(openvdb::Index idx, double best) {
+    /// Write a maximised voxel's result, m.best (block units, max over the shape of
+    /// sign * phi): settled at the band's clamp and inactive, or exact (world units), with its
+    /// normal sign * m.bestDir (the envelope theorem's gradient) when normals are recorded.
+    void store(openvdb::Index idx, const SupportMaximizer<LocalShape>& m) {
+      const double best = m.best;
       const bool outside = outsideIfPositive(best > 0);
-      if (best >= k.halfWidth || best <= -k.halfWidth)
+      if (best >= k.halfWidth || best <= -k.halfWidth) {
         leaf_.setValueOff(idx, outside ? k.background : -k.background);
-      else
-        leaf_.setValueOn(idx, snapToZero(kSign * best) * float(k.voxelSize));
+        if (K.normals_) normals().set.reset(idx);
+        return;
+      }
+      leaf_.setValueOn(idx, snapToZero(kSign * best) * float(k.voxelSize));
+      if (K.normals_) normals().record(idx, hermiteNormal(m));
+    }
+
+    /// The normal of the result at a maximised voxel: sign * grad(sign * phi) at the optimum
+    /// v + u*. Off the rim, u* is the support point of bestDir, whose optimality condition
+    /// makes bestDir that gradient (exact also where phi has a kink at the optimum). On the
+    /// rim (the clip plane z = v_z) a whole cone of directions has the same support point, so
+    /// the field's own trilinear gradient there is taken instead.
+    Vec3 hermiteNormal(const SupportMaximizer<LocalShape>& m) const {
+      Vec3 d = m.bestDir;
+      if (std::fabs(m.bestU.z) < 1e-9) {
+        Vec3 g;
+        B.valueGrad(m.v + m.bestU, g);
+        if (dot(g, g) > 0) d = g;
+      }
+      return normalize(d) * kSign;
     }
 
     /// Count a result in the statistics: @a delta is +1, or -1 to take back an earlier count.
@@ -354,6 +387,7 @@ class CureKernel {
   const CureShape& shape_;
   const MorphologyOptions& options_;
   KernelConstants k_;
+  NormalRecorder* normals_ = nullptr;
 };
 
 }  // namespace nuoffset::kernel
