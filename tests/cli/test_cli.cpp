@@ -185,8 +185,13 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
        {Case{"thingi10k_99865.stl", "--units mm --at -12,-10 --voxel 0.005"},
         Case{"thingi10k_99865.stl", "--units mm --at 10,8 --rotate 30 --voxel 0.004"},
         Case{"prusa_M3x10_screw.stl", "--units mm --at 13,-11 --voxel 0.002"},
+        Case{"xyz_calibration_cube_20mm.stl", "--units mm --at -13,11 --rotate 17 --voxel 0.004"},
+        // The opt-in mesher: sharp features and the bounded adaptive mesh.
+        Case{"thingi10k_99865.stl",
+             "--units mm --at -12,-10 --voxel 0.005 --sharp-features --max-deviation 0.0005"},
         Case{"xyz_calibration_cube_20mm.stl",
-             "--units mm --at -13,11 --rotate 17 --voxel 0.004"}}) {
+             "--units mm --at -13,11 --rotate 17 --voxel 0.004 --sharp-features "
+             "--max-deviation 0.0004"}}) {
     const std::string out = d + "/tp.stl", rep = d + "/tp.json";
     const CliRun r = run(std::string("-q compensate ") + models + "/parts/" + c.file + " " +
                          c.flags + " -o " + out + " --report " + rep);
@@ -205,6 +210,45 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
         "%-32s %-50s %8zu triangles; before repair: %s; self-intersecting pairs "
         "written: %s\n",
         c.file, c.flags, n, before.dump().c_str(), written["self_intersections"].dump().c_str());
+  }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Cli, BoundedAdaptiveMeshWithSharpFeatures) {
+  // --sharp-features --max-deviation: fewer triangles, the bound and what the mesher did in
+  // the report, a valid file; bad values and conflicting flags are refused with nothing
+  // written.
+  const std::string d = checks::scratchDir("cli_bounded");
+  writeStl(makeBox({0, 0, 0.25}, {0.5, 0.5, 0.5}, 17), d + "/box.stl");
+  const std::string base = "-q compensate " + d + "/box.stl --at 13,10 --voxel 0.004 ";
+  const CliRun plain = run(base + "-o " + d + "/plain.stl --report " + d + "/plain.json");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const CliRun bounded = run(base + "--sharp-features --max-deviation 0.0004 -o " + d +
+                             "/bounded.stl --report " + d + "/bounded.json");
+  ASSERT_EQ(bounded.code, 0) << bounded.err;
+  std::ifstream pin(d + "/plain.json"), bin(d + "/bounded.json");
+  const nlohmann::json p = nlohmann::json::parse(pin), b = nlohmann::json::parse(bin);
+  const size_t tp = p["output"]["triangles"], tb = b["output"]["triangles"];
+  std::printf("box 0.5 in at 0.004 in: %zu triangles plain, %zu bounded (%.1f%%); mesh %s\n", tp,
+              tb, 100.0 * double(tb) / double(tp), b["output"]["mesh"].dump().c_str());
+  EXPECT_LT(tb, tp / 5);  // 11% measured: a small box is mostly edges at 0.004 in
+  EXPECT_DOUBLE_EQ(b["resolution"]["max_deviation"].get<double>(), 0.0004);
+  EXPECT_TRUE(p["resolution"]["max_deviation"].is_null());
+  EXPECT_GT(b["output"]["mesh"]["sharp_vertices"].get<size_t>(), 100u);
+  EXPECT_EQ(p["output"]["mesh"]["sharp_vertices"].get<size_t>(), 0u);
+  EXPECT_TRUE(b["output"]["deviation"]["sharp_features"]["samples"].get<size_t>() > 0);
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(d + "/bounded.stl", &n), "");
+  EXPECT_EQ(n, tb);
+  for (const char* bad : {"--max-deviation -0.001", "--max-deviation 0",
+                          "--max-deviation 0.0004 --adaptivity 0.1", "--adaptivity 2"}) {
+    const CliRun r = run(base + bad + " -o " + d + "/bad.stl");
+    EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
+    EXPECT_NE(r.err.find(std::string(bad).substr(0, 12)), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d + "/bad.stl")) << bad;
   }
 }
 
