@@ -45,8 +45,9 @@ struct CompensateOptions {
   std::optional<double> adaptivity;
   /// Place vertices on sharp edges and corners of the toolpath by the quadratic-error point
   /// of the erosion's Hermite normals (DESIGN section 7), instead of the mean of crossings.
-  /// Off by default: see the README (self-intersections it can leave on parts made of
-  /// voxel-sized features, and its cost there).
+  /// With it or a bound, the mesh is also untangled (ExtractOptions::untangle): vertices of
+  /// crossing triangles step back toward the mesher's own points. Off by default: see the
+  /// README (its cost on parts made of voxel-sized features).
   bool sharpFeatures = false;
   /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion
   /// itself computes erosionHalfWidth(halfWidth) voxels, all the mesher needs.

@@ -125,6 +125,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
          {{"meshings", r.mesh.meshings},
           {"sharp_vertices", r.mesh.sharpVertices},
           {"sharp_vertices_undone", r.mesh.untangledVertices},
+          {"vertices_unprojected", r.mesh.unprojectedVertices},
           {"cells_kept_unmerged", r.mesh.refinedCells}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},

@@ -172,35 +172,52 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
   }
 }
 
-/// Undo the quadratic-error placement of the vertices of triangles that cross another
-/// (a sharp vertex can fold a thin sliver over its neighbour): they go back to the projected
-/// position, and the triangles around the remaining sharp vertices are checked again.
-/// \return the number of vertices moved back.
-size_t untangleSharpVertices(TriangleMesh& mesh, Placement& placed) {
-  if (placed.sharp.empty()) return 0;
+/// Untangle folds: the vertices of triangles that cross another step back, a sharp vertex to
+/// its projected position, a projected one to the mesher's own point (volumeToMesh's
+/// polygons around its own points do not cross within a cell), and the triangles around the
+/// moved vertices are checked again, up to kUntanglePasses times. The first check covers
+/// the whole mesh; later ones the two rings around what moved.
+/// \return the vertices moved back from a sharp position, and (@a unprojected) those moved
+/// back to the mesher's point.
+constexpr int kUntanglePasses = 6;
+size_t untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
+                        size_t& unprojected) {
+  unprojected = 0;
   size_t undone = 0;
-  for (int pass = 0; pass < 4; ++pass) {
-    // Triangles within two rings of a sharp vertex: where a fold can be.
+  std::vector<uint8_t> atRaw(mesh.vertices.size(), 0);
+  std::vector<std::array<uint32_t, 2>> pairs = selfIntersectingPairs(mesh);
+  for (int pass = 0; pass < kUntanglePasses && !pairs.empty(); ++pass) {
+    std::vector<uint8_t> moved(mesh.vertices.size(), 0);
+    bool any = false;
+    for (const auto& pair : pairs)
+      for (uint32_t t : pair)
+        for (uint32_t v : mesh.triangles[t]) {
+          if (moved[v]) continue;
+          if (!placed.sharp.empty() && placed.sharp[v]) {
+            mesh.vertices[v] = placed.smooth[v];
+            placed.sharp[v] = 0;
+            ++undone;
+          } else if (!atRaw[v]) {
+            mesh.vertices[v] = {raw.points[v].x(), raw.points[v].y(), raw.points[v].z()};
+            atRaw[v] = 1;
+            ++unprojected;
+          } else {
+            continue;
+          }
+          moved[v] = any = true;
+        }
+    if (!any) break;
+    // The two rings around the moved vertices.
     std::vector<uint8_t> near(mesh.vertices.size(), 0);
     for (const auto& t : mesh.triangles)
-      if (placed.sharp[t[0]] || placed.sharp[t[1]] || placed.sharp[t[2]])
+      if (moved[t[0]] || moved[t[1]] || moved[t[2]])
         for (uint32_t v : t) near[v] = 1;
     std::vector<uint32_t> among;
     for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& tri = mesh.triangles[t];
       if (near[tri[0]] || near[tri[1]] || near[tri[2]]) among.push_back(t);
     }
-    size_t moved = 0;
-    for (const auto& pair : selfIntersectingPairs(mesh, &among))
-      for (uint32_t t : pair)
-        for (uint32_t v : mesh.triangles[t])
-          if (placed.sharp[v]) {
-            mesh.vertices[v] = placed.smooth[v];
-            placed.sharp[v] = 0;
-            ++moved;
-          }
-    undone += moved;
-    if (!moved) break;
+    pairs = selfIntersectingPairs(mesh, &among);
   }
   return undone;
 }
@@ -283,7 +300,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     Placement placed;
     placeVertices(grid, raw, options, out.vertices, placed);
     out.triangles = triangulate(raw, out.vertices);
-    st.untangledVertices = untangleSharpVertices(out, placed);
+    if (options.untangle)
+      st.untangledVertices = untangleVertices(out, placed, raw, st.unprojectedVertices);
     st.sharpVertices = placed.sharpCount();
     if (options.maxDeviation <= 0) break;
     std::vector<float> perTriangle;

@@ -24,6 +24,10 @@ struct ExtractOptions {
   /// sharp-feature cells go to their cell's quadratic-error point, on the edge or corner,
   /// instead of the mean of the crossings, which bevels it. Null: no sharp features.
   const openvdb::Vec3SGrid* normals = nullptr;
+  /// Check the mesh for crossing triangles (a whole-mesh pass) and move the vertices of
+  /// crossing triangles back step by step (a sharp vertex to its projection, a projected one
+  /// to the mesher's own point) until none cross or kUntanglePasses are done.
+  bool untangle = false;
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
@@ -39,6 +43,8 @@ struct ExtractStats {
   /// Moved back from their quadratic-error point because a triangle around them crossed
   /// another.
   size_t untangledVertices = 0;
+  /// Moved back to the mesher's own point (unprojected) for the same reason.
+  size_t unprojectedVertices = 0;
   int meshings = 0;         ///< 1 + refinements
   size_t refinedCells = 0;  ///< cells kept from merging for the bound
   /// The final mesh's distance to the zero set (only with maxDeviation > 0).
