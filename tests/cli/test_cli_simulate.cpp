@@ -73,6 +73,19 @@ TEST(CliSimulate, ToolpathOfACubePredictsTheCube) {
   const TriangleMesh layered = readMesh(d + "/layered.stl");
   EXPECT_EQ(checks::watertightOutward(layered), "");
   EXPECT_LE(layered.bounds().max.z, 0.5 + 0.0005);
+  // --sharp-features: the same bounds, valid; refused with --layered, nothing written.
+  ASSERT_EQ(runCli("-q simulate " + d + "/tp.stl --sharp-features -o " + d + "/sharp.stl", &err), 0)
+      << err;
+  const TriangleMesh sharp = readMesh(d + "/sharp.stl");
+  EXPECT_EQ(checks::watertightOutward(sharp), "");
+  EXPECT_NEAR(sharp.bounds().max.z, 0.5, 0.0015);
+  EXPECT_NEAR(sharp.bounds().min.x, 13.75, 0.0015);
+  EXPECT_EQ(
+      runCli("-q simulate " + d + "/tp.stl --sharp-features --layered 0.004 -o " + d + "/bad.stl",
+             &err),
+      2);
+  EXPECT_NE(err.find("--sharp-features"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d + "/bad.stl"));
 }
 
 /// Pixels of a PNG as RGB (libpng's simplified API), or empty on failure.

@@ -21,6 +21,7 @@ struct SimulateFlags {
   MachineFlags machine;
   std::string units;
   double voxel = 0, layered = 0, firstLayer = 0;
+  bool sharpFeatures = false;
 };
 
 bool isVdb(const std::string& path) {
@@ -36,6 +37,10 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   auto shape = makeCureShape(machine, false);
   const ProgressFn progress = makeProgress(g.quiet);
   if (f.layered < 0 || f.voxel < 0) throw BadInput("--layered and --voxel must be positive");
+  if (f.sharpFeatures && f.layered > 0)
+    throw BadInput(
+        "--sharp-features: the layered prediction has no Hermite normals; use it "
+        "with the continuous dilation");
 
   // The toolpath is already in platform coordinates: convert units, check the platform.
   Unit unit = f.units.empty() ? machine.unit : parseUnit(f.units);
@@ -61,6 +66,7 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   o.voxelSize = voxel;
   o.layerThickness = f.layered;
   o.firstLayer = f.firstLayer;
+  o.sharpFeatures = f.sharpFeatures;
   o.memoryBudget = g.memoryBudgetBytes();
   o.progress = progress;
   SimulateResult r = simulate(toolpath, *shape, o);
@@ -110,6 +116,9 @@ Runner addSimulate(CLI::App& app, const GlobalFlags& global) {
                   "the layer steps. Default: the continuous dilation");
   sub->add_option("--first-layer", flags->firstLayer,
                   "With --layered: height of the plane k = 0 (profile unit, default 0)");
+  sub->add_flag("--sharp-features", flags->sharpFeatures,
+                "Put the predicted part's vertices on its sharp edges and corners (the "
+                "dilation's Hermite normals; continuous dilation only)");
   return [flags, &global] { return runSimulate(*flags, global); };
 }
 
