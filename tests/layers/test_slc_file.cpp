@@ -159,7 +159,9 @@ TEST(SlcFile, RotatedCornerBoxReadIndependentlyMatchesTheExactSectionAndTheCliFi
   size_t onFaces = 0;
   for (size_t i = 0; i < s.layers.size(); ++i) {
     const auto& L = s.layers[i];
-    if (i) EXPECT_GT(L.z, s.layers[i - 1].z);
+    if (i) {
+      EXPECT_GT(L.z, s.layers[i - 1].z);
+    }
     ASSERT_EQ(L.boundaries.size(), 1u) << "z " << L.z;
     for (const auto& bd : L.boundaries) {
       ASSERT_GE(bd.pts.size(), 4u);

@@ -53,8 +53,7 @@ ThreeMfInfo toolpathThreeMfInfo(const LoadedPart& part, const MachineProfile& ma
 
 /// The report of one compensated part.
 nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
-                          const CureShape& shape, const CompensateOptions& options,
-                          const PartRun& run, const PartOutcome& out) {
+                          const CureShape& shape, const PartRun& run, const PartOutcome& out) {
   const CompensateResult& r = out.result;
   const Placement& placement = part.placement;
   CompensationReport rep;
@@ -128,7 +127,7 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
     out.layers =
         sliceToolpath(*r.toolpathField, *run.layers, run.labelId,
                       run.layerReference ? r.part.get() : nullptr, layerProgress, *run.layerSink);
-  if (run.report) out.report = partReport(part, machine, shape, options, run, out);
+  if (run.report) out.report = partReport(part, machine, shape, run, out);
   return out;
 }
 

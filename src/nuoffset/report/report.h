@@ -38,7 +38,7 @@ struct CompensationReport {
   Box3 partBounds;  ///< placed part, profile units
   MeshValidation validation;
   double voxelSize = 0;
-  double tolerance = 0;  ///< 0 when --voxel was given
+  double tolerance = 0;     ///< 0 when --voxel was given
   double adaptivity = 0;    ///< the mesher's starting adaptivity
   double maxDeviation = 0;  ///< the mesh bound, profile units (0: none)
   ExtractStats mesh;        ///< sharp vertices, meshings

@@ -8,7 +8,6 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -75,14 +74,18 @@ openvdb::Coord cellOf(const openvdb::Vec3d& p) {
   return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
 }
 
+/// The cell of a mesher point (world space).
+openvdb::Coord cellOf(const openvdb::Vec3s& world, const openvdb::math::Transform& xform) {
+  return cellOf(xform.worldToIndex(openvdb::Vec3d(world)));
+}
+
 /// Cells that hold more than one mesher point (several sheets: no single quadratic-error
 /// point serves them), as a sorted list.
 std::vector<openvdb::Coord> sharedCells(const std::vector<openvdb::Vec3s>& points,
                                         const openvdb::math::Transform& xform) {
   std::vector<openvdb::Coord> cells(points.size());
-  tbb::parallel_for(size_t(0), points.size(), [&](size_t i) {
-    cells[i] = cellOf(xform.worldToIndex(openvdb::Vec3d(points[i])));
-  });
+  tbb::parallel_for(size_t(0), points.size(),
+                    [&](size_t i) { cells[i] = cellOf(points[i], xform); });
   tbb::parallel_sort(cells.begin(), cells.end());
   std::vector<openvdb::Coord> shared;
   for (size_t i = 0; i + 1 < cells.size(); ++i)
@@ -299,6 +302,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     out = TriangleMesh{};
     Placement placed;
     placeVertices(grid, raw, options, out.vertices, placed);
+    // Only untangling and refinement read the mesher's points again; otherwise the peak is
+    // the triangle list being filled.
+    if (!options.untangle && options.maxDeviation <= 0)
+      std::vector<openvdb::Vec3s>().swap(raw.points);
     out.triangles = triangulate(raw, out.vertices);
     if (options.untangle)
       st.untangledVertices = untangleVertices(out, placed, raw, st.unprojectedVertices);
@@ -313,8 +320,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     const size_t before = keep->activeVoxelCount();
     for (size_t t = 0; t < perTriangle.size(); ++t) {
       if (perTriangle[t] <= options.maxDeviation) continue;
-      for (uint32_t v : out.triangles[t])
-        acc.setValueOn(cellOf(grid.transform().worldToIndex(openvdb::Vec3d(raw.points[v]))));
+      for (uint32_t v : out.triangles[t]) acc.setValueOn(cellOf(raw.points[v], grid.transform()));
     }
     st.refinedCells = keep->activeVoxelCount();
     if (st.refinedCells == before) break;  // nothing left to split: the cells are single

@@ -45,8 +45,10 @@ struct ExtractStats {
   size_t untangledVertices = 0;
   /// Moved back to the mesher's own point (unprojected) for the same reason.
   size_t unprojectedVertices = 0;
-  int meshings = 0;         ///< 1 + refinements
-  size_t refinedCells = 0;  ///< cells kept from merging for the bound
+  int meshings = 0;  ///< 1 + refinements
+  /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
+  /// bound.
+  size_t refinedCells = 0;
   /// The final mesh's distance to the zero set (only with maxDeviation > 0).
   std::optional<MeshDeviation> deviation;
 };

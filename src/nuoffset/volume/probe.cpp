@@ -149,7 +149,8 @@ class SampleDistance {
         dx_(grid.voxelSize()[0]),
         normals_(normals
                      ? std::optional<openvdb::Vec3SGrid::ConstAccessor>(normals->getConstAccessor())
-                     : std::nullopt) {}
+                     : std::nullopt),
+        cache_(normals ? 256 : 0) {}
 
   /// Distance of @a p (world units); @a feature tells whether it was measured in a
   /// sharp-feature cell against the Hermite planes.
@@ -196,7 +197,7 @@ class SampleDistance {
     kernel::HermiteCell cell;
     openvdb::Vec3d sharp;
   };
-  std::vector<Cached> cache_ = std::vector<Cached>(256);
+  std::vector<Cached> cache_;  ///< a power of two entries (with normals only)
 };
 
 }  // namespace
