@@ -13,3 +13,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(Polyclipping REQUIRED IMPORTED_TARGET polyclipping)
 # lib3mf (lib3mf-dev, 1.8): 3MF toolpath meshes with their unit and metadata.
 pkg_check_modules(Lib3mf REQUIRED IMPORTED_TARGET lib3MF)
+# The service (vdb_nuoffset serve): cpp-httplib (libcpp-httplib-dev, with OpenSSL), its store
+# on SQLite (libsqlite3-dev), SHA-256 checksums of results from OpenSSL's libcrypto.
+pkg_check_modules(Httplib REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)

@@ -77,3 +77,18 @@ target_link_libraries(nuoffset
   PRIVATE OpenMeshCore PNG::PNG Threads::Threads PkgConfig::Polyclipping PkgConfig::Lib3mf)
 # OpenMesh's headers trip GCC 12's -Wmaybe-uninitialized; the warning is not ours.
 set_source_files_properties(nuoffset/mesh/read_stl.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+
+# service: the offset service (vdb_nuoffset serve) and its client. Its own library, so the
+# core library does not link the HTTP and SQLite packages.
+add_library(nuoffset_service STATIC
+  nuoffset/service/job_store.cpp
+  nuoffset/service/durable_files.cpp
+  nuoffset/service/child_process.cpp
+  nuoffset/service/job_queue.cpp
+  nuoffset/service/submission.cpp
+  nuoffset/service/server.cpp
+  nuoffset/service/client.cpp
+)
+target_link_libraries(nuoffset_service
+  PUBLIC nuoffset
+  PRIVATE PkgConfig::Httplib SQLite::SQLite3 OpenSSL::Crypto Threads::Threads)

@@ -68,6 +68,10 @@ struct GlobalFlags {
   bool quiet = false;
   int threads = 0;
   double memoryBudgetGiB = 0;
+  /// Progress as one JSON object per line on stderr ({"progress": 0.42, "stage": "erode",
+  /// "parts_done": 1, "parts": 6}) and, with `job --dry-run`, the plan as {"plan": ...}:
+  /// for the service, which runs each job in its own process.
+  bool progressJson = false;
   /// --memory-budget in bytes; 0 = the library's default (90% of free memory).
   size_t memoryBudgetBytes() const;
 };

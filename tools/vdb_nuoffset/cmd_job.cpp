@@ -38,16 +38,17 @@ struct JobFlags {
 /// its work, parts are weighted by their estimated memory (which grows with their voxels).
 class JobProgress {
  public:
-  JobProgress(bool quiet, std::vector<double> weights)
-      : quiet_(quiet),
-        tty_(::isatty(2)),
+  JobProgress(bool quiet, bool json, std::vector<double> weights)
+      : quiet_(quiet && !json),
+        json_(json),
+        tty_(!json && ::isatty(2)),
         weights_(std::move(weights)),
         fraction_(weights_.size(), 0.0),
         start_(std::chrono::steady_clock::now()) {
     for (double w : weights_) total_ += w;
   }
   nuoffset::ProgressFn forPart(size_t i) {
-    if (quiet_) return {};
+    if (quiet_ && !json_) return {};
     return [this, i](std::string_view stage, double f) {
       static const std::pair<const char*, std::pair<double, double>> kStages[] = {
           {"voxelize", {0.0, 0.2}},
@@ -55,15 +56,19 @@ class JobProgress {
           {"renormalize", {0.7, 0.8}},
           {"mesh", {0.8, 1.0}}};
       for (const auto& [name, span] : kStages)
-        if (stage == name) set(i, span.first + (span.second - span.first) * f);
+        if (stage == name) set(i, span.first + (span.second - span.first) * f, name);
       return true;
     };
   }
   void partDone(size_t i, const std::string& name) {
-    if (quiet_) return;
+    if (quiet_ && !json_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     fraction_[i] = 1;
     ++done_;
+    if (json_) {
+      emitJson(true);
+      return;
+    }
     if (!tty_)
       std::fprintf(stderr, "job: part %zu/%zu done (%s), %5.1f s\n", done_, weights_.size(),
                    name.c_str(), seconds());
@@ -74,10 +79,29 @@ class JobProgress {
   }
 
  private:
-  void set(size_t i, double f) {
+  void set(size_t i, double f, const char* stage) {
     std::lock_guard<std::mutex> lock(mutex_);
     fraction_[i] = std::max(fraction_[i], f);
+    if (json_) {
+      const bool newStage = stage_ != stage;
+      stage_ = stage;
+      emitJson(newStage);
+      return;
+    }
     draw();
+  }
+  /// One JSON line per 0.5% of the whole job, per stage change and per part done (caller
+  /// holds the lock).
+  void emitJson(bool always) {
+    double sum = 0;
+    for (size_t k = 0; k < weights_.size(); ++k) sum += weights_[k] * fraction_[k];
+    const int permille = total_ > 0 ? int(1000 * sum / total_) : 0;
+    if (!always && permille < lastPermille_ + 5) return;
+    lastPermille_ = permille;
+    std::fprintf(stderr,
+                 "{\"progress\": %.3f, \"stage\": \"%s\", \"parts_done\": %zu, \"parts\": %zu}\n",
+                 permille / 1000.0, stage_.c_str(), done_, weights_.size());
+    std::fflush(stderr);
   }
   double seconds() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -96,7 +120,9 @@ class JobProgress {
                  weights_.size(), seconds());
     std::fflush(stderr);
   }
-  bool quiet_, tty_;
+  bool quiet_, json_, tty_;
+  std::string stage_;
+  int lastPermille_ = -1000;
   std::vector<double> weights_, fraction_;
   double total_ = 0;
   size_t done_ = 0;
@@ -205,6 +231,17 @@ class JobRun {
   }
 
   int printPlan() const {
+    if (g_.progressJson) {  // the service's check of a submitted job
+      nlohmann::json parts = nlohmann::json::array();
+      for (size_t i = 0; i < parts_.size(); ++i)
+        parts.push_back({{"name", job_.parts[i].name},
+                         {"voxel", voxels_[i]},
+                         {"estimated_bytes", estimates_[i]},
+                         {"triangles", parts_[i].mesh.triangles.size()}});
+      std::fprintf(stderr, "%s\n",
+                   nlohmann::json{{"plan", {{"parts", parts}, {"budget", budget_}}}}.dump().c_str());
+      return 0;
+    }
     std::printf("%-20s %-10s %-18s %-9s %s\n", "part", "voxel", "at", "est. GiB", "file");
     for (size_t i = 0; i < parts_.size(); ++i) {
       const nuoffset::Vec3 c = bounds_[i].center();
@@ -251,7 +288,8 @@ class JobRun {
   /// The parts, as many at once as the budget allows; each writes its own files.
   void compensateParts() {
     using namespace nuoffset;
-    JobProgress progress(g_.quiet, std::vector<double>(estimates_.begin(), estimates_.end()));
+    JobProgress progress(g_.quiet, g_.progressJson,
+                         std::vector<double>(estimates_.begin(), estimates_.end()));
     spools_.resize(parts_.size());
     partReports_.resize(parts_.size());
     const int workers =

@@ -17,5 +17,7 @@ Runner addEvaluate(CLI::App& app, const GlobalFlags& global);
 Runner addSlice(CLI::App& app, const GlobalFlags& global);
 Runner addMakeTable(CLI::App& app, const GlobalFlags& global);
 Runner addJob(CLI::App& app, const GlobalFlags& global);
+Runner addServe(CLI::App& app, const GlobalFlags& global);
+Runner addSubmit(CLI::App& app, const GlobalFlags& global);
 
 }  // namespace cli

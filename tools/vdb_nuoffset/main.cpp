@@ -37,10 +37,14 @@ int main(int argc, char** argv) {
          "--memory-budget", global.memoryBudgetGiB,
          "Refuse jobs estimated to need more than this many GiB (default: 90% of free memory)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--progress-json", global.progressJson,
+               "Progress as JSON lines on stderr (for the service's worker processes)")
+      ->configurable(false);
   app.fallthrough();
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;
   for (auto add : {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice,
-                   cli::addMakeDemo, cli::addMakeTable, cli::addJob}) {
+                   cli::addMakeDemo, cli::addMakeTable, cli::addJob, cli::addServe,
+                   cli::addSubmit}) {
     cli::Runner run = add(app, global);
     commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
   }

@@ -1,0 +1,228 @@
+#include "nuoffset/service/submission.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/machine/machine_profile.h"
+#include "nuoffset/service/child_process.h"
+#include "nuoffset/service/durable_files.h"
+#include "nuoffset/service/job_queue.h"
+
+namespace nuoffset {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::vector<std::string> knownMachines(const std::string& dataDir) {
+  std::set<std::string> names;
+  for (const fs::path& dir :
+       {fs::path(assetsDirectory()) / "machines", fs::path(dataDir) / "machines"}) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.path().extension() == ".json") names.insert(e.path().stem().string());
+  }
+  return {names.begin(), names.end()};
+}
+
+namespace {
+
+/// Parse with a cap on nesting: a too-deep document is refused before it is built.
+json parseBounded(const std::string& text, const SubmissionLimits& limits) {
+  if (text.size() > limits.maxJobJsonBytes)
+    throw SubmissionError(413, "job: the job JSON is " + std::to_string(text.size()) +
+                                   " bytes, more than the server's limit of " +
+                                   std::to_string(limits.maxJobJsonBytes));
+  const int maxDepth = limits.maxJsonDepth;
+  json::parser_callback_t depthCheck = [maxDepth](int depth, json::parse_event_t, json&) {
+    if (depth > maxDepth)
+      throw SubmissionError(400, "job: the job JSON nests deeper than the server's limit of " +
+                                     std::to_string(maxDepth) + " levels");
+    return true;
+  };
+  try {
+    json j = json::parse(text, depthCheck);
+    if (!j.is_object()) throw SubmissionError(400, "job: the job JSON must be an object");
+    return j;
+  } catch (const json::parse_error& e) {
+    throw SubmissionError(400, std::string("job: not valid JSON: ") + e.what());
+  }
+}
+
+/// Checks the job's file references and rewrites what the server decides: the machine
+/// (a server-held profile by its stored path), the output folder.
+class JobRewriter {
+ public:
+  JobRewriter(const std::map<std::string, size_t>& uploads, const SubmissionLimits& limits)
+      : uploads_(uploads), limits_(limits) {}
+
+  void rewrite(json& j) {
+    if (j.contains("machine")) machine(j["machine"]);
+    j["output"] = "out";  // ignored: the server gives the process its own output folder
+    if (j.contains("parts") && j["parts"].is_array()) {
+      if (j["parts"].size() > limits_.maxParts)
+        throw SubmissionError(400,
+                              "job.json: parts: " + std::to_string(j["parts"].size()) +
+                                  " parts, more than the server's limit of " +
+                                  std::to_string(limits_.maxParts),
+                              "parts");
+      for (size_t i = 0; i < j["parts"].size(); ++i) {
+        json& p = j["parts"][i];
+        if (p.is_object() && p.contains("file"))
+          uploadName(p["file"], "parts[" + std::to_string(i) + "].file");
+      }
+    }
+    if (j.contains("layers") && j["layers"].is_object() && j["layers"].contains("file")) {
+      const json& f = j["layers"]["file"];
+      if (f.is_string() && !isSafeFileName(f.get<std::string>()))
+        fail("layers.file", "'" + f.get<std::string>() +
+                                "' is not a plain file name (letters, digits, '.', '_', '-', '+')");
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    throw SubmissionError(400, "job.json: " + path + ": " + what, path);
+  }
+  /// A reference to an uploaded file: a safe name that was uploaded. Server paths never.
+  void uploadName(const json& v, const std::string& path) const {
+    if (!v.is_string()) return;  // the CLI's validation names the type
+    const std::string name = v.get<std::string>();
+    if (!isSafeFileName(name))
+      fail(path, "'" + name +
+                     "' is not an upload name: files are referred to by the name they were "
+                     "uploaded under, never by a path");
+    if (!uploads_.count(name)) fail(path, "'" + name + "' was not uploaded with the job");
+  }
+  void machineName(json& v, const std::string& path) const {
+    if (!v.is_string()) return;
+    const std::string name = v.get<std::string>();
+    const std::vector<std::string> known = knownMachines(limits_.dataDir);
+    if (!isSafeFileName(name) || !std::count(known.begin(), known.end(), name)) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      fail(path, "unknown machine '" + name + "' (this server knows: " + list +
+                     "; give other profiles inline)");
+    }
+    const fs::path held = fs::path(limits_.dataDir) / "machines" / (name + ".json");
+    if (fs::exists(held)) v = fs::absolute(held).string();
+  }
+  void machine(json& m) const {
+    if (m.is_string()) return machineName(m, "machine");
+    if (!m.is_object()) return;
+    if (m.contains("profile")) machineName(m["profile"], "machine.profile");
+    for (const char* key : {"calibration_table", "sampled_profiles"})
+      if (m.contains(key)) uploadName(m[key], std::string("machine.") + key);
+  }
+  const std::map<std::string, size_t>& uploads_;
+  const SubmissionLimits& limits_;
+};
+
+/// The dry run's plan: every part's estimate and triangles, or the CLI's refusal.
+struct Plan {
+  size_t reservation = 0;
+  int parts = 0;
+};
+
+Plan dryRun(const fs::path& dir, const SubmissionLimits& limits) {
+  const std::vector<std::string> argv{
+      limits.executable, "--progress-json", "--memory-budget",
+      std::to_string(double(std::max<size_t>(limits.memoryBudget, 1)) / double(1 << 30)), "job",
+      "job.json", "--dry-run"};
+  ChildProcess child(argv, dir.string());
+  json plan;
+  const ChildExit exit = child.wait([&](const std::string& line) {
+    json j = json::parse(line, nullptr, false);
+    if (j.is_object() && j.contains("plan")) plan = std::move(j["plan"]);
+  });
+  if (exit.code != 0 || !plan.is_object()) {
+    const CliMessage m = lastCliMessage(exit.tail);
+    throw SubmissionError(m.kind == "I/O error" ? 507 : 400,
+                          m.message.empty() ? "the job could not be checked" : m.message, m.path);
+  }
+  Plan p;
+  size_t sum = 0, largest = 0;
+  const json& parts = plan.value("parts", json::array());
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const size_t bytes = parts[i].value("estimated_bytes", size_t(0));
+    const size_t triangles = parts[i].value("triangles", size_t(0));
+    if (triangles > limits.maxTriangles)
+      throw SubmissionError(400,
+                            "job.json: parts[" + std::to_string(i) + "]: the mesh has " +
+                                std::to_string(triangles) +
+                                " triangles, more than the server's limit of " +
+                                std::to_string(limits.maxTriangles),
+                            "parts[" + std::to_string(i) + "]");
+    sum += bytes;
+    largest = std::max(largest, bytes);
+  }
+  p.parts = int(parts.size());
+  p.reservation = std::max(largest, std::min(sum, limits.memoryBudget));
+  return p;
+}
+
+}  // namespace
+
+JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>& uploads,
+                           const SubmissionLimits& limits) {
+  json job = parseBounded(jobJson, limits);
+  std::map<std::string, size_t> names;
+  for (size_t i = 0; i < uploads.size(); ++i) {
+    const std::string& n = uploads[i].name;
+    if (!isSafeFileName(n) || n == "job.json")
+      throw SubmissionError(400, "upload '" + std::string(n.c_str()) +
+                                     "': not a plain file name (1-128 letters, digits, '.', '_', "
+                                     "'-', '+'; no path, no leading '.'; not job.json)");
+    if (n.size() != std::string(n.c_str()).size())
+      throw SubmissionError(400, "upload: a file name contains a NUL byte");
+    if (!names.emplace(n, i).second)
+      throw SubmissionError(400, "upload '" + n + "': uploaded twice");
+  }
+  JobRewriter(names, limits).rewrite(job);
+
+  JobRecord r;
+  r.id = randomId128();
+  r.created = unixSeconds();
+  r.state = JobState::Queued;
+  r.name = job.contains("parts") && job["parts"].is_array() && !job["parts"].empty() &&
+                   job["parts"][0].is_object() && job["parts"][0].contains("file") &&
+                   job["parts"][0]["file"].is_string()
+               ? job["parts"][0]["file"].get<std::string>()
+               : "job";
+  const fs::path incoming = fs::path(limits.dataDir) / "incoming" / r.id;
+  const fs::path jobDir = fs::path(limits.dataDir) / "jobs" / r.id;
+  std::error_code ec;
+  try {
+    fs::create_directories(incoming);
+    for (const Upload& u : uploads) {
+      // Only files the job refers to are kept.
+      writeFileDurably((incoming / u.name).string(), u.content);
+    }
+    writeFileDurably((incoming / "job.json").string(), job.dump(2) + "\n");
+    syncFolder(incoming.string());
+    const Plan plan = dryRun(incoming, limits);
+    r.parts = plan.parts;
+    r.estimateBytes = plan.reservation;
+    fs::create_directories(jobDir);
+    renameFolderDurably(incoming.string(), (jobDir / "input").string());
+    syncFolder(jobDir.parent_path().string());
+  } catch (const SubmissionError&) {
+    fs::remove_all(incoming, ec);
+    fs::remove_all(jobDir, ec);
+    throw;
+  } catch (const IoError& e) {
+    fs::remove_all(incoming, ec);
+    fs::remove_all(jobDir, ec);
+    throw SubmissionError(507, std::string("the server cannot store the job: ") + e.what());
+  } catch (const fs::filesystem_error& e) {
+    fs::remove_all(incoming, ec);
+    fs::remove_all(jobDir, ec);
+    throw SubmissionError(507, std::string("the server cannot store the job: ") + e.what());
+  }
+  return r;
+}
+
+}  // namespace nuoffset
