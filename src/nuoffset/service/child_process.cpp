@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <regex>
 
@@ -44,6 +45,12 @@ CliMessage lastCliMessage(const std::string& tail) {
   std::smatch m;
   if (std::regex_search(out.message, m, kPath)) out.path = m[1];
   return out;
+}
+
+std::string gibText(size_t bytes) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.9f", (double(bytes) + double(1 << 20)) / double(1 << 30));
+  return text;
 }
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::string& cwd) {

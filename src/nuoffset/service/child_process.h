@@ -8,6 +8,7 @@
 #include <sys/types.h>
 
 #include <atomic>
+#include <cstddef>
 #include <functional>
 #include <string>
 #include <vector>
@@ -28,6 +29,10 @@ struct CliMessage {
   std::string kind, message, path;
 };
 CliMessage lastCliMessage(const std::string& tail);
+
+/// @a bytes as a --memory-budget value in GiB, rounded up (one MiB more) so that the child
+/// allows at least @a bytes.
+std::string gibText(size_t bytes);
 
 class ChildProcess {
  public:

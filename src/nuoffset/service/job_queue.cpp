@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -32,6 +33,26 @@ void removeAll(const fs::path& p) {
 }
 
 }  // namespace
+
+/// The job report names its outputs as the process saw them ("../work/cube.stl"): as result
+/// names ("cube.stl") instead.
+void relativizeReport(const fs::path& file) {
+  std::ifstream in(file);
+  nlohmann::json rep = nlohmann::json::parse(in, nullptr, false);
+  in.close();
+  if (rep.is_discarded()) return;
+  std::function<void(nlohmann::json&)> walk = [&](nlohmann::json& v) {
+    if (v.is_string()) {
+      std::string s = v.get<std::string>();
+      if (s == "../work") v = ".";
+      else if (s.rfind("../work/", 0) == 0) v = s.substr(8);
+    } else if (v.is_structured()) {
+      for (auto& child : v) walk(child);
+    }
+  };
+  walk(rep);
+  writeFileDurably(file.string(), rep.dump(2) + "\n");
+}
 
 struct JobQueue::Impl {
   struct Running {
@@ -101,13 +122,13 @@ struct JobQueue::Impl {
     try {
       fs::create_directories(work / "svg");
       std::vector<std::string> argv{options.executable, "--progress-json", "--memory-budget",
-                                    std::to_string(std::max(double(need), 1.0) / double(1 << 30)),
-                                    "job", "job.json", "-o", work.string()};
+                                    gibText(need),
+                                    "job", "job.json", "-o", "../work"};
       std::ifstream in(dir / "input" / "job.json");
       const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
       if (j.is_object() && j.contains("layers")) {
         argv.push_back("--svg");
-        argv.push_back((work / "svg").string());
+        argv.push_back("../work/svg");
       }
       store.markRunning(job.id, r->progress.started);
       r->child = std::make_unique<ChildProcess>(argv, (dir / "input").string());
@@ -187,6 +208,7 @@ struct JobQueue::Impl {
 
   /// Results flushed, checksummed, renamed into place, and only then recorded as Done.
   void finishDone(const std::string& id, const fs::path& work, const fs::path& results) {
+    relativizeReport(work / "job_report.json");
     syncTree(work.string());
     const std::vector<StoredFile> files = checksumTree(work.string());
     std::map<std::string, double> stages;

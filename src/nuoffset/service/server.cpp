@@ -315,6 +315,14 @@ class Service {
     if (it == job->files.end())
       return sendError(res, 404, "job " + id + " has no file '" + name + "'" +
                                      (job->state == JobState::Done ? "" : " (it is not done)"));
+    // cpp-httplib 0.11 answers a range past the end with a broken length: 416 here instead.
+    for (const auto& [first, last] : req.ranges)
+      if ((first >= 0 && uint64_t(first) >= it->size) || (first < 0 && last == 0) ||
+          (first >= 0 && last >= 0 && last < first)) {
+        res.set_header("Content-Range", "bytes */" + std::to_string(it->size));
+        return sendError(res, 416, "the range is outside '" + name + "' (" +
+                                       std::to_string(it->size) + " bytes)");
+      }
     const fs::path path = fs::path(o_.dataDir) / "jobs" / id / "results" / it->name;
     auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
     if (!*file) return sendError(res, 500, "job " + id + ": '" + name + "' cannot be read");

@@ -130,7 +130,7 @@ struct Plan {
 Plan dryRun(const fs::path& dir, const SubmissionLimits& limits) {
   const std::vector<std::string> argv{
       limits.executable, "--progress-json", "--memory-budget",
-      std::to_string(double(std::max<size_t>(limits.memoryBudget, 1)) / double(1 << 30)), "job",
+      gibText(limits.memoryBudget), "job",
       "job.json", "--dry-run"};
   ChildProcess child(argv, dir.string());
   json plan;
