@@ -40,3 +40,21 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME tools.check_architecture
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_architecture.py
           ${PROJECT_SOURCE_DIR})
+
+# The offset service: unit tests of its pieces, then a real server driven over HTTP by
+# Debian's Python (urllib; selenium for the browser test): API, faults, load, browser.
+nuoffset_test(test_service service/test_job_store.cpp service/test_durable_files.cpp)
+target_link_libraries(test_service PRIVATE nuoffset_service)
+find_program(NUOFFSET_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT NUOFFSET_DEBIAN_PYTHON3)
+  set(NUOFFSET_DEBIAN_PYTHON3 ${Python3_EXECUTABLE})
+endif()
+foreach(suite api faults load browser)
+  add_test(NAME service.${suite}
+    COMMAND ${NUOFFSET_DEBIAN_PYTHON3} -u ${CMAKE_CURRENT_SOURCE_DIR}/service/test_${suite}.py -v
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/service)
+  set_tests_properties(service.${suite} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "NUOFFSET_CLI=$<TARGET_FILE:vdb_nuoffset>;NUOFFSET_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
+# The load test runs its jobs two at a time on both cores; keep it apart from the rest.
+set_tests_properties(service.load PROPERTIES RUN_SERIAL TRUE)

@@ -15,8 +15,9 @@ import urllib.error
 import urllib.request
 import uuid
 
-CLI = os.environ.get("NUOFFSET_CLI", "build/vdb_nuoffset")
-SOURCE = os.environ.get("NUOFFSET_SOURCE_DIR", ".")
+SOURCE = os.environ.get("NUOFFSET_SOURCE_DIR",
+                        os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+CLI = os.path.abspath(os.environ.get("NUOFFSET_CLI", os.path.join(SOURCE, "build", "vdb_nuoffset")))
 CUBE = os.path.join(SOURCE, "assets", "demo", "cube_1in.stl")
 TOKEN = "test-token-0123456789abcdef"
 
@@ -74,7 +75,7 @@ class Response:
 class Server:
     """One server process on a data folder; restartable (the folder stays)."""
 
-    def __init__(self, data=None, token=True, extra=(), env=None):
+    def __init__(self, data=None, token=True, extra=(), env=None, global_flags=()):
         self.tmp = tempfile.mkdtemp(prefix="nuoffset_service_")
         self.data = data or os.path.join(self.tmp, "data")
         self.token_file = None
@@ -83,13 +84,14 @@ class Server:
             with open(self.token_file, "w") as f:
                 f.write("# tokens\n" + TOKEN + "\n")
         self.extra = list(extra)
+        self.global_flags = list(global_flags)
         self.env = env
         self.proc = None
         self.port = None
         self.log = []
 
     def start(self, timeout=20):
-        cmd = [CLI, "serve", "--data", self.data, "--port", "0"] + self.extra
+        cmd = [CLI] + self.global_flags + ["serve", "--data", self.data, "--port", "0"] + self.extra
         if self.token_file:
             cmd += ["--token-file", self.token_file]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -157,6 +159,23 @@ class Server:
 
 def sha256(data):
     return hashlib.sha256(data).hexdigest()
+
+
+def tree_rss_bytes(pid):
+    """RSS of @pid and of its children (the workers, started by any of its threads)."""
+    total = rss_bytes(pid)
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                children = f.read().split()
+        except OSError:
+            continue
+        for c in children:
+            try:
+                total += rss_bytes(int(c))
+            except OSError:
+                pass
+    return total
 
 
 def rss_bytes(pid):

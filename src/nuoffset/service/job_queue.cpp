@@ -178,9 +178,9 @@ struct JobQueue::Impl {
         const CliMessage m = lastCliMessage(exit.tail);
         std::string message = m.message;
         // Messages name files as the user named them, never by the server's folders.
-        for (const fs::path& p : {work, dir / "input"})
-          for (size_t at; (at = message.find(p.string() + "/")) != std::string::npos;)
-            message.erase(at, p.string().size() + 1);
+        for (const std::string& p : {work.string() + "/", (dir / "input").string() + "/",
+                                     std::string("../work/")})
+          for (size_t at; (at = message.find(p)) != std::string::npos;) message.erase(at, p.size());
         if (exit.signal)
           message = "the job's process was killed by signal " + std::to_string(exit.signal) +
                     (exit.signal == 9 ? " (out of memory?)" : "") +

@@ -143,6 +143,9 @@ class Service {
 
   void routes() {
     http_.set_payload_max_length(o_.maxUploadBytes);
+    // Polling clients hold keep-alive connections; a submission holds its thread through the
+    // dry run. 32 threads keep GETs answered while uploads are checked.
+    http_.new_task_queue = [] { return new httplib::ThreadPool(32); };
     http_.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       const bool api = req.path.rfind("/v1/", 0) == 0 || req.path == "/metrics";
       if (api && !tokens_.accepts(req.get_header_value("Authorization"))) {
