@@ -7,7 +7,7 @@ import subprocess
 import time
 import unittest
 
-from service_harness import (CLI, TOKEN, Server, cube_job, multipart, read_stl_triangles, sha256,
+from service_harness import (CLI, SOURCE, TOKEN, Server, cube_job, multipart, read_stl_triangles, sha256,
                              small_cube_stl)
 
 ZERO_ID = "0" * 32
@@ -91,6 +91,77 @@ class ApiTest(unittest.TestCase):
         with open(os.path.join(work, "out", "cube.stl"), "rb") as f:
             self.assertEqual(sha256(f.read()),
                              sha256(self.server.get(f"/v1/jobs/{self.job['id']}/files/cube.stl").body))
+
+    def test_submit_command_uploads_waits_and_downloads(self):
+        work = os.path.join(self.server.tmp, "submit_cli")
+        os.makedirs(os.path.join(work, "meshes"))
+        with open(os.path.join(work, "meshes", "block.stl"), "wb") as f:
+            f.write(small_cube_stl(0.3))
+        with open(os.path.join(work, "tokens"), "w") as f:
+            f.write(TOKEN + "\n")
+        # The job names its mesh by a path and its machine by a profile file with a table.
+        src = SOURCE
+        job = cube_job(name="block", file="meshes/block.stl", voxel=0.01)
+        job["machine"] = os.path.join(src, "assets", "machines", "viper-pro-like-table.json")
+        with open(os.path.join(work, "platform.json"), "w") as f:
+            json.dump(job, f)
+        p = subprocess.run([CLI, "-q", "submit", "--server", f"http://127.0.0.1:{self.server.port}",
+                            "--token-file", "tokens", "platform.json", "-o", "results"],
+                           cwd=work, capture_output=True, text=True, timeout=300)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        jid, state = p.stdout.split()
+        self.assertEqual(state, "done")
+        files = self.server.get(f"/v1/jobs/{jid}/files").json()["files"]
+        for f in files:
+            with open(os.path.join(work, "results", f["name"]), "rb") as fh:
+                self.assertEqual(sha256(fh.read()), f["sha256"], f["name"])
+        report = json.load(open(os.path.join(work, "results", "job_report.json")))
+        self.assertEqual(report["machine"]["model"], "table")
+        self.assertFalse([n for n in os.listdir(os.path.join(work, "results")) if ".tmp" in n])
+        # A job the server refuses: exit 2 and its message.
+        job["parts"][0]["at"] = [100, 100]
+        with open(os.path.join(work, "bad.json"), "w") as f:
+            json.dump(job, f)
+        p = subprocess.run([CLI, "-q", "submit", "--server", f"http://127.0.0.1:{self.server.port}",
+                            "--token-file", "tokens", "bad.json", "--wait"],
+                           cwd=work, capture_output=True, text=True, timeout=300)
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("HTTP 400", p.stderr)
+        self.assertIn("leaves the platform", p.stderr)
+        # No token: refused with the server's message.
+        p = subprocess.run([CLI, "-q", "submit", "--server", f"http://127.0.0.1:{self.server.port}",
+                            "platform.json"], cwd=work, capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("HTTP 401", p.stderr)
+
+    def test_server_held_machine(self):
+        machines = os.path.join(self.server.data, "machines")
+        os.makedirs(machines, exist_ok=True)
+        src = SOURCE
+        with open(os.path.join(src, "assets", "machines", "viper-pro-like-table.json")) as f:
+            profile = json.load(f)
+        profile["name"] = "shop-viper-3"
+        profile["calibration_table"] = os.path.join(src, "assets", "tables", "viper-pro-like_1in.csv")
+        with open(os.path.join(machines, "shop-viper-3.json"), "w") as f:
+            json.dump(profile, f)
+        listed = {m["name"]: m for m in self.server.get("/v1/machines").json()["machines"]}
+        self.assertTrue(listed["shop-viper-3"]["held_by_server"])
+        self.assertTrue(listed["shop-viper-3"]["calibrated"])
+        job = cube_job(voxel=0.01)
+        job["machine"] = "shop-viper-3"
+        r = self.server.submit(job)
+        self.assertEqual(r.status, 201, r.body)
+        self.assertEqual(self.server.wait(r.json()["id"])["state"], "done")
+        # An uploaded calibration table in an inline machine.
+        job["machine"] = {"profile": "viper-pro-like", "calibration_table": "table.csv"}
+        table = open(os.path.join(src, "assets", "tables", "viper-pro-like_1in.csv"), "rb").read()
+        r = self.server.submit(job, files=[("cube.stl", "cube.stl", small_cube_stl()),
+                                           ("table.csv", "table.csv", table)])
+        self.assertEqual(r.status, 201, r.body)
+        jid = r.json()["id"]
+        self.assertEqual(self.server.wait(jid)["state"], "done")
+        report = self.server.get(f"/v1/jobs/{jid}/files/job_report.json").json()
+        self.assertEqual(report["machine"]["model"], "table")
 
     def test_range_requests(self):
         url = f"/v1/jobs/{self.job['id']}/files/cube.stl"
@@ -227,7 +298,7 @@ class LimitsTest(unittest.TestCase):
         with Server(extra=["--max-queue", "1", "--max-running", "1"]) as s:
             slow = cube_job(voxel=0.002)
             slow["parts"][0]["file"] = "big.stl"
-            big = open(os.path.join(os.environ.get("NUOFFSET_SOURCE_DIR", "."), "assets/demo/cube_1in.stl"), "rb").read()
+            big = open(os.path.join(SOURCE, "assets/demo/cube_1in.stl"), "rb").read()
             running = s.submit(slow, files=[("big.stl", "big.stl", big)]).json()["id"]
             s.wait(running, states=("running",))
             queued = s.submit(cube_job())

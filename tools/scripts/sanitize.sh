@@ -20,4 +20,7 @@ cd build-asan/tests
 ./test_cli --gtest_filter='Cli.BadInputs*:CliEvaluate.Bad*:Cli.HelpVersionAndUsage:CliJob.BadJob*:CliJob.APart*:Cli.BoundedAdaptive*'
 ./test_job
 ./test_pipeline --gtest_filter='CureModels.RefractionFollowsSnellThroughThePipeline'
+./test_service
+# The service under the sanitizers: the API tests against the instrumented server and workers.
+NUOFFSET_CLI=$PWD/../vdb_nuoffset /usr/bin/python3 -u ../../tests/service/test_api.py
 echo "sanitize: clean"

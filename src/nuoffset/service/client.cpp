@@ -110,6 +110,10 @@ SubmitOutcome submitJob(const SubmitOptions& o,
       const fs::path file = base / m.get<std::string>();
       m = json::parse(detail::readTextFile(file.string(), "machine profile"), nullptr, false);
       if (!m.is_object()) throw BadInput(file.string() + ": not a JSON object");
+      // A profile's table is relative to the profile's folder.
+      for (const char* key : {"calibration_table", "sampled_profiles"})
+        if (m.contains(key) && m[key].is_string() && fs::path(m[key].get<std::string>()).is_relative())
+          m[key] = fs::absolute(file.parent_path() / m[key].get<std::string>()).string();
     }
     if (m.is_object())
       for (const char* key : {"calibration_table", "sampled_profiles"})
