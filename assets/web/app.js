@@ -180,6 +180,7 @@ async function onSubmit(ev) {
   const voxel = parseFloat($('voxel').value);
   if (voxel > 0) job.voxel = voxel;
   if ($('want-layers').checked) job.layers = { file: 'platform.cli', thickness: parseFloat($('thickness').value) };
+  if ($('want-evaluate').checked) job.evaluate = true;
   const form = new FormData();
   const used = new Set();
   for (const p of parts) {
@@ -247,6 +248,7 @@ async function showJob(id) {
   $('job-files').innerHTML = '';
   $('job-figures').innerHTML = '';
   $('layer-viewer').hidden = true;
+  $('accuracy').hidden = true;
   await tick();
   jobTimer = setInterval(tick, 1000);
 }
@@ -303,6 +305,11 @@ async function showResults(id) {
     }
     $('job-figures').innerHTML = '<h3>Report (' + (r.units || '') + ')</h3>';
     $('job-figures').appendChild(t);
+  }
+  const png = files.find((f) => f.name === 'accuracy.png');
+  if (png) {
+    $('accuracy-image').src = URL.createObjectURL(await fetchBlob(png.url));
+    $('accuracy').hidden = false;
   }
   const svgs = files.filter((f) => f.name.startsWith('svg/') && f.name.endsWith('.svg'));
   if (svgs.length) {

@@ -163,6 +163,30 @@ class ApiTest(unittest.TestCase):
         report = self.server.get(f"/v1/jobs/{jid}/files/job_report.json").json()
         self.assertEqual(report["machine"]["model"], "table")
 
+    def test_accuracy_picture_on_request(self):
+        job = cube_job(voxel=0.01)
+        job["evaluate"] = True
+        r = self.server.submit(job)
+        self.assertEqual(r.status, 201, r.body)
+        final = self.server.wait(r.json()["id"])
+        self.assertEqual(final["state"], "done", final)
+        png = self.server.get(f"/v1/jobs/{final['id']}/files/accuracy.png")
+        self.assertEqual(png.status, 200)
+        self.assertTrue(png.body.startswith(b"\x89PNG\r\n\x1a\n"))
+        self.assertEqual(png.headers["Content-Type"], "image/png")
+        ev = self.server.get(f"/v1/jobs/{final['id']}/files/evaluation_report.json").json()
+        self.assertEqual(len(ev["parts"]), 1)
+        for bad, path in ((lambda j: j.update(machine={"profile": "viper-pro-like"}), "machine"),
+                          (lambda j: j["parts"][0].update(lift=0.1), "parts[0].lift"),
+                          (lambda j: j["parts"][0].update(voxel=0.01), "parts[0].voxel"),
+                          (lambda j: j.update(evaluate="yes"), "evaluate")):
+            job = cube_job(voxel=0.01)
+            job["evaluate"] = True
+            bad(job)
+            r = self.server.submit(job)
+            self.assertEqual(r.status, 400, r.body)
+            self.assertEqual(r.json()["path"], path)
+
     def test_range_requests(self):
         url = f"/v1/jobs/{self.job['id']}/files/cube.stl"
         whole = self.server.get(url).body

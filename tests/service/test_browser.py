@@ -1,6 +1,6 @@
 """Browser test of the service's page: headless Debian Chromium (chromedriver, selenium) logs in
 with the token, uploads a mesh, places it, sees it drawn on the platform, submits, watches the
-job finish on the job page, moves the layer slider, and downloads the STL (checked against
+job finish on the job page with its accuracy picture, moves the layer slider, and downloads the STL (checked against
 the server's SHA-256 and the bytes of the API). Skips when Chromium or selenium is missing."""
 import glob
 import os
@@ -85,6 +85,7 @@ class BrowserTest(unittest.TestCase):
             return [px[0], px[1], px[2]];""")
         self.assertGreater(blue[2], blue[0], f"no part drawn at (5, -4): {blue}")
         self.assertNotIn("Off the platform", d.find_element(By.ID, "platform-note").text)
+        d.find_element(By.ID, "want-evaluate").click()
         d.find_element(By.ID, "submit-button").click()
         wait.until(EC.text_to_be_present_in_element((By.ID, "submit-status"), "Submitted job"))
         jid = d.find_element(By.ID, "job-id").text
@@ -96,6 +97,9 @@ class BrowserTest(unittest.TestCase):
         cells = [c.text for c in d.find_elements(By.CSS_SELECTOR, "#job-figures tbody tr td")]
         self.assertEqual(cells[0], "bracket")
         self.assertGreater(int(cells[2]), 0)  # triangles
+        wait.until(EC.visibility_of_element_located((By.ID, "accuracy")))
+        wait.until(lambda d: d.execute_script(
+            "const i = document.getElementById('accuracy-image'); return i.complete && i.naturalWidth > 500;"))
         wait.until(EC.visibility_of_element_located((By.ID, "layer-viewer")))
         slider = d.find_element(By.ID, "layer-slider")
         self.assertGreater(int(slider.get_attribute("max")), 3)

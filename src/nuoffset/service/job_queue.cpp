@@ -61,6 +61,8 @@ struct JobQueue::Impl {
     JobProgressState progress;
     bool cancelRequested = false;
     bool drainStop = false;
+    double progressScale = 1;              ///< 0.5 when an evaluation follows the job
+    std::vector<std::string> evaluateArgs; ///< the evaluate process ("" = none)
     std::thread monitor;
   };
 
@@ -130,6 +132,17 @@ struct JobQueue::Impl {
         argv.push_back("--svg");
         argv.push_back("../work/svg");
       }
+      std::ifstream extra(dir / "input" / "service.json");
+      const nlohmann::json service = nlohmann::json::parse(extra, nullptr, false);
+      if (service.is_object() && service.contains("evaluate_args")) {
+        r->evaluateArgs = {options.executable, "--progress-json", "--memory-budget", gibText(need),
+                           "evaluate"};
+        for (const auto& a : service["evaluate_args"]) r->evaluateArgs.push_back(a.get<std::string>());
+        for (const char* a : {"--report", "../work/evaluation_report.json", "--png",
+                              "../work/accuracy.png"})
+          r->evaluateArgs.push_back(a);
+        r->progressScale = 0.5;
+      }
       store.markRunning(job.id, r->progress.started);
       r->child = std::make_unique<ChildProcess>(argv, (dir / "input").string());
     } catch (const std::exception& e) {
@@ -148,17 +161,35 @@ struct JobQueue::Impl {
 
   /// Follow one job's process to its end, then file its outcome.
   void monitor(const std::string& id, Running* r) {
-    const ChildExit exit = r->child->wait([&](const std::string& line) {
+    auto onLine = [&](const std::string& line) {
       const nlohmann::json p = nlohmann::json::parse(line, nullptr, false);
       if (!p.is_object()) return;
       std::lock_guard<std::mutex> lock(mutex);
-      r->progress.fraction = p.value("progress", r->progress.fraction);
+      r->progress.fraction = p.value("progress", r->progress.fraction) * r->progressScale;
       r->progress.stage = p.value("stage", r->progress.stage);
       r->progress.partsDone = p.value("parts_done", r->progress.partsDone);
       r->progress.parts = p.value("parts", r->progress.parts);
-    });
+    };
+    ChildExit exit = r->child->wait(onLine);
     bool cancel, drainStop;
     {
+      std::lock_guard<std::mutex> lock(mutex);
+      cancel = r->cancelRequested;
+      drainStop = r->drainStop;
+      // The accuracy picture, when asked for: `evaluate` over the same parts, a second
+      // process (its PDEATHSIG follows this thread, which outlives it).
+      if (exit.code == 0 && !cancel && !drainStop && !r->evaluateArgs.empty()) {
+        r->progress.fraction = 0.5;
+        r->progress.stage = "evaluate";
+        try {
+          r->child = std::make_unique<ChildProcess>(r->evaluateArgs, (jobDir(id) / "input").string());
+        } catch (const std::exception& e) {
+          exit = ChildExit{1, 0, std::string("vdb_nuoffset: error: cannot start evaluate: ") + e.what()};
+        }
+      }
+    }
+    if (exit.code == 0 && !cancel && !drainStop && !r->evaluateArgs.empty()) {
+      exit = r->child->wait({});
       std::lock_guard<std::mutex> lock(mutex);
       cancel = r->cancelRequested;
       drainStop = r->drainStop;

@@ -121,6 +121,61 @@ class JobRewriter {
   const SubmissionLimits& limits_;
 };
 
+/// The service's own key "evaluate": true (taken out of the job, which the CLI validates) as
+/// the arguments of an `evaluate` run over the same parts: the accuracy picture. It needs
+/// what `evaluate` takes: a named machine, one mesh unit and one lift for all parts.
+json evaluationArguments(json& job) {
+  if (!job.contains("evaluate")) return json::array();
+  const json flag = job["evaluate"];
+  job.erase("evaluate");
+  if (!flag.is_boolean())
+    throw SubmissionError(400, "job.json: evaluate: must be true or false", "evaluate");
+  if (!flag.get<bool>()) return json::array();
+  auto refuse = [](const std::string& path, const std::string& what) {
+    throw SubmissionError(400, "job.json: " + path + ": " + what + " (with \"evaluate\": true)",
+                          path);
+  };
+  if (!job.contains("machine") || !job["machine"].is_string())
+    refuse("machine", "the accuracy picture needs a machine by name (GET /v1/machines)");
+  if (!job.contains("parts") || !job["parts"].is_array() || job["parts"].empty()) return json::array();
+  json files = json::array(), at = json::array();
+  std::string rotate;
+  for (size_t i = 0; i < job["parts"].size(); ++i) {
+    const json& p = job["parts"][i];
+    const std::string path = "parts[" + std::to_string(i) + "]";
+    if (!p.is_object() || !p.contains("file") || !p["file"].is_string()) return json::array();
+    for (const char* key : {"units", "voxel", "tolerance"})
+      if (p.contains(key)) refuse(path + "." + key, "give it for the whole job instead");
+    if (p.contains("lift")) refuse(path + ".lift", "the accuracy picture takes parts on the platform");
+    if (!p.contains("at") || !p["at"].is_array() || p["at"].size() != 2 || !p["at"][0].is_number() ||
+        !p["at"][1].is_number())
+      refuse(path + ".at", "every part needs its place [x, y]");
+    files.push_back(p["file"]);
+    char text[80];
+    std::snprintf(text, sizeof text, "%.17g,%.17g", p["at"][0].get<double>(), p["at"][1].get<double>());
+    at.push_back(text);
+    std::snprintf(text, sizeof text, "%.17g", p.contains("rotate") && p["rotate"].is_number()
+                                                  ? p["rotate"].get<double>()
+                                                  : 0.0);
+    rotate += (rotate.empty() ? "" : ",") + std::string(text);
+  }
+  json args = files;
+  args.push_back("--machine");
+  args.push_back(job["machine"]);
+  for (const auto& a : at) {
+    args.push_back("--at");
+    args.push_back(a);
+  }
+  args.push_back("--rotate");
+  args.push_back(rotate);
+  for (const char* key : {"units", "voxel", "tolerance"})
+    if (job.contains(key) && (job[key].is_string() || job[key].is_number())) {
+      args.push_back(std::string("--") + key);
+      args.push_back(job[key].is_string() ? job[key].get<std::string>() : job[key].dump());
+    }
+  return args;
+}
+
 /// The dry run's plan: every part's estimate and triangles, or the CLI's refusal.
 struct Plan {
   size_t reservation = 0;
@@ -182,6 +237,7 @@ JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>
       throw SubmissionError(400, "upload '" + n + "': uploaded twice");
   }
   JobRewriter(names, limits).rewrite(job);
+  const json evaluateArgs = evaluationArguments(job);
 
   JobRecord r;
   r.id = randomId128();
@@ -202,10 +258,17 @@ JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>
       writeFileDurably((incoming / u.name).string(), u.content);
     }
     writeFileDurably((incoming / "job.json").string(), job.dump(2) + "\n");
+    if (!evaluateArgs.empty())
+      writeFileDurably((incoming / "service.json").string(),
+                       json{{"evaluate_args", evaluateArgs}}.dump(2) + "\n");
     syncFolder(incoming.string());
     const Plan plan = dryRun(incoming, limits);
     r.parts = plan.parts;
-    r.estimateBytes = plan.reservation;
+    // The evaluation compensates twice and predicts both: its own check refuses what does
+    // not fit; reserve twice the job's estimate for it.
+    r.estimateBytes = evaluateArgs.empty() ? plan.reservation
+                                           : std::min(2 * plan.reservation,
+                                                      std::max(plan.reservation, limits.memoryBudget));
     fs::create_directories(jobDir);
     renameFolderDurably(incoming.string(), (jobDir / "input").string());
     syncFolder(jobDir.parent_path().string());
