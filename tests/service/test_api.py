@@ -307,6 +307,20 @@ class LimitsTest(unittest.TestCase):
             self.assertEqual(r.status, 413)
             self.assertIn("upload limit", r.json()["error"])
 
+    def test_uploads_stream_to_disk(self):
+        with Server() as s:
+            def peak():
+                with open(f"/proc/{s.proc.pid}/status") as f:
+                    return next(int(l.split()[1]) << 10 for l in f if l.startswith("VmHWM:"))
+            before = peak()
+            big = b"\0" * (128 << 20)
+            r = s.submit(cube_job(), files=[("cube.stl", "cube.stl", big)])
+            self.assertEqual(r.status, 400, r.body[:200])  # not a mesh: refused by the dry run
+            self.assertIn("cube.stl", r.json()["error"])
+            grown = peak() - before
+            self.assertLess(grown, 32 << 20, f"the server held the upload: +{grown >> 20} MiB")
+            self.assertEqual(os.listdir(os.path.join(s.data, "incoming")), [])
+
     def test_too_many_parts_and_triangles(self):
         with Server(extra=["--max-parts", "1", "--max-triangles", "11"]) as s:
             job = cube_job()

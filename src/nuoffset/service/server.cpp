@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -187,8 +188,9 @@ class Service {
       http_.Get(page, [this](const httplib::Request& req, httplib::Response& res) {
         webFile(req.path == "/" ? "index.html" : req.path.substr(1), res);
       });
-    http_.Post("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
-      submit(req, res);
+    http_.Post("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res,
+                                  const httplib::ContentReader& reader) {
+      submit(req, res, reader);
     });
     http_.Get("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
       size_t limit = 200;
@@ -267,11 +269,8 @@ class Service {
     }
   }
 
-  void submit(const httplib::Request& req, httplib::Response& res) {
-    if (!req.is_multipart_form_data())
-      return sendError(res, 400,
-                       "POST /v1/jobs takes multipart/form-data: a 'job' field (the job JSON) and "
-                       "the mesh files it names");
+  void submit(const httplib::Request& req, httplib::Response& res,
+              const httplib::ContentReader& reader) {
     if (draining_) {
       res.set_header("Retry-After", "60");
       return sendError(res, 503, "the server is shutting down; submit again when it is back");
@@ -282,18 +281,39 @@ class Service {
                        "the queue is full (" + std::to_string(o_.maxQueue) +
                            " jobs waiting); retry later");
     }
-    if (!req.has_file("job")) return sendError(res, 400, "missing the 'job' field (the job JSON)");
-    std::string jobText;
-    std::vector<Upload> uploads;
-    for (const auto& [field, part] : req.files) {
-      if (field == "job") {
-        jobText = part.content;
-        continue;
-      }
-      uploads.push_back({part.filename.empty() ? field : part.filename, part.content});
-    }
+    if (!req.is_multipart_form_data())
+      return sendError(res, 400,
+                       "POST /v1/jobs takes multipart/form-data: a 'job' field (the job JSON) and "
+                       "the mesh files it names");
     try {
-      JobRecord r = acceptSubmission(jobText, uploads, limits_);
+      IncomingSubmission in(limits_);
+      std::optional<SubmissionError> refused;
+      // The parts go to disk as they arrive; a refusal stops the reading.
+      const bool read = reader(
+          [&](const httplib::MultipartFormData& part) {
+            try {
+              in.beginPart(part.name, part.filename);
+              return true;
+            } catch (const SubmissionError& e) {
+              refused = e;
+              return false;
+            }
+          },
+          [&](const char* data, size_t size) {
+            try {
+              in.append(data, size);
+              return true;
+            } catch (const SubmissionError& e) {
+              refused = e;
+              return false;
+            }
+          });
+      if (refused) throw *refused;
+      if (!read) {
+        if (res.status == 413) return;  // over --max-upload: the error handler answers
+        return sendError(res, 400, "the upload was cut short or is not valid multipart");
+      }
+      JobRecord r = in.accept();
       try {
         store_.insert(r);
       } catch (const IoError& e) {

@@ -1,6 +1,11 @@
 #include "nuoffset/service/submission.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -221,26 +226,98 @@ Plan dryRun(const fs::path& dir, const SubmissionLimits& limits) {
 
 }  // namespace
 
-JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>& uploads,
-                           const SubmissionLimits& limits) {
-  json job = parseBounded(jobJson, limits);
+struct IncomingSubmission::Impl {
+  const SubmissionLimits& limits;
+  std::string id = randomId128();
+  fs::path incoming;
+  std::string jobText;
+  bool haveJob = false, inJob = false, accepted = false;
   std::map<std::string, size_t> names;
-  for (size_t i = 0; i < uploads.size(); ++i) {
-    const std::string& n = uploads[i].name;
-    if (!isSafeFileName(n) || n == "job.json")
-      throw SubmissionError(400, "upload '" + std::string(n.c_str()) +
-                                     "': not a plain file name (1-128 letters, digits, '.', '_', "
-                                     "'-', '+'; no path, no leading '.'; not job.json)");
-    if (n.size() != std::string(n.c_str()).size())
-      throw SubmissionError(400, "upload: a file name contains a NUL byte");
-    if (!names.emplace(n, i).second)
-      throw SubmissionError(400, "upload '" + n + "': uploaded twice");
+  int fd = -1;
+  std::string current;  ///< the file being written
+
+  explicit Impl(const SubmissionLimits& l)
+      : limits(l), incoming(fs::path(l.dataDir) / "incoming" / id) {}
+
+  void closeCurrent() {
+    if (fd < 0) return;
+    const int f = fd;
+    fd = -1;
+    if (::fsync(f) != 0 || ::close(f) != 0)
+      throw SubmissionError(507, "the server cannot store the upload '" + current +
+                                     "': " + std::strerror(errno));
   }
-  JobRewriter(names, limits).rewrite(job);
+};
+
+IncomingSubmission::IncomingSubmission(const SubmissionLimits& limits)
+    : impl_(std::make_unique<Impl>(limits)) {
+  std::error_code ec;
+  fs::create_directories(impl_->incoming, ec);
+  if (ec) throw SubmissionError(507, "the server cannot store the job: " + ec.message());
+}
+
+IncomingSubmission::~IncomingSubmission() {
+  if (impl_->fd >= 0) ::close(impl_->fd);
+  std::error_code ec;
+  if (!impl_->accepted) fs::remove_all(impl_->incoming, ec);
+}
+
+void IncomingSubmission::beginPart(const std::string& field, const std::string& filename) {
+  Impl& m = *impl_;
+  m.closeCurrent();
+  m.inJob = field == "job";
+  if (m.inJob) {
+    if (m.haveJob) throw SubmissionError(400, "the 'job' field is given twice");
+    m.haveJob = true;
+    return;
+  }
+  const std::string n = filename.empty() ? field : filename;
+  if (n.find('\0') != std::string::npos)
+    throw SubmissionError(400, "upload: a file name contains a NUL byte");
+  if (!isSafeFileName(n) || n == "job.json" || n == "service.json")
+    throw SubmissionError(400, "upload '" + n +
+                                   "': not a plain file name (1-128 letters, digits, '.', '_', "
+                                   "'-', '+'; no path, no leading '.'; not job.json)");
+  if (!m.names.emplace(n, m.names.size()).second)
+    throw SubmissionError(400, "upload '" + n + "': uploaded twice");
+  m.current = n;
+  m.fd = ::open((m.incoming / n).c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (m.fd < 0)
+    throw SubmissionError(507, "the server cannot store the upload '" + n + "': " +
+                                   std::strerror(errno));
+}
+
+void IncomingSubmission::append(const char* data, size_t size) {
+  Impl& m = *impl_;
+  if (m.inJob) {
+    if (m.jobText.size() + size > m.limits.maxJobJsonBytes)
+      throw SubmissionError(413, "job: the job JSON is larger than the server's limit of " +
+                                     std::to_string(m.limits.maxJobJsonBytes) + " bytes");
+    m.jobText.append(data, size);
+    return;
+  }
+  if (m.fd < 0) return;  // bytes before any part (the preamble)
+  while (size > 0) {
+    const ssize_t n = ::write(m.fd, data, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0)
+      throw SubmissionError(507, "the server cannot store the upload '" + m.current +
+                                     "': " + std::strerror(errno));
+    data += n;
+    size -= size_t(n);
+  }
+}
+
+JobRecord IncomingSubmission::accept() {
+  Impl& m = *impl_;
+  m.closeCurrent();
+  if (!m.haveJob) throw SubmissionError(400, "missing the 'job' field (the job JSON)");
+  json job = parseBounded(m.jobText, m.limits);
+  JobRewriter(m.names, m.limits).rewrite(job);
   const json evaluateArgs = evaluationArguments(job);
 
   JobRecord r;
-  r.id = randomId128();
+  r.id = m.id;
   r.created = unixSeconds();
   r.state = JobState::Queued;
   r.name = job.contains("parts") && job["parts"].is_array() && !job["parts"].empty() &&
@@ -248,40 +325,30 @@ JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>
                    job["parts"][0]["file"].is_string()
                ? job["parts"][0]["file"].get<std::string>()
                : "job";
-  const fs::path incoming = fs::path(limits.dataDir) / "incoming" / r.id;
-  const fs::path jobDir = fs::path(limits.dataDir) / "jobs" / r.id;
+  const fs::path jobDir = fs::path(m.limits.dataDir) / "jobs" / r.id;
   std::error_code ec;
   try {
-    fs::create_directories(incoming);
-    for (const Upload& u : uploads) {
-      // Only files the job refers to are kept.
-      writeFileDurably((incoming / u.name).string(), u.content);
-    }
-    writeFileDurably((incoming / "job.json").string(), job.dump(2) + "\n");
+    writeFileDurably((m.incoming / "job.json").string(), job.dump(2) + "\n");
     if (!evaluateArgs.empty())
-      writeFileDurably((incoming / "service.json").string(),
+      writeFileDurably((m.incoming / "service.json").string(),
                        json{{"evaluate_args", evaluateArgs}}.dump(2) + "\n");
-    syncFolder(incoming.string());
-    const Plan plan = dryRun(incoming, limits);
+    syncFolder(m.incoming.string());
+    const Plan plan = dryRun(m.incoming, m.limits);
     r.parts = plan.parts;
     // The evaluation compensates twice and predicts both: its own check refuses what does
     // not fit; reserve twice the job's estimate for it.
-    r.estimateBytes = evaluateArgs.empty() ? plan.reservation
-                                           : std::min(2 * plan.reservation,
-                                                      std::max(plan.reservation, limits.memoryBudget));
+    r.estimateBytes = evaluateArgs.empty()
+                          ? plan.reservation
+                          : std::min(2 * plan.reservation,
+                                     std::max(plan.reservation, m.limits.memoryBudget));
     fs::create_directories(jobDir);
-    renameFolderDurably(incoming.string(), (jobDir / "input").string());
+    renameFolderDurably(m.incoming.string(), (jobDir / "input").string());
     syncFolder(jobDir.parent_path().string());
+    m.accepted = true;
   } catch (const SubmissionError&) {
-    fs::remove_all(incoming, ec);
     fs::remove_all(jobDir, ec);
     throw;
-  } catch (const IoError& e) {
-    fs::remove_all(incoming, ec);
-    fs::remove_all(jobDir, ec);
-    throw SubmissionError(507, std::string("the server cannot store the job: ") + e.what());
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(incoming, ec);
+  } catch (const std::exception& e) {  // IoError, filesystem_error: the disk
     fs::remove_all(jobDir, ec);
     throw SubmissionError(507, std::string("the server cannot store the job: ") + e.what());
   }

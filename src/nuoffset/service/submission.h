@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -39,17 +40,34 @@ class SubmissionError : public std::runtime_error {
   std::string path_;
 };
 
-/// One uploaded file (a mesh, a calibration table, sampled profiles).
-struct Upload {
-  std::string name;     ///< the upload's file name, as the job file refers to it
-  std::string content;  ///< its bytes
-};
+/// A submission as it arrives: its files streamed into `incoming/ID` under the data folder as
+/// the request is read (the server never holds an upload in memory), the job JSON kept
+/// (capped at SubmissionLimits::maxJobJsonBytes). Unless accept() succeeds, the folder is
+/// removed when the object dies.
+class IncomingSubmission {
+ public:
+  /// \throw SubmissionError 507 when the folder cannot be created
+  explicit IncomingSubmission(const SubmissionLimits& limits);
+  ~IncomingSubmission();
+  IncomingSubmission(const IncomingSubmission&) = delete;
+  IncomingSubmission& operator=(const IncomingSubmission&) = delete;
 
-/// Check @a jobJson (the `job` file format; meshes named by upload name) and @a uploads,
-/// store them as `jobs/ID/input` under the data folder, and return the job to insert (state
-/// Queued, with its memory reservation). \throw SubmissionError
-JobRecord acceptSubmission(const std::string& jobJson, const std::vector<Upload>& uploads,
-                           const SubmissionLimits& limits);
+  /// A new multipart part: field "job" is the job JSON; any other is a file named by its
+  /// file name (else its field name).
+  /// \throw SubmissionError 400 for an unsafe or repeated name
+  void beginPart(const std::string& field, const std::string& filename);
+  /// More bytes of the current part.
+  /// \throw SubmissionError 413 when the job JSON outgrows its cap, 507 when a write fails
+  void append(const char* data, size_t size);
+  /// Check the job (names, caps, the CLI's dry run), flush and move the inputs to
+  /// `jobs/ID/input`, and return the job to insert (Queued, with its reservation).
+  /// \throw SubmissionError
+  JobRecord accept();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 /// The machine names a job may use: the built-in profiles and `DATA/machines/*.json`.
 std::vector<std::string> knownMachines(const std::string& dataDir);
