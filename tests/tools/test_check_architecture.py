@@ -61,9 +61,9 @@ plant(d, 'src/nuoffset/layers/svg.h', '\n#include "nuoffset/io/image.h"\n')
 expect('planted cycle layers <-> io (one layer)', d, 1, 'cycle: ')
 
 d = tree()
-os.makedirs(os.path.join(d, 'src/nuoffset/service'))
-plant(d, 'src/nuoffset/service/server.h', '#pragma once\n#include "nuoffset/errors.h"\n')
-expect('module missing from the table', d, 1, 'module "service" is in no layer')
+os.makedirs(os.path.join(d, 'src/nuoffset/plugins'))
+plant(d, 'src/nuoffset/plugins/loader.h', '#pragma once\n#include "nuoffset/errors.h"\n')
+expect('module missing from the table', d, 1, 'module "plugins" is in no layer')
 
 d = tree()
 plant(d, 'src/nuoffset/mesh/orphan.cpp', '#include "nuoffset/mesh/triangle_mesh.h"\n')
