@@ -5,6 +5,7 @@
 #include <openssl/sha.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <array>
@@ -465,6 +466,14 @@ void serve(const ServeOptions& options) {
   if (ec) throw IoError(o.dataDir + ": cannot create the data folder: " + ec.message());
   Service service(o);
   httplib::Server& http = service.http();
+  // cpp-httplib listens with a backlog of 5: many clients connecting at once would wait for
+  // SYN retransmits (a second each). Keep the listening socket and listen again with more.
+  int listenFd = -1;
+  http.set_socket_options([&listenFd](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    listenFd = sock;
+  });
   int port = o.port;
   if (port == 0) {
     port = http.bind_to_any_port(o.bind);
@@ -473,6 +482,7 @@ void serve(const ServeOptions& options) {
     throw IoError("--bind " + o.bind + " --port " + std::to_string(port) +
                   ": cannot listen (in use, or not an address of this machine)");
   }
+  if (listenFd >= 0) ::listen(listenFd, SOMAXCONN);
   // The start line (scripts and tests read the port from it).
   std::fprintf(stderr, "serve: listening on http://%s:%d/ (data %s, memory budget %.2f GiB%s)\n",
                o.bind.c_str(), port, o.dataDir.c_str(), double(service.budget()) / double(1 << 30),
