@@ -19,8 +19,9 @@ Runner addServe(CLI::App& app, const GlobalFlags& global) {
   nuoffset::ServeOptions& o = f->options;
   CLI::App* sub = app.add_subcommand(
       "serve", "Run the offset service: a durable job queue over HTTP with a web page");
-  sub->add_option("--data", o.dataDir, "Data folder: job store, uploads, results (created)")
-      ->required();
+  o.dataDir = "nuoffset_data";
+  sub->add_option("--data", o.dataDir,
+                  "Data folder: job store, uploads, results (created; default ./nuoffset_data)");
   sub->add_option("--bind", o.bind, "Address to listen on (default 127.0.0.1)");
   sub->add_option("--port", o.port, "Port (default 8080; 0 = any free port)")
       ->check(CLI::Range(0, 65535));
