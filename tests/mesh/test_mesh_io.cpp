@@ -243,6 +243,35 @@ TEST(ValidateMesh, SelfIntersectionsAreCounted) {
   EXPECT_EQ(countSelfIntersections(makeFrame({0, 0, 0}, {1, 1, 1}, 0.4)), 0u);
 }
 
+namespace {
+/// @a a with @a b appended (one soup).
+TriangleMesh joined(TriangleMesh a, const TriangleMesh& b) {
+  const uint32_t off = uint32_t(a.vertices.size());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto t : b.triangles) a.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  return a;
+}
+}  // namespace
+
+// The grid (each pair tested once, in the lowest cell of the boxes' overlap) finds exactly
+// the pairs that testing every pair on its own finds: spheres through each other (small
+// triangles, many per cell) and a big box through a fine sphere (faces over many cells).
+TEST(ValidateMesh, SelfIntersectingPairsEqualEveryPairTestedAlone) {
+  const TriangleMesh cases[] = {
+      joined(makeSphere({0, 0, 0}, 1, 2), makeSphere({0.7, 0.3, 0.2}, 0.8, 2)),
+      joined(makeBox({0, 0, 0}, {2, 2, 0.5}, 17), makeSphere({0.3, 0.2, 0.1}, 0.4, 3))};
+  for (const TriangleMesh& m : cases) {
+    std::vector<std::array<uint32_t, 2>> alone;
+    for (uint32_t a = 0; a < m.triangles.size(); ++a)
+      for (uint32_t b = a + 1; b < m.triangles.size(); ++b) {
+        const std::vector<uint32_t> two{a, b};
+        if (!selfIntersectingPairs(m, &two).empty()) alone.push_back({a, b});
+      }
+    ASSERT_GT(alone.size(), 20u);
+    EXPECT_EQ(selfIntersectingPairs(m), alone);
+  }
+}
+
 TEST(ValidateMesh, SharedBadModels) {
   const std::string models = checks::sharedModels();
   if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping the shared corpus";

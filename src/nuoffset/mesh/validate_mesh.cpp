@@ -115,9 +115,17 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   const std::vector<uint32_t>& tri = among ? *among : all;
   const size_t nt = tri.size();
   if (nt < 2) return {};
+  // Every triangle's box, once.
+  std::vector<Box3> boxes(nt);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t ti = r.begin(); ti != r.end(); ++ti)
+      for (auto vi : mesh.triangles[tri[ti]]) boxes[ti].expand(mesh.vertices[vi]);
+  });
   Box3 box;
-  for (uint32_t t : tri)
-    for (auto vi : mesh.triangles[t]) box.expand(mesh.vertices[vi]);
+  for (const Box3& b : boxes) {
+    box.expand(b.min);
+    box.expand(b.max);
+  }
   const Vec3 ext = box.size();
   // A uniform grid: every triangle is listed in each cell its bounding box touches, so two
   // triangles whose boxes overlap share a cell whatever the cell size; the size only sets the
@@ -131,40 +139,45 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   const double coarsest = std::max(std::cbrt(vol / double(nt)) * 2.0, avgEdge);
   double cell = std::min(coarsest, 4 * avgEdge);
   if (!(cell > 0)) return {};
-  std::vector<std::array<int64_t, 6>> span(nt);
-  auto spans = [&](double c) {
-    uint64_t entries = 0;
-    for (uint32_t ti = 0; ti < nt; ++ti) {
-      Box3 b;
-      for (auto vi : mesh.triangles[tri[ti]]) b.expand(mesh.vertices[vi]);
-      auto& s = span[ti];
-      s = {int64_t(std::floor((b.min.x - box.min.x) / c)),
-           int64_t(std::floor((b.max.x - box.min.x) / c)),
-           int64_t(std::floor((b.min.y - box.min.y) / c)),
-           int64_t(std::floor((b.max.y - box.min.y) / c)),
-           int64_t(std::floor((b.min.z - box.min.z) / c)),
-           int64_t(std::floor((b.max.z - box.min.z) / c))};
-      entries += uint64_t(s[1] - s[0] + 1) * uint64_t(s[3] - s[2] + 1) * uint64_t(s[5] - s[4] + 1);
-    }
-    return entries;
+  using Span = std::array<int64_t, 6>;
+  auto spanOf = [&](const Vec3& lo, const Vec3& hi, double c) -> Span {
+    return {int64_t(std::floor((lo.x - box.min.x) / c)), int64_t(std::floor((hi.x - box.min.x) / c)),
+            int64_t(std::floor((lo.y - box.min.y) / c)), int64_t(std::floor((hi.y - box.min.y) / c)),
+            int64_t(std::floor((lo.z - box.min.z) / c)), int64_t(std::floor((hi.z - box.min.z) / c))};
   };
-  uint64_t entries = spans(cell);
+  auto cellsOf = [](const Span& s) {
+    return uint64_t(s[1] - s[0] + 1) * uint64_t(s[3] - s[2] + 1) * uint64_t(s[5] - s[4] + 1);
+  };
+  // Entries per triangle at cell size c; their running sum gives each triangle's place.
+  std::vector<uint64_t> first(nt + 1);
+  auto count = [&](double c) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t ti = r.begin(); ti != r.end(); ++ti)
+        first[ti + 1] = cellsOf(spanOf(boxes[ti].min, boxes[ti].max, c));
+    });
+    first[0] = 0;
+    for (size_t ti = 0; ti < nt; ++ti) first[ti + 1] += first[ti];
+    return first[nt];
+  };
+  uint64_t entries = count(cell);
   while (entries > 8 * uint64_t(nt) && cell < coarsest) {
     cell = std::min(coarsest, cell * 2);
-    entries = spans(cell);
+    entries = count(cell);
   }
   auto key = [](int64_t i, int64_t j, int64_t k) {
     return (uint64_t(i & 0x1fffff) << 42) | (uint64_t(j & 0x1fffff) << 21) | uint64_t(k & 0x1fffff);
   };
-  std::vector<std::pair<uint64_t, uint32_t>> listed;
-  listed.reserve(size_t(entries));
-  for (uint32_t ti = 0; ti < nt; ++ti) {
-    const auto& s = span[ti];
-    for (int64_t i = s[0]; i <= s[1]; ++i)
-      for (int64_t j = s[2]; j <= s[3]; ++j)
-        for (int64_t k = s[4]; k <= s[5]; ++k) listed.push_back({key(i, j, k), ti});
-  }
-  std::vector<std::array<int64_t, 6>>().swap(span);
+  std::vector<std::pair<uint64_t, uint32_t>> listed(static_cast<size_t>(entries));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t ti = r.begin(); ti != r.end(); ++ti) {
+      const Span s = spanOf(boxes[ti].min, boxes[ti].max, cell);
+      size_t n = size_t(first[ti]);
+      for (int64_t i = s[0]; i <= s[1]; ++i)
+        for (int64_t j = s[2]; j <= s[3]; ++j)
+          for (int64_t k = s[4]; k <= s[5]; ++k) listed[n++] = {key(i, j, k), uint32_t(ti)};
+    }
+  });
+  std::vector<uint64_t>().swap(first);
   tbb::parallel_sort(listed.begin(), listed.end());
   std::vector<size_t> cellStart;
   for (size_t n = 0; n < listed.size(); ++n)
@@ -178,7 +191,18 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
         for (size_t c = r.begin(); c != r.end(); ++c)
           for (size_t a = cellStart[c]; a < cellStart[c + 1]; ++a)
             for (size_t b = a + 1; b < cellStart[c + 1]; ++b) {
-              const uint32_t ta = tri[listed[a].second], tb = tri[listed[b].second];
+              const uint32_t ia = listed[a].second, ib = listed[b].second;
+              const Box3 &ba = boxes[ia], &bb = boxes[ib];
+              if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
+                  bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
+                continue;
+              // Boxes that overlap share every cell of their overlap: test the pair once, in
+              // the overlap's lowest cell.
+              const Vec3 lo{std::max(ba.min.x, bb.min.x), std::max(ba.min.y, bb.min.y),
+                            std::max(ba.min.z, bb.min.z)};
+              const Span o = spanOf(lo, lo, cell);
+              if (key(o[0], o[2], o[4]) != listed[a].first) continue;
+              const uint32_t ta = tri[ia], tb = tri[ib];
               const auto& A = mesh.triangles[ta];
               const auto& B = mesh.triangles[tb];
               bool shares = false;
@@ -187,12 +211,6 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
               if (shares) continue;
               const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
               const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
-              Box3 ba, bb;
-              for (const auto& p : t1) ba.expand(p);
-              for (const auto& p : t2) bb.expand(p);
-              if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
-                  bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
-                continue;
               if (trianglesIntersect(t1, t2))
                 pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
             }
