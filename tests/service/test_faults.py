@@ -20,7 +20,7 @@ BIG = os.path.join(SOURCE, "assets", "demo", "cube_1in.stl")
 
 
 def slow_job(name="slow", at=(3, 2)):
-    job = cube_job(name=name, at=at, voxel=0.005, file="big.stl")
+    job = cube_job(name=name, at=at, voxel=0.004, file="big.stl")
     return job, [("big.stl", "big.stl", open(BIG, "rb").read())]
 
 
@@ -128,7 +128,9 @@ class FaultTest(unittest.TestCase):
         deadline = time.time() + 300
         while time.time() < deadline:
             j = self.server.get("/v1/jobs/" + jid).json()
-            if j["state"] == "running" and j["stage"] == "mesh":
+            # Late in the job: the mesh stage, or the toolpath's renormalization just before it
+            # (a slow poll may miss the short mesh stage of this part).
+            if j["state"] == "running" and (j["stage"] == "mesh" or j["progress"] >= 0.7):
                 break
             self.assertIn(j["state"], ("queued", "running"))
             time.sleep(0.02)
