@@ -307,6 +307,22 @@ class LimitsTest(unittest.TestCase):
             self.assertEqual(r.status, 413)
             self.assertIn("upload limit", r.json()["error"])
 
+    def test_finished_jobs_are_deleted_after_keep_days(self):
+        with Server(extra=["--keep-days", "0.00002"]) as s:  # 1.7 s
+            r = s.submit(cube_job(voxel=0.01))
+            jid = r.json()["id"]
+            self.assertEqual(s.wait(jid)["state"], "done")
+            job_dir = os.path.join(s.data, "jobs", jid)
+            self.assertTrue(os.path.isdir(os.path.join(job_dir, "results")))
+            deadline = time.time() + 30
+            while time.time() < deadline and s.get("/v1/jobs/" + jid).status == 200:
+                time.sleep(0.2)
+            self.assertEqual(s.get("/v1/jobs/" + jid).status, 404)
+            self.assertFalse(os.path.exists(job_dir))
+            # A queued or running job is never deleted: a new one runs to the end.
+            r = s.submit(cube_job(voxel=0.004))
+            self.assertEqual(s.wait(r.json()["id"])["state"], "done")
+
     def test_uploads_stream_to_disk(self):
         with Server() as s:
             def peak():

@@ -69,6 +69,12 @@ TEST(JobStore, RowsSurviveReopeningAndStatesMove) {
   EXPECT_EQ(s.get("a")->state, JobState::Cancelled);
   EXPECT_TRUE(s.queuedIds().empty());
   EXPECT_EQ(s.integrityCheck(), "ok");
+  // Final jobs finished before a time: b (12), c (13), a (cancelled at 20).
+  EXPECT_EQ(s.finishedBefore(13.5).size(), 2u);
+  EXPECT_EQ(s.finishedBefore(100).size(), 3u);
+  s.remove("b");
+  EXPECT_FALSE(s.get("b"));
+  EXPECT_EQ(s.finishedBefore(100).size(), 2u);
 }
 
 TEST(JobStore, DuplicateIdIsRefused) {

@@ -41,6 +41,10 @@ Runner addServe(CLI::App& app, const GlobalFlags& global) {
   sub->add_option("--drain-seconds", o.drainSeconds,
                   "On SIGTERM, wait this long for running jobs before re-queueing them (default 60)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--keep-days", o.keepDays,
+                  "Delete finished jobs and their files this many days after they end "
+                  "(default 0: keep them)")
+      ->check(CLI::NonNegativeNumber);
   return [f, &global] {
     nuoffset::ServeOptions o = f->options;
     o.memoryBudget = global.memoryBudgetBytes();

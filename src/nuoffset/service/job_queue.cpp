@@ -86,12 +86,26 @@ struct JobQueue::Impl {
     std::unique_lock<std::mutex> lock(mutex);
     while (!stopping) {
       if (!draining) startWhatFits();
+      if (options.keepSeconds > 0) forgetExpired();
       for (std::thread& t : finishedMonitors) t.join();
       finishedMonitors.clear();
       wake.wait_for(lock, std::chrono::milliseconds(500));
     }
     for (std::thread& t : finishedMonitors) t.join();
     finishedMonitors.clear();
+  }
+
+  /// Finished jobs past --keep-days: the row first (a crash then leaves only a folder, which
+  /// the next start removes), then the folder.
+  void forgetExpired() {
+    try {
+      for (const std::string& id : store.finishedBefore(unixSeconds() - options.keepSeconds)) {
+        store.remove(id);
+        removeAll(jobDir(id));
+      }
+    } catch (const std::exception&) {
+      // The store is busy or the disk full: try again at the next pass.
+    }
   }
 
   /// Start queued jobs, oldest first, while they fit (caller holds the lock). Children are

@@ -24,6 +24,7 @@ struct JobQueueOptions {
   std::string executable;  ///< this program (runs `job` in the child)
   size_t memoryBudget = 0; ///< bytes, shared by every running job
   int maxRunning = 2;      ///< jobs at once at most (each uses every core it is given)
+  double keepSeconds = 0;  ///< finished jobs and their files are deleted after this; 0 = kept
 };
 
 /// A running job's progress, as its process last reported it.

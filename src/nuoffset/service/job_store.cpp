@@ -238,6 +238,25 @@ void JobStore::markFailed(const std::string& id, double now, const std::string& 
   st.step();
 }
 
+std::vector<std::string> JobStore::finishedBefore(double unixTime) const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Statement st(impl_->db,
+               "SELECT id FROM jobs WHERE state IN (?1, ?2, ?3) AND finished > 0 AND finished < ?4",
+               impl_->path);
+  st.bind(1, int64_t(JobState::Done)).bind(2, int64_t(JobState::Failed));
+  st.bind(3, int64_t(JobState::Cancelled)).bind(4, unixTime);
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.text(0));
+  return out;
+}
+
+void JobStore::remove(const std::string& id) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Statement st(impl_->db, "DELETE FROM jobs WHERE id = ?1", impl_->path);
+  st.bind(1, id);
+  st.step();
+}
+
 StoreTotals JobStore::totals() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   StoreTotals t;

@@ -76,6 +76,11 @@ class JobStore {
                   const std::string& errorPath);
   void markCancelled(const std::string& id, double now);
 
+  /// Ids of jobs in a final state that finished before @a unixTime.
+  std::vector<std::string> finishedBefore(double unixTime) const;
+  /// Forget a job (its row only; the caller removes its folder afterwards).
+  void remove(const std::string& id);
+
   StoreTotals totals() const;
   /// SQLite's `PRAGMA integrity_check` ("ok" when sound).
   std::string integrityCheck() const;

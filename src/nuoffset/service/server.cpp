@@ -120,7 +120,8 @@ class Service {
         budget_(memoryBudgetOrDefault(o.memoryBudget)),
         limits_{o.dataDir, o.executable, budget_, o.maxParts, o.maxTriangles, o.maxJsonDepth,
                 1u << 20},
-        queue_(store_, JobQueueOptions{o.dataDir, o.executable, budget_, o.maxRunning}),
+        queue_(store_, JobQueueOptions{o.dataDir, o.executable, budget_, o.maxRunning,
+                                       o.keepDays * 86400}),
         webDir_(o.webDir.empty() ? (fs::path(assetsDirectory()) / "web").string() : o.webDir) {
     cleanIncoming();
     routes();

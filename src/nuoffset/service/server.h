@@ -22,6 +22,7 @@ struct ServeOptions {
   int maxJsonDepth = 32;               ///< nesting of a job JSON
   int maxRunning = 2;                  ///< jobs at once at most
   double drainSeconds = 60;            ///< SIGTERM: wait this long for running jobs
+  double keepDays = 0;                 ///< delete finished jobs after this many days; 0 = keep
   std::string executable;              ///< this program (runs each job in its own process)
   std::string webDir;                  ///< the page's files; "" = assets/web
   bool quiet = false;                  ///< no request log on stderr
