@@ -174,6 +174,25 @@ void warn(const std::string& what) {
   std::fprintf(stderr, "vdb_nuoffset: warning: %s\n", what.c_str());
 }
 
+nuoffset::ProgressFn makeProgress(const GlobalFlags& global) {
+  if (!global.progressJson) return makeProgress(global.quiet);
+  struct State {
+    std::string stage;
+    int lastStep = -1;
+  };
+  auto state = std::make_shared<State>();
+  return [state](std::string_view stage, double fraction) {
+    const int step = int(fraction * 20);
+    if (stage == state->stage && step == state->lastStep) return true;
+    state->stage = std::string(stage);
+    state->lastStep = step;
+    std::fprintf(stderr, "{\"stage\": \"%s\", \"stage_progress\": %.2f}\n", state->stage.c_str(),
+                 std::min(1.0, std::max(0.0, fraction)));
+    std::fflush(stderr);
+    return true;
+  };
+}
+
 nuoffset::ProgressFn makeProgress(bool quiet) {
   if (quiet) return {};
   const bool tty = ::isatty(2);

@@ -104,6 +104,9 @@ std::map<std::string, std::string> vdbMetadata(const nuoffset::MachineProfile& m
 /// A progress printer on stderr (carriage-return updates on a terminal, one line per stage
 /// otherwise); silent when quiet.
 nuoffset::ProgressFn makeProgress(bool quiet);
+/// The same for the global flags: with --progress-json, one JSON object per line
+/// ({"stage": "erode", "stage_progress": 0.42}) at every 5% of a stage, even when quiet.
+nuoffset::ProgressFn makeProgress(const GlobalFlags& global);
 
 /// Print a warning line on stderr (always, even when quiet).
 void warn(const std::string& what);

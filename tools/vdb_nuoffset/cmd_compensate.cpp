@@ -43,7 +43,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, f.uniform);
-  const ProgressFn progress = makeProgress(g.quiet);
+  const ProgressFn progress = makeProgress(g);
   const LoadedPart loaded =
       loadPart(f.input, machine, f.placement, progress, !f.skipSelfIntersections, shape.get());
   f.layers.check({f.input}, {loaded.mesh.bounds()});

@@ -62,7 +62,7 @@ int runEvaluate(const EvaluateFlags& f, const GlobalFlags& g) {
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
   auto truth = makeCureShape(machine, false), uniform = makeCureShape(machine, true);
-  const ProgressFn progress = makeProgress(g.quiet);
+  const ProgressFn progress = makeProgress(g);
 
   // Read and place every part first: a bad file or placement fails before any work.
   std::vector<LoadedPart> loaded;

@@ -35,7 +35,7 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
   auto shape = makeCureShape(machine, false);
-  const ProgressFn progress = makeProgress(g.quiet);
+  const ProgressFn progress = makeProgress(g);
   if (f.layered < 0 || f.voxel < 0) throw BadInput("--layered and --voxel must be positive");
   if (f.sharpFeatures && f.layered > 0)
     throw BadInput(

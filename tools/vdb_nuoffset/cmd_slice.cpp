@@ -21,7 +21,7 @@ int runSlice(const SliceFlags& f, const GlobalFlags& g) {
   f.layers.check({f.input});
   ThreadLimit threads(g.threads);
   const MachineProfile machine = f.machine.load();
-  const ProgressFn progress = makeProgress(g.quiet);
+  const ProgressFn progress = makeProgress(g);
   VdbLevelSet in = readVdbLevelSet(f.input, "toolpath");
   // The file's unit (its 'units' metadata, else --units, else the profile's) to profile units.
   Unit unit = f.units.empty() ? machine.unit : parseUnit(f.units);

@@ -203,7 +203,14 @@ struct JobQueue::Impl {
       }
     }
     if (exit.code == 0 && !cancel && !drainStop && !r->evaluateArgs.empty()) {
-      exit = r->child->wait({});
+      // evaluate reports stages, not an overall fraction: the stage is shown, the bar waits
+      // at half way.
+      exit = r->child->wait([&](const std::string& line) {
+        const nlohmann::json p = nlohmann::json::parse(line, nullptr, false);
+        if (!p.is_object() || !p.contains("stage") || !p["stage"].is_string()) return;
+        std::lock_guard<std::mutex> lock(mutex);
+        r->progress.stage = "evaluate: " + p["stage"].get<std::string>();
+      });
       std::lock_guard<std::mutex> lock(mutex);
       cancel = r->cancelRequested;
       drainStop = r->drainStop;
