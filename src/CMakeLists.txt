@@ -83,6 +83,7 @@ set_source_files_properties(nuoffset/mesh/read_stl.cpp PROPERTIES COMPILE_OPTION
 add_library(nuoffset_service STATIC
   nuoffset/service/job_store.cpp
   nuoffset/service/durable_files.cpp
+  nuoffset/service/token_file.cpp
   nuoffset/service/child_process.cpp
   nuoffset/service/job_queue.cpp
   nuoffset/service/submission.cpp

@@ -69,7 +69,11 @@ TEST(ChildProcess, ReadsTheCliMessageAndItsJsonPath) {
   m = lastCliMessage("Segmentation fault\n");
   EXPECT_EQ(m.kind, "");
   EXPECT_EQ(m.message, "Segmentation fault");
-  EXPECT_GE(std::stod(gibText(size_t(1) << 30)), 1.0);
+  const std::vector<std::string> cmd = workerCommand("/bin/exe", size_t(1) << 30);
+  ASSERT_EQ(cmd.size(), 4u);
+  EXPECT_EQ(cmd[1], "--progress-json");
+  EXPECT_EQ(cmd[2], "--memory-budget");
+  EXPECT_GE(std::stod(cmd[3]), 1.0);
 }
 
 TEST(ChildProcess, RunsAndReportsExitAndProgressLines) {

@@ -72,13 +72,18 @@ class FaultTest(unittest.TestCase):
         for jid in self.accepted:
             self.assertEqual(self.server.wait(jid)["state"], "done", jid)
 
-    def test_kill9_during_upload(self):
+    def post_raw(self, share):
+        """POST the slow job on a raw socket, sending @share of its body; the open socket."""
         job, files = slow_job()
         body, ctype = multipart({"job": json.dumps(job)}, files)
         s = socket.create_connection(("127.0.0.1", self.server.port))
         s.sendall((f"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer {TOKEN}\r\n"
-                   f"Content-Type: {ctype}\r\nContent-Length: {len(body)}\r\n\r\n").encode())
-        s.sendall(body[: len(body) // 2])
+                   f"Content-Type: {ctype}\r\nContent-Length: {len(body)}\r\n\r\n").encode()
+                  + body[: int(len(body) * share)])
+        return s
+
+    def test_kill9_during_upload(self):
+        s = self.post_raw(0.5)
         time.sleep(0.3)
         self.server.kill9()
         s.close()
@@ -90,11 +95,7 @@ class FaultTest(unittest.TestCase):
     def test_kill9_while_storing_a_submission(self):
         # The whole body sent, the server killed while it checks and stores the job: without
         # a 201 the job may or may not exist, but nothing half-stored may remain.
-        job, files = slow_job()
-        body, ctype = multipart({"job": json.dumps(job)}, files)
-        s = socket.create_connection(("127.0.0.1", self.server.port))
-        s.sendall((f"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer {TOKEN}\r\n"
-                   f"Content-Type: {ctype}\r\nContent-Length: {len(body)}\r\n\r\n").encode() + body)
+        s = self.post_raw(1.0)
         time.sleep(0.05)
         self.server.kill9()
         s.close()

@@ -48,7 +48,7 @@ class JobProgress {
     for (double w : weights_) total_ += w;
   }
   nuoffset::ProgressFn forPart(size_t i) {
-    if (quiet_ && !json_) return {};
+    if (quiet_) return {};
     return [this, i](std::string_view stage, double f) {
       static const std::pair<const char*, std::pair<double, double>> kStages[] = {
           {"voxelize", {0.0, 0.2}},
@@ -61,7 +61,7 @@ class JobProgress {
     };
   }
   void partDone(size_t i, const std::string& name) {
-    if (quiet_ && !json_) return;
+    if (quiet_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     fraction_[i] = 1;
     ++done_;
@@ -238,8 +238,9 @@ class JobRun {
                          {"voxel", voxels_[i]},
                          {"estimated_bytes", estimates_[i]},
                          {"triangles", parts_[i].mesh.triangles.size()}});
-      std::fprintf(stderr, "%s\n",
-                   nlohmann::json{{"plan", {{"parts", parts}, {"budget", budget_}}}}.dump().c_str());
+      std::fprintf(
+          stderr, "%s\n",
+          nlohmann::json{{"plan", {{"parts", parts}, {"budget", budget_}}}}.dump().c_str());
       return 0;
     }
     std::printf("%-20s %-10s %-18s %-9s %s\n", "part", "voxel", "at", "est. GiB", "file");

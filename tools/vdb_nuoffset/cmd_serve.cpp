@@ -38,8 +38,9 @@ Runner addServe(CLI::App& app, const GlobalFlags& global) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--max-running", o.maxRunning, "Jobs running at once at most (default 2)")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--drain-seconds", o.drainSeconds,
-                  "On SIGTERM, wait this long for running jobs before re-queueing them (default 60)")
+  sub->add_option(
+         "--drain-seconds", o.drainSeconds,
+         "On SIGTERM, wait this long for running jobs before re-queueing them (default 60)")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--keep-days", o.keepDays,
                   "Delete finished jobs and their files this many days after they end "

@@ -21,8 +21,8 @@ Runner addSubmit(CLI::App& app, const GlobalFlags& global) {
   sub->add_option("-o,--output", o->outputDir, "Download the results into this folder (waits)");
   return [o, &global] {
     const bool tty = ::isatty(2);
-    const nuoffset::SubmitOutcome out = nuoffset::submitJob(
-        *o, [&](const std::string& state, double progress) {
+    const nuoffset::SubmitOutcome out =
+        nuoffset::submitJob(*o, [&](const std::string& state, double progress) {
           if (global.quiet) return;
           if (tty)
             std::fprintf(stderr, "\rsubmit: %-9s %5.1f%%", state.c_str(), 100 * progress);

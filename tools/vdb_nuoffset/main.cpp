@@ -42,9 +42,9 @@ int main(int argc, char** argv) {
       ->configurable(false);
   app.fallthrough();
   std::vector<std::pair<CLI::App*, cli::Runner>> commands;
-  for (auto add : {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice,
-                   cli::addMakeDemo, cli::addMakeTable, cli::addJob, cli::addServe,
-                   cli::addSubmit}) {
+  for (auto add :
+       {cli::addCompensate, cli::addSimulate, cli::addEvaluate, cli::addSlice, cli::addMakeDemo,
+        cli::addMakeTable, cli::addJob, cli::addServe, cli::addSubmit}) {
     cli::Runner run = add(app, global);
     commands.emplace_back(app.get_subcommands({}).back(), std::move(run));
   }

@@ -117,10 +117,11 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   if (nt < 2) return {};
   // Every triangle's box, once.
   std::vector<Box3> boxes(nt);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t ti = r.begin(); ti != r.end(); ++ti)
-      for (auto vi : mesh.triangles[tri[ti]]) boxes[ti].expand(mesh.vertices[vi]);
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t ti = r.begin(); ti != r.end(); ++ti)
+                        for (auto vi : mesh.triangles[tri[ti]]) boxes[ti].expand(mesh.vertices[vi]);
+                    });
   Box3 box;
   for (const Box3& b : boxes) {
     box.expand(b.min);
@@ -141,9 +142,10 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   if (!(cell > 0)) return {};
   using Span = std::array<int64_t, 6>;
   auto spanOf = [&](const Vec3& lo, const Vec3& hi, double c) -> Span {
-    return {int64_t(std::floor((lo.x - box.min.x) / c)), int64_t(std::floor((hi.x - box.min.x) / c)),
-            int64_t(std::floor((lo.y - box.min.y) / c)), int64_t(std::floor((hi.y - box.min.y) / c)),
-            int64_t(std::floor((lo.z - box.min.z) / c)), int64_t(std::floor((hi.z - box.min.z) / c))};
+    return {
+        int64_t(std::floor((lo.x - box.min.x) / c)), int64_t(std::floor((hi.x - box.min.x) / c)),
+        int64_t(std::floor((lo.y - box.min.y) / c)), int64_t(std::floor((hi.y - box.min.y) / c)),
+        int64_t(std::floor((lo.z - box.min.z) / c)), int64_t(std::floor((hi.z - box.min.z) / c))};
   };
   auto cellsOf = [](const Span& s) {
     return uint64_t(s[1] - s[0] + 1) * uint64_t(s[3] - s[2] + 1) * uint64_t(s[5] - s[4] + 1);
@@ -151,10 +153,11 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   // Entries per triangle at cell size c; their running sum gives each triangle's place.
   std::vector<uint64_t> first(nt + 1);
   auto count = [&](double c) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t ti = r.begin(); ti != r.end(); ++ti)
-        first[ti + 1] = cellsOf(spanOf(boxes[ti].min, boxes[ti].max, c));
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t ti = r.begin(); ti != r.end(); ++ti)
+                          first[ti + 1] = cellsOf(spanOf(boxes[ti].min, boxes[ti].max, c));
+                      });
     first[0] = 0;
     for (size_t ti = 0; ti < nt; ++ti) first[ti + 1] += first[ti];
     return first[nt];
@@ -168,15 +171,17 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
     return (uint64_t(i & 0x1fffff) << 42) | (uint64_t(j & 0x1fffff) << 21) | uint64_t(k & 0x1fffff);
   };
   std::vector<std::pair<uint64_t, uint32_t>> listed(static_cast<size_t>(entries));
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t ti = r.begin(); ti != r.end(); ++ti) {
-      const Span s = spanOf(boxes[ti].min, boxes[ti].max, cell);
-      size_t n = size_t(first[ti]);
-      for (int64_t i = s[0]; i <= s[1]; ++i)
-        for (int64_t j = s[2]; j <= s[3]; ++j)
-          for (int64_t k = s[4]; k <= s[5]; ++k) listed[n++] = {key(i, j, k), uint32_t(ti)};
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t ti = r.begin(); ti != r.end(); ++ti) {
+                        const Span s = spanOf(boxes[ti].min, boxes[ti].max, cell);
+                        size_t n = size_t(first[ti]);
+                        for (int64_t i = s[0]; i <= s[1]; ++i)
+                          for (int64_t j = s[2]; j <= s[3]; ++j)
+                            for (int64_t k = s[4]; k <= s[5]; ++k)
+                              listed[n++] = {key(i, j, k), uint32_t(ti)};
+                      }
+                    });
   std::vector<uint64_t>().swap(first);
   tbb::parallel_sort(listed.begin(), listed.end());
   std::vector<size_t> cellStart;

@@ -47,10 +47,10 @@ CliMessage lastCliMessage(const std::string& tail) {
   return out;
 }
 
-std::string gibText(size_t bytes) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.9f", (double(bytes) + double(1 << 20)) / double(1 << 30));
-  return text;
+std::vector<std::string> workerCommand(const std::string& executable, size_t budgetBytes) {
+  char gib[64];
+  std::snprintf(gib, sizeof gib, "%.9f", (double(budgetBytes) + double(1 << 20)) / double(1 << 30));
+  return {executable, "--progress-json", "--memory-budget", gib};
 }
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::string& cwd) {

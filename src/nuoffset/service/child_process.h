@@ -17,9 +17,9 @@ namespace nuoffset {
 
 /// How a child ended.
 struct ChildExit {
-  int code = -1;    ///< exit code, or -1 if killed
-  int signal = 0;   ///< the signal that killed it (0 = exited)
-  std::string tail; ///< the last lines it wrote that were not progress (up to 8 KiB)
+  int code = -1;     ///< exit code, or -1 if killed
+  int signal = 0;    ///< the signal that killed it (0 = exited)
+  std::string tail;  ///< the last lines it wrote that were not progress (up to 8 KiB)
 };
 
 /// The last message the CLI printed ("vdb_nuoffset: error: job.json: parts[2].at: ..."): its
@@ -30,9 +30,10 @@ struct CliMessage {
 };
 CliMessage lastCliMessage(const std::string& tail);
 
-/// @a bytes as a --memory-budget value in GiB, rounded up (one MiB more) so that the child
-/// allows at least @a bytes.
-std::string gibText(size_t bytes);
+/// The start of every worker's command line: @a executable --progress-json --memory-budget
+/// GIB, where GIB is @a budgetBytes rounded up (one MiB more) so that the worker allows at
+/// least @a budgetBytes. The subcommand and its arguments follow.
+std::vector<std::string> workerCommand(const std::string& executable, size_t budgetBytes);
 
 class ChildProcess {
  public:

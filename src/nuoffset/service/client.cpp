@@ -7,13 +7,13 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <thread>
 
 #include "nuoffset/atomic_file.h"
 #include "nuoffset/detail/csv.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/service/durable_files.h"
+#include "nuoffset/service/token_file.h"
 
 namespace nuoffset {
 
@@ -23,15 +23,7 @@ using nlohmann::json;
 namespace {
 
 std::string firstToken(const std::string& file) {
-  if (file.empty()) return "";
-  std::istringstream in(detail::readTextFile(file, "token file"));
-  std::string line;
-  while (std::getline(in, line)) {
-    const size_t b = line.find_first_not_of(" \t\r");
-    const size_t e = line.find_last_not_of(" \t\r");
-    if (b != std::string::npos && line[b] != '#') return line.substr(b, e - b + 1);
-  }
-  throw BadInput(file + ": the token file holds no token");
+  return file.empty() ? "" : readTokenFile(file).front();
 }
 
 /// The job's files, each uploaded once under a unique plain name.
@@ -62,7 +54,8 @@ class Uploads {
  private:
   static std::string sanitize(std::string n) {
     for (char& c : n)
-      if (!(std::isalnum((unsigned char)c) || c == '.' || c == '_' || c == '-' || c == '+')) c = '_';
+      if (!(std::isalnum((unsigned char)c) || c == '.' || c == '_' || c == '-' || c == '+'))
+        c = '_';
     while (!n.empty() && n[0] == '.') n.erase(0, 1);
     return n.empty() ? "file" : n.substr(0, 120);
   }
@@ -112,7 +105,8 @@ SubmitOutcome submitJob(const SubmitOptions& o,
       if (!m.is_object()) throw BadInput(file.string() + ": not a JSON object");
       // A profile's table is relative to the profile's folder.
       for (const char* key : {"calibration_table", "sampled_profiles"})
-        if (m.contains(key) && m[key].is_string() && fs::path(m[key].get<std::string>()).is_relative())
+        if (m.contains(key) && m[key].is_string() &&
+            fs::path(m[key].get<std::string>()).is_relative())
           m[key] = fs::absolute(file.parent_path() / m[key].get<std::string>()).string();
     }
     if (m.is_object())
@@ -172,11 +166,11 @@ SubmitOutcome submitJob(const SubmitOptions& o,
     }
     fs::create_directories(target.parent_path());
     TemporaryFile tmp(target.string(), "download");
-    auto r = http.Get("/v1/jobs/" + out.id + "/files/" + name, headers,
-                      [&](const char* data, size_t n) {
-                        tmp.out().write(data, std::streamsize(n));
-                        return bool(tmp.out());
-                      });
+    auto r =
+        http.Get("/v1/jobs/" + out.id + "/files/" + name, headers, [&](const char* data, size_t n) {
+          tmp.out().write(data, std::streamsize(n));
+          return bool(tmp.out());
+        });
     if (!r) unreachable(o.server, r.error());
     if (r->status != 200)
       throw IoError(target.string() + ": download failed (HTTP " + std::to_string(r->status) + ")");

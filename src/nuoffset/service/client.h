@@ -20,8 +20,8 @@ struct SubmitOptions {
 /// What a submission ended in.
 struct SubmitOutcome {
   std::string id;
-  std::string state;        ///< the last state seen ("queued" unless waited)
-  std::string error;        ///< the job's error (state "failed")
+  std::string state;  ///< the last state seen ("queued" unless waited)
+  std::string error;  ///< the job's error (state "failed")
   size_t filesDownloaded = 0;
 };
 
@@ -31,8 +31,8 @@ struct SubmitOutcome {
 /// renamed into place only when complete.
 /// \throw BadInput for a bad job file or a job the server refuses (its message, HTTP 4xx);
 /// IoError when the server cannot be reached or a download fails.
-SubmitOutcome submitJob(const SubmitOptions& options,
-                        const std::function<void(const std::string& state, double progress)>&
-                            onProgress = {});
+SubmitOutcome submitJob(
+    const SubmitOptions& options,
+    const std::function<void(const std::string& state, double progress)>& onProgress = {});
 
 }  // namespace nuoffset

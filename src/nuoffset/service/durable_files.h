@@ -11,6 +11,10 @@
 
 namespace nuoffset {
 
+/// Write all @a size bytes at @a data to descriptor @a fd (retrying short writes and EINTR).
+/// \return false with errno set when a write fails
+bool writeAll(int fd, const char* data, size_t size);
+
 /// Write @a bytes to @a path (created or replaced) and flush it to disk.
 /// \throw IoError naming the file and the system's reason (e.g. no space left on device).
 void writeFileDurably(const std::string& path, const std::string& bytes);

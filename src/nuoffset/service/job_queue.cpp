@@ -21,11 +21,13 @@ namespace nuoffset {
 namespace fs = std::filesystem;
 
 double unixSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 namespace {
+
+/// The job's output folder as its process sees it (it runs in `jobs/ID/input`).
+const std::string kWork = "../work";
 
 void removeAll(const fs::path& p) {
   std::error_code ec;
@@ -44,8 +46,10 @@ void relativizeReport(const fs::path& file) {
   std::function<void(nlohmann::json&)> walk = [&](nlohmann::json& v) {
     if (v.is_string()) {
       std::string s = v.get<std::string>();
-      if (s == "../work") v = ".";
-      else if (s.rfind("../work/", 0) == 0) v = s.substr(8);
+      if (s == kWork)
+        v = ".";
+      else if (s.rfind(kWork + "/", 0) == 0)
+        v = s.substr(kWork.size() + 1);
     } else if (v.is_structured()) {
       for (auto& child : v) walk(child);
     }
@@ -61,8 +65,8 @@ struct JobQueue::Impl {
     JobProgressState progress;
     bool cancelRequested = false;
     bool drainStop = false;
-    double progressScale = 1;              ///< 0.5 when an evaluation follows the job
-    std::vector<std::string> evaluateArgs; ///< the evaluate process ("" = none)
+    double progressScale = 1;               ///< 0.5 when an evaluation follows the job
+    std::vector<std::string> evaluateArgs;  ///< the evaluate process ("" = none)
     std::thread monitor;
   };
 
@@ -122,7 +126,6 @@ struct JobQueue::Impl {
         ++it;
         continue;
       }
-      const std::string id = *it;
       it = queue.erase(it);
       start(*job, need);
     }
@@ -137,23 +140,25 @@ struct JobQueue::Impl {
     r->progress.started = unixSeconds();
     try {
       fs::create_directories(work / "svg");
-      std::vector<std::string> argv{options.executable, "--progress-json", "--memory-budget",
-                                    gibText(need),
-                                    "job", "job.json", "-o", "../work"};
+      std::vector<std::string> argv = workerCommand(options.executable, need);
+      for (const std::string& a :
+           {std::string("job"), std::string("job.json"), std::string("-o"), kWork})
+        argv.push_back(a);
       std::ifstream in(dir / "input" / "job.json");
       const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
       if (j.is_object() && j.contains("layers")) {
         argv.push_back("--svg");
-        argv.push_back("../work/svg");
+        argv.push_back(kWork + "/svg");
       }
       std::ifstream extra(dir / "input" / "service.json");
       const nlohmann::json service = nlohmann::json::parse(extra, nullptr, false);
       if (service.is_object() && service.contains("evaluate_args")) {
-        r->evaluateArgs = {options.executable, "--progress-json", "--memory-budget", gibText(need),
-                           "evaluate"};
-        for (const auto& a : service["evaluate_args"]) r->evaluateArgs.push_back(a.get<std::string>());
-        for (const char* a : {"--report", "../work/evaluation_report.json", "--png",
-                              "../work/accuracy.png"})
+        r->evaluateArgs = workerCommand(options.executable, need);
+        r->evaluateArgs.push_back("evaluate");
+        for (const auto& a : service["evaluate_args"])
+          r->evaluateArgs.push_back(a.get<std::string>());
+        for (const std::string& a : {std::string("--report"), kWork + "/evaluation_report.json",
+                                     std::string("--png"), kWork + "/accuracy.png"})
           r->evaluateArgs.push_back(a);
         r->progressScale = 0.5;
       }
@@ -196,9 +201,11 @@ struct JobQueue::Impl {
         r->progress.fraction = 0.5;
         r->progress.stage = "evaluate";
         try {
-          r->child = std::make_unique<ChildProcess>(r->evaluateArgs, (jobDir(id) / "input").string());
+          r->child =
+              std::make_unique<ChildProcess>(r->evaluateArgs, (jobDir(id) / "input").string());
         } catch (const std::exception& e) {
-          exit = ChildExit{1, 0, std::string("vdb_nuoffset: error: cannot start evaluate: ") + e.what()};
+          exit = ChildExit{1, 0,
+                           std::string("vdb_nuoffset: error: cannot start evaluate: ") + e.what()};
         }
       }
     }
@@ -230,14 +237,15 @@ struct JobQueue::Impl {
         const CliMessage m = lastCliMessage(exit.tail);
         std::string message = m.message;
         // Messages name files as the user named them, never by the server's folders.
-        for (const std::string& p : {work.string() + "/", (dir / "input").string() + "/",
-                                     std::string("../work/")})
+        for (const std::string& p :
+             {work.string() + "/", (dir / "input").string() + "/", kWork + "/"})
           for (size_t at; (at = message.find(p)) != std::string::npos;) message.erase(at, p.size());
         if (exit.signal)
           message = "the job's process was killed by signal " + std::to_string(exit.signal) +
                     (exit.signal == 9 ? " (out of memory?)" : "") +
                     (message.empty() ? "" : "; it last wrote: " + message);
-        if (message.empty()) message = "the job's process exited with code " + std::to_string(exit.code);
+        if (message.empty())
+          message = "the job's process exited with code " + std::to_string(exit.code);
         store.markFailed(id, unixSeconds(), message, m.path);
       }
     } catch (const std::exception& e) {
@@ -286,7 +294,6 @@ JobQueue::JobQueue(JobStore& store, JobQueueOptions options)
 }
 
 JobQueue::~JobQueue() {
-  std::vector<std::thread> monitors;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     for (auto& [id, r] : impl_->running) {

@@ -20,11 +20,11 @@
 namespace nuoffset {
 
 struct JobQueueOptions {
-  std::string dataDir;     ///< the service's data folder
-  std::string executable;  ///< this program (runs `job` in the child)
-  size_t memoryBudget = 0; ///< bytes, shared by every running job
-  int maxRunning = 2;      ///< jobs at once at most (each uses every core it is given)
-  double keepSeconds = 0;  ///< finished jobs and their files are deleted after this; 0 = kept
+  std::string dataDir;      ///< the service's data folder
+  std::string executable;   ///< this program (runs `job` in the child)
+  size_t memoryBudget = 0;  ///< bytes, shared by every running job
+  int maxRunning = 2;       ///< jobs at once at most (each uses every core it is given)
+  double keepSeconds = 0;   ///< finished jobs and their files are deleted after this; 0 = kept
 };
 
 /// A running job's progress, as its process last reported it.
@@ -32,7 +32,7 @@ struct JobProgressState {
   double fraction = 0;  ///< 0-1
   std::string stage;    ///< the last stage named ("erode", "mesh", ...)
   int partsDone = 0, parts = 0;
-  double started = 0;   ///< Unix seconds
+  double started = 0;  ///< Unix seconds
 };
 
 /// What /metrics reads off the queue.

@@ -11,11 +11,16 @@ namespace nuoffset {
 
 const char* jobStateName(JobState state) {
   switch (state) {
-    case JobState::Queued: return "queued";
-    case JobState::Running: return "running";
-    case JobState::Done: return "done";
-    case JobState::Failed: return "failed";
-    case JobState::Cancelled: return "cancelled";
+    case JobState::Queued:
+      return "queued";
+    case JobState::Running:
+      return "running";
+    case JobState::Done:
+      return "done";
+    case JobState::Failed:
+      return "failed";
+    case JobState::Cancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -89,7 +94,8 @@ JobRecord readRow(const Statement& s) {
   if (!files.empty())
     for (const auto& f : nlohmann::json::parse(files, nullptr, false))
       if (f.is_object())
-        r.files.push_back({f.value("name", ""), f.value("size", uint64_t(0)), f.value("sha256", "")});
+        r.files.push_back(
+            {f.value("name", ""), f.value("size", uint64_t(0)), f.value("sha256", "")});
   return r;
 }
 
@@ -146,7 +152,9 @@ JobStore::JobStore(const std::string& path) : impl_(std::make_unique<Impl>()) {
   }
 }
 
-JobStore::~JobStore() { sqlite3_close(impl_->db); }
+JobStore::~JobStore() {
+  sqlite3_close(impl_->db);
+}
 
 void JobStore::insert(const JobRecord& j) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
@@ -181,8 +189,7 @@ std::vector<JobRecord> JobStore::list(size_t limit) const {
 
 std::vector<std::string> JobStore::queuedIds() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  Statement st(impl_->db, "SELECT id FROM jobs WHERE state = ?1 ORDER BY created, id",
-               impl_->path);
+  Statement st(impl_->db, "SELECT id FROM jobs WHERE state = ?1 ORDER BY created, id", impl_->path);
   st.bind(1, int64_t(JobState::Queued));
   std::vector<std::string> out;
   while (st.step()) out.push_back(st.text(0));
@@ -231,9 +238,10 @@ void JobStore::markDone(const std::string& id, double now, const std::vector<Sto
 void JobStore::markFailed(const std::string& id, double now, const std::string& error,
                           const std::string& errorPath) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  Statement st(impl_->db,
-               "UPDATE jobs SET state = ?1, finished = ?3, error = ?4, error_path = ?5 WHERE id = ?2",
-               impl_->path);
+  Statement st(
+      impl_->db,
+      "UPDATE jobs SET state = ?1, finished = ?3, error = ?4, error_path = ?5 WHERE id = ?2",
+      impl_->path);
   st.bind(1, int64_t(JobState::Failed)).bind(2, id).bind(3, now).bind(4, error).bind(5, errorPath);
   st.step();
 }

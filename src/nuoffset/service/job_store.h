@@ -34,10 +34,10 @@ struct JobRecord {
   double created = 0, started = 0, finished = 0;  ///< Unix seconds; 0 = not yet
   int parts = 0;                                  ///< parts in the job
   uint64_t estimateBytes = 0;                     ///< memory the job reserves when it runs
-  int attempts = 0;                               ///< runs started (a re-run after a crash adds one)
-  std::string error;                              ///< why it failed ("" otherwise)
-  std::string errorPath;                          ///< JSON path the error names ("" = none)
-  std::vector<StoredFile> files;                  ///< results (Done only)
+  int attempts = 0;               ///< runs started (a re-run after a crash adds one)
+  std::string error;              ///< why it failed ("" otherwise)
+  std::string errorPath;          ///< JSON path the error names ("" = none)
+  std::vector<StoredFile> files;  ///< results (Done only)
 };
 
 /// Counts and totals for /metrics.

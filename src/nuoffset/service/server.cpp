@@ -15,8 +15,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -28,6 +28,7 @@
 #include "nuoffset/service/job_queue.h"
 #include "nuoffset/service/job_store.h"
 #include "nuoffset/service/submission.h"
+#include "nuoffset/service/token_file.h"
 
 namespace nuoffset {
 
@@ -50,18 +51,11 @@ class TokenCheck {
  public:
   explicit TokenCheck(const std::string& file) {
     if (file.empty()) return;
-    std::istringstream in(detail::readTextFile(file, "token file"));
-    std::string line;
-    while (std::getline(in, line)) {
-      const size_t b = line.find_first_not_of(" \t\r");
-      const size_t e = line.find_last_not_of(" \t\r");
-      if (b == std::string::npos || line[b] == '#') continue;
-      const std::string token = line.substr(b, e - b + 1);
+    for (const std::string& token : readTokenFile(file)) {
       if (token.size() < 16)
         throw BadInput(file + ": a token is shorter than 16 characters; use long random tokens");
       digests_.push_back(digestOf(token));
     }
-    if (digests_.empty()) throw BadInput(file + ": the token file holds no token");
   }
   bool enabled() const { return !digests_.empty(); }
   bool accepts(const std::string& authorization) const {
@@ -80,16 +74,15 @@ class TokenCheck {
 };
 
 bool isLoopback(const std::string& host) {
-  return host == "127.0.0.1" || host == "::1" || host == "localhost" ||
-         host.rfind("127.", 0) == 0;
+  return host == "127.0.0.1" || host == "::1" || host == "localhost" || host.rfind("127.", 0) == 0;
 }
 
 void sendError(httplib::Response& res, int status, const std::string& message,
                const std::string& path = "") {
   res.status = status;
-  res.set_content(json{{"error", message}, {"path", path.empty() ? json(nullptr) : json(path)}}
-                      .dump() + "\n",
-                  "application/json");
+  res.set_content(
+      json{{"error", message}, {"path", path.empty() ? json(nullptr) : json(path)}}.dump() + "\n",
+      "application/json");
 }
 
 void sendJson(httplib::Response& res, const json& body, int status = 200) {
@@ -100,12 +93,18 @@ void sendJson(httplib::Response& res, const json& body, int status = 200) {
 std::string contentType(const std::string& name) {
   const std::string ext = fs::path(name).extension().string();
   static const std::map<std::string, std::string> kTypes = {
-      {".json", "application/json"}, {".stl", "model/stl"},
-      {".3mf", "model/3mf"},         {".vdb", "application/octet-stream"},
-      {".cli", "application/octet-stream"}, {".slc", "application/octet-stream"},
-      {".png", "image/png"},         {".svg", "image/svg+xml"},
-      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
-      {".css", "text/css; charset=utf-8"}, {".csv", "text/csv"}};
+      {".json", "application/json"},
+      {".stl", "model/stl"},
+      {".3mf", "model/3mf"},
+      {".vdb", "application/octet-stream"},
+      {".cli", "application/octet-stream"},
+      {".slc", "application/octet-stream"},
+      {".png", "image/png"},
+      {".svg", "image/svg+xml"},
+      {".html", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},
+      {".csv", "text/csv"}};
   auto it = kTypes.find(ext);
   return it == kTypes.end() ? "application/octet-stream" : it->second;
 }
@@ -116,12 +115,13 @@ class Service {
   explicit Service(const ServeOptions& o)
       : o_(o),
         tokens_(o.tokenFile),
-        store_((fs::create_directories(o.dataDir), (fs::path(o.dataDir) / "store.sqlite").string())),
+        store_(
+            (fs::create_directories(o.dataDir), (fs::path(o.dataDir) / "store.sqlite").string())),
         budget_(memoryBudgetOrDefault(o.memoryBudget)),
-        limits_{o.dataDir, o.executable, budget_, o.maxParts, o.maxTriangles, o.maxJsonDepth,
-                1u << 20},
-        queue_(store_, JobQueueOptions{o.dataDir, o.executable, budget_, o.maxRunning,
-                                       o.keepDays * 86400}),
+        limits_{o.dataDir,      o.executable,   budget_, o.maxParts,
+                o.maxTriangles, o.maxJsonDepth, 1u << 20},
+        queue_(store_,
+               JobQueueOptions{o.dataDir, o.executable, budget_, o.maxRunning, o.keepDays * 86400}),
         webDir_(o.webDir.empty() ? (fs::path(assetsDirectory()) / "web").string() : o.webDir) {
     cleanIncoming();
     routes();
@@ -179,8 +179,7 @@ class Service {
         });
     if (!o_.quiet)
       http_.set_logger([](const httplib::Request& req, const httplib::Response& res) {
-        std::fprintf(stderr, "serve: %s %s %d\n", req.method.c_str(), req.path.c_str(),
-                     res.status);
+        std::fprintf(stderr, "serve: %s %s %d\n", req.method.c_str(), req.path.c_str(), res.status);
       });
 
     http_.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
@@ -190,13 +189,13 @@ class Service {
       http_.Get(page, [this](const httplib::Request& req, httplib::Response& res) {
         webFile(req.path == "/" ? "index.html" : req.path.substr(1), res);
       });
-    http_.Post("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res,
-                                  const httplib::ContentReader& reader) {
-      submit(req, res, reader);
-    });
+    http_.Post("/v1/jobs",
+               [this](const httplib::Request& req, httplib::Response& res,
+                      const httplib::ContentReader& reader) { submit(req, res, reader); });
     http_.Get("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
       size_t limit = 200;
-      if (req.has_param("limit")) limit = std::clamp<size_t>(std::atoi(req.get_param_value("limit").c_str()), 1, 10000);
+      if (req.has_param("limit"))
+        limit = std::clamp<size_t>(std::atoi(req.get_param_value("limit").c_str()), 1, 10000);
       json list = json::array();
       for (const JobRecord& r : store_.list(limit)) list.push_back(jobJson(r));
       sendJson(res, {{"jobs", list}});
@@ -210,7 +209,8 @@ class Service {
     http_.Delete("/v1/jobs/" + kId, [this](const httplib::Request& req, httplib::Response& res) {
       const std::string id = req.matches[1];
       switch (queue_.cancel(id)) {
-        case JobQueue::CancelOutcome::NotFound: return sendError(res, 404, "no job " + id);
+        case JobQueue::CancelOutcome::NotFound:
+          return sendError(res, 404, "no job " + id);
         case JobQueue::CancelOutcome::AlreadyFinal: {
           const auto job = store_.get(id);
           return sendError(res, 409,
@@ -224,33 +224,33 @@ class Service {
         }
       }
     });
-    http_.Get("/v1/jobs/" + kId + "/files",
-              [this](const httplib::Request& req, httplib::Response& res) {
-                const auto job = store_.get(req.matches[1]);
-                if (!job) return sendError(res, 404, "no job " + std::string(req.matches[1]));
-                json files = json::array();
-                for (const StoredFile& f : job->files)
-                  files.push_back({{"name", f.name},
-                                   {"size", f.size},
-                                   {"sha256", f.sha256},
-                                   {"url", "/v1/jobs/" + job->id + "/files/" + f.name}});
-                sendJson(res, {{"id", job->id}, {"state", jobStateName(job->state)}, {"files", files}});
-              });
+    http_.Get(
+        "/v1/jobs/" + kId + "/files", [this](const httplib::Request& req, httplib::Response& res) {
+          const auto job = store_.get(req.matches[1]);
+          if (!job) return sendError(res, 404, "no job " + std::string(req.matches[1]));
+          json files = json::array();
+          for (const StoredFile& f : job->files)
+            files.push_back({{"name", f.name},
+                             {"size", f.size},
+                             {"sha256", f.sha256},
+                             {"url", "/v1/jobs/" + job->id + "/files/" + f.name}});
+          sendJson(res, {{"id", job->id}, {"state", jobStateName(job->state)}, {"files", files}});
+        });
     http_.Get("/v1/jobs/" + kId + "/files/(.+)",
               [this](const httplib::Request& req, httplib::Response& res) { download(req, res); });
     http_.Get("/v1/machines", [this](const httplib::Request&, httplib::Response& res) {
       json list = json::array();
       for (const std::string& name : knownMachines(o_.dataDir)) {
-        const fs::path held = fs::path(o_.dataDir) / "machines" / (name + ".json");
+        const std::string held = heldMachineProfile(o_.dataDir, name);
         try {
-          const MachineProfile m = loadMachineProfile(fs::exists(held) ? held.string() : name);
+          const MachineProfile m = loadMachineProfile(held.empty() ? name : held);
           list.push_back({{"name", name},
                           {"description", m.description},
                           {"unit", unitName(m.unit)},
                           {"platform", {m.platformX, m.platformY}},
                           {"layer_thickness", m.layerThickness},
                           {"calibrated", !m.calibrationTable.empty() || !m.sampledProfiles.empty()},
-                          {"held_by_server", fs::exists(held)}});
+                          {"held_by_server", !held.empty()}});
         } catch (const std::exception& e) {
           list.push_back({{"name", name}, {"error", e.what()}});
         }
@@ -279,9 +279,9 @@ class Service {
     }
     if (queue_.totals().queued >= o_.maxQueue) {
       res.set_header("Retry-After", "30");
-      return sendError(res, 429,
-                       "the queue is full (" + std::to_string(o_.maxQueue) +
-                           " jobs waiting); retry later");
+      return sendError(
+          res, 429,
+          "the queue is full (" + std::to_string(o_.maxQueue) + " jobs waiting); retry later");
     }
     if (!req.is_multipart_form_data())
       return sendError(res, 400,
@@ -338,15 +338,17 @@ class Service {
     const auto it = std::find_if(job->files.begin(), job->files.end(),
                                  [&](const StoredFile& f) { return f.name == name; });
     if (it == job->files.end())
-      return sendError(res, 404, "job " + id + " has no file '" + name + "'" +
-                                     (job->state == JobState::Done ? "" : " (it is not done)"));
+      return sendError(res, 404,
+                       "job " + id + " has no file '" + name + "'" +
+                           (job->state == JobState::Done ? "" : " (it is not done)"));
     // cpp-httplib 0.11 answers a range past the end with a broken length: 416 here instead.
     for (const auto& [first, last] : req.ranges)
       if ((first >= 0 && uint64_t(first) >= it->size) || (first < 0 && last == 0) ||
           (first >= 0 && last >= 0 && last < first)) {
         res.set_header("Content-Range", "bytes */" + std::to_string(it->size));
-        return sendError(res, 416, "the range is outside '" + name + "' (" +
-                                       std::to_string(it->size) + " bytes)");
+        return sendError(
+            res, 416,
+            "the range is outside '" + name + "' (" + std::to_string(it->size) + " bytes)");
       }
     const fs::path path = fs::path(o_.dataDir) / "jobs" / id / "results" / it->name;
     auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
@@ -354,18 +356,17 @@ class Service {
     res.set_header("ETag", "\"" + it->sha256 + "\"");
     res.set_header("Content-Disposition",
                    "attachment; filename=\"" + fs::path(it->name).filename().string() + "\"");
-    res.set_content_provider(
-        size_t(it->size), contentType(name),
-        [file](size_t offset, size_t length, httplib::DataSink& sink) {
-          std::vector<char> buf(std::min<size_t>(length, 1 << 20));
-          file->clear();
-          file->seekg(std::streamoff(offset));
-          file->read(buf.data(), std::streamsize(buf.size()));
-          const std::streamsize n = file->gcount();
-          if (n <= 0) return false;
-          sink.write(buf.data(), size_t(n));
-          return true;
-        });
+    res.set_content_provider(size_t(it->size), contentType(name),
+                             [file](size_t offset, size_t length, httplib::DataSink& sink) {
+                               std::vector<char> buf(std::min<size_t>(length, 1 << 20));
+                               file->clear();
+                               file->seekg(std::streamoff(offset));
+                               file->read(buf.data(), std::streamsize(buf.size()));
+                               const std::streamsize n = file->gcount();
+                               if (n <= 0) return false;
+                               sink.write(buf.data(), size_t(n));
+                               return true;
+                             });
   }
 
   json jobJson(const JobRecord& r) const {
@@ -396,9 +397,10 @@ class Service {
     j["stage"] = stage;
     j["elapsed_seconds"] = elapsed;
     j["remaining_seconds_estimate"] = estimate;
-    j["error"] = r.error.empty() ? json(nullptr)
-                                 : json{{"error", r.error},
-                                        {"path", r.errorPath.empty() ? json(nullptr) : json(r.errorPath)}};
+    j["error"] = r.error.empty()
+                     ? json(nullptr)
+                     : json{{"error", r.error},
+                            {"path", r.errorPath.empty() ? json(nullptr) : json(r.errorPath)}};
     return j;
   }
 
@@ -506,7 +508,8 @@ void serve(const ServeOptions& options) {
   listening = false;
   if (!signalled) pthread_kill(waiter.native_handle(), SIGTERM);
   waiter.join();
-  if (!listened && !signalled) throw IoError("--port " + std::to_string(port) + ": the listener failed");
+  if (!listened && !signalled)
+    throw IoError("--port " + std::to_string(port) + ": the listener failed");
   std::fprintf(stderr, "serve: stopped\n");
 }
 

@@ -22,6 +22,12 @@ namespace nuoffset {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+std::string heldMachineProfile(const std::string& dataDir, const std::string& name) {
+  const fs::path held = fs::path(dataDir) / "machines" / (name + ".json");
+  std::error_code ec;
+  return fs::exists(held, ec) ? fs::absolute(held).string() : "";
+}
+
 std::vector<std::string> knownMachines(const std::string& dataDir) {
   std::set<std::string> names;
   for (const fs::path& dir :
@@ -112,8 +118,8 @@ class JobRewriter {
       fail(path, "unknown machine '" + name + "' (this server knows: " + list +
                      "; give other profiles inline)");
     }
-    const fs::path held = fs::path(limits_.dataDir) / "machines" / (name + ".json");
-    if (fs::exists(held)) v = fs::absolute(held).string();
+    const std::string held = heldMachineProfile(limits_.dataDir, name);
+    if (!held.empty()) v = held;
   }
   void machine(json& m) const {
     if (m.is_string()) return machineName(m, "machine");
@@ -142,7 +148,8 @@ json evaluationArguments(json& job) {
   };
   if (!job.contains("machine") || !job["machine"].is_string())
     refuse("machine", "the accuracy picture needs a machine by name (GET /v1/machines)");
-  if (!job.contains("parts") || !job["parts"].is_array() || job["parts"].empty()) return json::array();
+  if (!job.contains("parts") || !job["parts"].is_array() || job["parts"].empty())
+    return json::array();
   json files = json::array(), at = json::array();
   std::string rotate;
   for (size_t i = 0; i < job["parts"].size(); ++i) {
@@ -151,17 +158,19 @@ json evaluationArguments(json& job) {
     if (!p.is_object() || !p.contains("file") || !p["file"].is_string()) return json::array();
     for (const char* key : {"units", "voxel", "tolerance"})
       if (p.contains(key)) refuse(path + "." + key, "give it for the whole job instead");
-    if (p.contains("lift")) refuse(path + ".lift", "the accuracy picture takes parts on the platform");
-    if (!p.contains("at") || !p["at"].is_array() || p["at"].size() != 2 || !p["at"][0].is_number() ||
-        !p["at"][1].is_number())
+    if (p.contains("lift"))
+      refuse(path + ".lift", "the accuracy picture takes parts on the platform");
+    if (!p.contains("at") || !p["at"].is_array() || p["at"].size() != 2 ||
+        !p["at"][0].is_number() || !p["at"][1].is_number())
       refuse(path + ".at", "every part needs its place [x, y]");
     files.push_back(p["file"]);
     char text[80];
-    std::snprintf(text, sizeof text, "%.17g,%.17g", p["at"][0].get<double>(), p["at"][1].get<double>());
+    std::snprintf(text, sizeof text, "%.17g,%.17g", p["at"][0].get<double>(),
+                  p["at"][1].get<double>());
     at.push_back(text);
-    std::snprintf(text, sizeof text, "%.17g", p.contains("rotate") && p["rotate"].is_number()
-                                                  ? p["rotate"].get<double>()
-                                                  : 0.0);
+    std::snprintf(
+        text, sizeof text, "%.17g",
+        p.contains("rotate") && p["rotate"].is_number() ? p["rotate"].get<double>() : 0.0);
     rotate += (rotate.empty() ? "" : ",") + std::string(text);
   }
   json args = files;
@@ -188,10 +197,8 @@ struct Plan {
 };
 
 Plan dryRun(const fs::path& dir, const SubmissionLimits& limits) {
-  const std::vector<std::string> argv{
-      limits.executable, "--progress-json", "--memory-budget",
-      gibText(limits.memoryBudget), "job",
-      "job.json", "--dry-run"};
+  std::vector<std::string> argv = workerCommand(limits.executable, limits.memoryBudget);
+  for (const char* a : {"job", "job.json", "--dry-run"}) argv.push_back(a);
   ChildProcess child(argv, dir.string());
   json plan;
   const ChildExit exit = child.wait([&](const std::string& line) {
@@ -210,12 +217,11 @@ Plan dryRun(const fs::path& dir, const SubmissionLimits& limits) {
     const size_t bytes = parts[i].value("estimated_bytes", size_t(0));
     const size_t triangles = parts[i].value("triangles", size_t(0));
     if (triangles > limits.maxTriangles)
-      throw SubmissionError(400,
-                            "job.json: parts[" + std::to_string(i) + "]: the mesh has " +
-                                std::to_string(triangles) +
-                                " triangles, more than the server's limit of " +
-                                std::to_string(limits.maxTriangles),
-                            "parts[" + std::to_string(i) + "]");
+      throw SubmissionError(
+          400,
+          "job.json: parts[" + std::to_string(i) + "]: the mesh has " + std::to_string(triangles) +
+              " triangles, more than the server's limit of " + std::to_string(limits.maxTriangles),
+          "parts[" + std::to_string(i) + "]");
     sum += bytes;
     largest = std::max(largest, bytes);
   }
@@ -244,8 +250,8 @@ struct IncomingSubmission::Impl {
     const int f = fd;
     fd = -1;
     if (::fsync(f) != 0 || ::close(f) != 0)
-      throw SubmissionError(507, "the server cannot store the upload '" + current +
-                                     "': " + std::strerror(errno));
+      throw SubmissionError(
+          507, "the server cannot store the upload '" + current + "': " + std::strerror(errno));
   }
 };
 
@@ -283,8 +289,8 @@ void IncomingSubmission::beginPart(const std::string& field, const std::string& 
   m.current = n;
   m.fd = ::open((m.incoming / n).c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (m.fd < 0)
-    throw SubmissionError(507, "the server cannot store the upload '" + n + "': " +
-                                   std::strerror(errno));
+    throw SubmissionError(
+        507, "the server cannot store the upload '" + n + "': " + std::strerror(errno));
 }
 
 void IncomingSubmission::append(const char* data, size_t size) {
@@ -297,15 +303,9 @@ void IncomingSubmission::append(const char* data, size_t size) {
     return;
   }
   if (m.fd < 0) return;  // bytes before any part (the preamble)
-  while (size > 0) {
-    const ssize_t n = ::write(m.fd, data, size);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0)
-      throw SubmissionError(507, "the server cannot store the upload '" + m.current +
-                                     "': " + std::strerror(errno));
-    data += n;
-    size -= size_t(n);
-  }
+  if (!writeAll(m.fd, data, size))
+    throw SubmissionError(
+        507, "the server cannot store the upload '" + m.current + "': " + std::strerror(errno));
 }
 
 JobRecord IncomingSubmission::accept() {
@@ -337,10 +337,10 @@ JobRecord IncomingSubmission::accept() {
     r.parts = plan.parts;
     // The evaluation compensates twice and predicts both: its own check refuses what does
     // not fit; reserve twice the job's estimate for it.
-    r.estimateBytes = evaluateArgs.empty()
-                          ? plan.reservation
-                          : std::min(2 * plan.reservation,
-                                     std::max(plan.reservation, m.limits.memoryBudget));
+    r.estimateBytes =
+        evaluateArgs.empty()
+            ? plan.reservation
+            : std::min(2 * plan.reservation, std::max(plan.reservation, m.limits.memoryBudget));
     fs::create_directories(jobDir);
     renameFolderDurably(m.incoming.string(), (jobDir / "input").string());
     syncFolder(jobDir.parent_path().string());

@@ -17,12 +17,12 @@ namespace nuoffset {
 
 /// Limits and places for submissions.
 struct SubmissionLimits {
-  std::string dataDir;           ///< the service's data folder
-  std::string executable;        ///< this program (runs the dry run)
-  size_t memoryBudget = 0;       ///< bytes: the server's; a part that cannot fit is refused
-  size_t maxParts = 100;         ///< parts per job
+  std::string dataDir;               ///< the service's data folder
+  std::string executable;            ///< this program (runs the dry run)
+  size_t memoryBudget = 0;           ///< bytes: the server's; a part that cannot fit is refused
+  size_t maxParts = 100;             ///< parts per job
   size_t maxTriangles = 20'000'000;  ///< triangles per mesh
-  int maxJsonDepth = 32;         ///< nesting of the job JSON
+  int maxJsonDepth = 32;             ///< nesting of the job JSON
   size_t maxJobJsonBytes = 1 << 20;  ///< size of the job JSON
 };
 
@@ -68,6 +68,10 @@ class IncomingSubmission {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The server's own profile NAME, `DATA/machines/NAME.json` as an absolute path ("" when the
+/// server holds none by that name: a built-in one, or unknown).
+std::string heldMachineProfile(const std::string& dataDir, const std::string& name);
 
 /// The machine names a job may use: the built-in profiles and `DATA/machines/*.json`.
 std::vector<std::string> knownMachines(const std::string& dataDir);
