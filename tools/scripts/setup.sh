@@ -11,7 +11,7 @@ PACKAGES=(
   libopenmesh-dev libgtest-dev googletest libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev libpolyclipping-dev lib3mf-dev libzip-dev
   prusa-slicer
-  libcpp-httplib-dev libsqlite3-dev libssl-dev chromium chromium-driver python3-selenium
+  libcpp-httplib-dev libsqlite3-dev libssl-dev chromium chromium-driver python3-selenium procps
   clang libclang-rt-14-dev
 )
 missing=()
