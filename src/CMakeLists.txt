@@ -33,6 +33,7 @@ add_library(nuoffset STATIC
   # volume
   nuoffset/volume/level_set.cpp
   nuoffset/volume/voxelize.cpp
+  nuoffset/volume/kernel/column_parity.cpp
   nuoffset/volume/morphology.cpp
   nuoffset/volume/kernel/leaf_driver.cpp
   nuoffset/volume/erode.cpp
