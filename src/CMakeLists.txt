@@ -59,6 +59,7 @@ add_library(nuoffset STATIC
   # pipeline
   nuoffset/pipeline/memory_estimate.cpp
   nuoffset/pipeline/compensate.cpp
+  nuoffset/pipeline/compensate_tiles.cpp
   nuoffset/pipeline/simulate.cpp
   nuoffset/pipeline/evaluate.cpp
   # report, job

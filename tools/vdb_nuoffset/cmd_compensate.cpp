@@ -20,6 +20,7 @@ struct CompensateFlags {
   ResolutionFlags resolution;
   double adaptivity = std::nan("");  ///< NaN: not given
   double maxDeviation = 0;           ///< 0: no bound
+  double tileSize = 0;               ///< 0: tiles only when the part does not fit the budget
   bool sharpFeatures = false;
   bool uniform = false;
   bool skipSelfIntersections = false;
@@ -69,15 +70,19 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   o.keepGrids = !f.vdb.empty();
   o.keepToolpathField = f.layers.wanted();
   o.memoryBudget = g.memoryBudgetBytes();
+  o.tileSize = f.tileSize;
+  o.tileWhenNeeded = true;
   o.progress = progress;
   PartOutcome out = compensateAndWrite(loaded, machine, *shape, o, run, progress);
   if (layers) layers->finish();
   if (!f.report.empty()) writeTextAtomically(f.report, out.report.dump(2) + "\n", "report");
   if (!g.quiet) {
     const CompensateResult& r = out.result;
-    std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels)\n",
+    std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels",
                  f.output.c_str(), r.toolpath.triangles.size(), r.voxelSize,
                  unitName(machine.unit).c_str(), r.partActiveVoxels);
+    if (r.tiles) std::fprintf(stderr, ", %zu tiles of %d voxels", r.tiles, r.tileVoxels);
+    std::fprintf(stderr, ")\n");
   }
   return 0;
 }
@@ -111,6 +116,11 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
   sub->add_flag("--sharp-features", flags->sharpFeatures,
                 "Put vertices on the toolpath's sharp edges and corners (quadratic-error "
                 "points of the erosion's Hermite normals) instead of bevelling them");
+  sub->add_option("--tile-size", flags->tileSize,
+                  "Compute the toolpath in square tiles of this side (profile unit), one at a "
+                  "time; without it a part tiles itself only when it does not fit "
+                  "--memory-budget")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
   sub->add_flag(

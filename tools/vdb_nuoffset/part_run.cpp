@@ -80,7 +80,7 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.timings = r.timings;
   rep.estimatedPeakBytes = r.estimatedPeakBytes;
   rep.beamAngle = beamAngleRange(part.mesh, shape);
-  rep.offsets = measureOffsets(r.toolpath, *r.part);
+  rep.offsets = out.offsets ? *out.offsets : measureOffsets(r.toolpath, *r.part);
   rep.toolpathTriangles = r.toolpath.triangles.size();
   rep.meshRepair = out.meshRepair;
   rep.deviation = r.deviation;
@@ -99,7 +99,19 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
                                const CureShape& shape, const CompensateOptions& options,
                                const PartRun& run, const ProgressFn& layerProgress) {
   PartOutcome out;
-  out.result = compensate(part.mesh, shape, options);
+  CompensateOptions o = options;
+  // A tiled run has no whole part grid: the report's offsets are measured tile by tile.
+  OffsetStats offsets;
+  if (run.report)
+    o.onTile = [&](const TriangleMesh& owned, const openvdb::FloatGrid& partTile) {
+      addOffsets(offsets, owned, partTile);
+    };
+  o.keepPart = run.layerReference;
+  out.result = compensate(part.mesh, shape, o);
+  if (run.report && out.result.tiles) {
+    finishOffsets(offsets);
+    out.offsets = offsets;
+  }
   const CompensateResult& r = out.result;
   if (r.toolpath.triangles.empty())
     throw BadInput(run.input +

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "layer_output.h"
 #include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/pipeline/compensate.h"
+#include "nuoffset/report/metrics.h"
 
 namespace cli {
 
@@ -39,6 +41,7 @@ struct PartOutcome {
   nuoffset::SliceStats layers;      ///< what the slicing made (if run.layers)
   nlohmann::json report;            ///< the part's report (if run.report)
   nuoffset::MeshRepair meshRepair;  ///< the toolpath mesh's defects and repairs
+  std::optional<nuoffset::OffsetStats> offsets;  ///< measured tile by tile (tiled runs)
 };
 
 /// Compensate @a part with @a options, then write its toolpath STL (in the mesh's unit) and,

@@ -11,6 +11,7 @@
 #include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/memory.h"
+#include "nuoffset/pipeline/compensate_tiles.h"
 #include "nuoffset/volume/compensation_field.h"
 #include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/extract.h"
@@ -78,6 +79,18 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
+  if (!(o.tileSize >= 0) || !std::isfinite(o.tileSize))
+    throw BadInput("tile size must be a positive length");
+  if (o.tileSize > 0 ||
+      (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
+    resolveMeshBound(o, r.voxelSize, r.maxDeviation, r.adaptivity);
+    // The erosion reads the part within its reach: the interior band (partBandFor).
+    const TilePlan plan = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior,
+                                    o.memoryBudget, o.tileSize);
+    r.estimatedPeakBytes = plan.estimatedPeakBytes;
+    compensateInTiles(part, shape, o, plan, r);
+    return r;
+  }
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 
   detail::StageClock clock(r.timings);

@@ -17,6 +17,7 @@
 #include <optional>
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,13 @@
 #include "nuoffset/volume/probe.h"
 
 namespace nuoffset {
+
+/// Called once per tile of a tiled compensate() (CompensateOptions::tileSize), in tile
+/// order: @a owned, the toolpath triangles the tile owns (with their own vertices, world
+/// units), and @a part, the part's level set on the tile and its halo (world units, negative
+/// inside; bit for bit the whole part's there). What needs the part's level set at the
+/// toolpath (the report's offsets) is measured here, since the whole grid never exists.
+using TileObserver = std::function<void(const TriangleMesh& owned, const openvdb::FloatGrid& part)>;
 
 /// Options of compensate(). Lengths in world units (the machine profile's unit).
 struct CompensateOptions {
@@ -65,16 +73,28 @@ struct CompensateOptions {
   /// Also return the eroded field itself (zero set = the toolpath, not a distance field):
   /// what the layer slicer cuts.
   bool keepToolpathField = false;
+  /// Tiled runs: also assemble the part's level set (CompensateResult::part; a whole-part
+  /// run always returns it). keepGrids implies it.
+  bool keepPart = false;
   /// Refuse (ResourceLimit) when the estimated peak memory exceeds this many bytes;
   /// 0 = 90% of the memory available now.
   size_t memoryBudget = 0;
-  ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh
+  /// Tiles: > 0 computes the toolpath in square XY tiles of this side (world units, rounded
+  /// to whole leaves of 8 voxels), each voxelized with a halo of the cure shape's reach
+  /// (voxelizeRegion), eroded, meshed and kept where it owns the triangles; only one tile's
+  /// grids exist at a time. 0: one run over the whole part, unless tileWhenNeeded.
+  double tileSize = 0;
+  /// When the whole part's estimate exceeds the budget, tile it instead of refusing (the
+  /// tile side then follows from the budget; ResourceLimit only when one tile cannot fit).
+  bool tileWhenNeeded = false;
+  TileObserver onTile;  ///< see TileObserver (tiled runs only)
+  ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh (tiled: "tiles")
 };
 
 /// Output of compensate().
 struct CompensateResult {
   TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
-  openvdb::FloatGrid::Ptr part;           ///< level set of F (always)
+  openvdb::FloatGrid::Ptr part;  ///< level set of F (always; tiled: with keepGrids or keepPart)
   openvdb::FloatGrid::Ptr toolpathGrid;   ///< renormalized level set of H (if keepGrids)
   openvdb::FloatGrid::Ptr compensation;   ///< local offset sigma_v(n), world units (if keepGrids)
   openvdb::FloatGrid::Ptr toolpathField;  ///< the eroded field (if keepToolpathField)
@@ -90,6 +110,10 @@ struct CompensateResult {
   double adaptivity = 0;                   ///< the adaptivity the mesher started from
   ExtractStats mesh;                       ///< sharp vertices, meshings, refined cells
   std::vector<StageTiming> timings;
+  /// Tiled runs: the tiles that held part of the toolpath, their side (voxels) and halo
+  /// (voxels). 0: a whole-part run.
+  size_t tiles = 0;
+  int tileVoxels = 0, tileHaloVoxels = 0;
 };
 
 /// The suggested mesh bound, voxels (a tenth of a voxel).

@@ -5,6 +5,15 @@
 
 namespace nuoffset {
 
+namespace {
+
+/// The toolpath mesh for @a area voxel faces: about two triangles per face, with vertices.
+double meshBytes(double area) {
+  return area * 2.2 * (12 + 12 + 24);
+}
+
+}  // namespace
+
 size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
   const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
   const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
@@ -12,8 +21,11 @@ size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandW
   // plus its exterior shell (thin parts).
   const double active =
       std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
-  const double meshBytes = area * 2.2 * (12 + 12 + 24);  // ~2 triangles per voxel face
-  return size_t(active * kPeakBytesPerBandVoxel + meshBytes + 64e6);
+  return size_t(active * kPeakBytesPerBandVoxel + meshBytes(area) + 64e6);
+}
+
+size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize) {
+  return size_t(meshBytes(mesh.area() / (voxelSize * voxelSize)) + 64e6);
 }
 
 size_t estimateWidenedBytes(const openvdb::FloatGrid& toolpath, const BandWidths& band) {

@@ -21,6 +21,10 @@ constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 /// voxel face): compensate() and simulate().
 size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandWidths& band);
 
+/// Bytes of the toolpath mesh of @a mesh (world units) at @a voxelSize (world units): about
+/// two triangles per voxel face, with their vertices; part of estimatePeakBytes.
+size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize);
+
 /// Peak bytes of widening @a toolpath (a level set) to @a band (voxels) and dilating it:
 /// simulateLevelSet().
 size_t estimateWidenedBytes(const openvdb::FloatGrid& toolpath, const BandWidths& band);

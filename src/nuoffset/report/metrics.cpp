@@ -23,6 +23,18 @@ AngleRange beamAngleRange(const TriangleMesh& part, const CureShape& shape) {
 
 OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGrid& part) {
   OffsetStats s;
+  addOffsets(s, toolpath, part);
+  finishOffsets(s);
+  return s;
+}
+
+void finishOffsets(OffsetStats& s) {
+  s.upFacing.finish();
+  s.downFacing.finish();
+  s.walls.finish();
+}
+
+void addOffsets(OffsetStats& s, const TriangleMesh& toolpath, const openvdb::FloatGrid& part) {
   // The sampler keeps a reference to the accessor: it must outlive the sampler (a temporary
   // here was a use after scope, found by AddressSanitizer).
   const openvdb::FloatGrid::ConstAccessor accessor = part.getConstAccessor();
@@ -39,10 +51,6 @@ OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGri
     const double nz = n2.z / (2 * area);
     (nz < -0.5 ? s.downFacing : nz > 0.5 ? s.upFacing : s.walls).add(offset, area);
   }
-  s.upFacing.finish();
-  s.downFacing.finish();
-  s.walls.finish();
-  return s;
 }
 
 }  // namespace nuoffset

@@ -21,6 +21,11 @@ struct OffsetStats {
 /// positive area, grouped by the triangle's normal.
 OffsetStats measureOffsets(const TriangleMesh& toolpath, const openvdb::FloatGrid& part);
 
+/// measureOffsets in parts (a tiled run's tiles, CompensateOptions::onTile): add the
+/// triangles of @a toolpath sampled in @a part to @a stats, then finishOffsets once.
+void addOffsets(OffsetStats& stats, const TriangleMesh& toolpath, const openvdb::FloatGrid& part);
+void finishOffsets(OffsetStats& stats);
+
 /// Range of the beam angle (degrees from vertical) over the part's vertices and the point
 /// of its XY footprint nearest the platform centre.
 struct AngleRange {

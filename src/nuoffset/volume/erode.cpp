@@ -18,7 +18,9 @@ openvdb::FloatGrid::Ptr erodeByCureShape(const openvdb::FloatGrid& part, const C
   if (normals) erosion.recordNormals(&recorder);
   openvdb::FloatGrid::Ptr out = kernel::cookLeaves(
       part, std::cref(erosion), options.progress,
-      {"erode", "toolpath", "cancelled during erosion", erosion.constants().background}, stats);
+      {"erode", "toolpath", "cancelled during erosion", erosion.constants().background,
+       options.region ? &*options.region : nullptr},
+      stats);
   if (normals) *normals = recorder.grid(part.transform());
   return out;
 }

@@ -293,6 +293,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // region there would bridge the edge with one large triangle.
   openvdb::BoolTree::Ptr keep;
   if (options.normals && options.adaptivity > 0) keep = featureVoxels(*options.normals);
+  if (options.unmerged && options.adaptivity > 0) {
+    if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+    keep->topologyUnion(*options.unmerged);
+  }
   TriangleMesh out;
   const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
   for (int round = 0;; ++round) {

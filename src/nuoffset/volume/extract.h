@@ -31,6 +31,9 @@ struct ExtractOptions {
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
+  /// Voxels whose cells never merge (with adaptivity > 0), besides the sharp features': a
+  /// tile's seams, so that both sides mesh them alike. Null: none.
+  const openvdb::BoolTree* unmerged = nullptr;
   ProgressFn progress;  ///< stage "mesh"
 };
 

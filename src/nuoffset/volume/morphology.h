@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 
 #include "nuoffset/progress.h"
+#include "nuoffset/volume/level_set.h"
 
 namespace nuoffset {
 
@@ -24,6 +26,11 @@ struct MorphologyOptions {
   /// interior for the erosion, the toolpath's exterior for the dilation), so that its clamp
   /// value is not mistaken for a kink; 0 = unknown.
   double interiorBand = 0;
+  /// Compute only the leaves in this box of voxels (inclusive, leaf-aligned: a tile and
+  /// the ring the mesher reads); the result holds nothing else. Each leaf's values are those
+  /// of the run over the whole input, given the input's values within the shape's reach of it.
+  /// Unset: every leaf of the input.
+  std::optional<openvdb::CoordBBox> region;
   ProgressFn progress;  ///< stage "erode" or "dilate"; may cancel
 };
 

@@ -49,6 +49,7 @@ openvdb::FloatGrid::Ptr cookLeaves(const openvdb::FloatGrid& input, const LeafKe
                                    const ProgressFn& fn, const LeafRun& run,
                                    MorphologyStats* statsOut) {
   openvdb::FloatGrid::Ptr out = input.deepCopy();
+  if (run.region) out->tree().clip(*run.region);
   out->setName(run.gridName);
   openvdb::tree::LeafManager<openvdb::FloatTree> leaves(out->tree());
   struct Local {

@@ -27,6 +27,7 @@ struct LeafRun {
   const char* gridName;       ///< name of the output grid
   const char* cancelMessage;  ///< message of the Cancelled thrown when progress cancels
   float background;           ///< world units, > 0: the output band's clamp value
+  const openvdb::CoordBBox* region = nullptr;  ///< only the leaves in it (MorphologyOptions)
 };
 
 /// Run @a kernel over every leaf of a copy of @a input in parallel (no shared writes), then

@@ -1,0 +1,265 @@
+#include "nuoffset/pipeline/compensate_tiles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "nuoffset/detail/stage_clock.h"
+#include "nuoffset/errors.h"
+#include "nuoffset/memory.h"
+#include "nuoffset/pipeline/memory_estimate.h"
+#include "nuoffset/volume/compensation_field.h"
+#include "nuoffset/volume/erode.h"
+#include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/probe.h"
+#include "nuoffset/volume/renormalize.h"
+#include "nuoffset/volume/voxelize.h"
+
+namespace nuoffset {
+
+namespace {
+
+/// The ring of leaves around a tile that its erosion also computes: the mesher's cells and
+/// the vertex projection read one voxel past the tile, and a whole leaf keeps the result
+/// leaf-aligned.
+constexpr int kRingVoxels = 8;
+
+openvdb::CoordBBox grownXY(const openvdb::CoordBBox& b, int by) {
+  return {b.min().offsetBy(-by, -by, 0), b.max().offsetBy(by, by, 0)};
+}
+
+
+/// Voxels on both sides of a tile's four side faces, full height: cells there never merge,
+/// so that the two tiles sharing a seam mesh it alike.
+openvdb::BoolTree::Ptr seamVoxels(const openvdb::CoordBBox& tile, const openvdb::CoordBBox& ring) {
+  auto seams = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+  const int z0 = ring.min().z(), z1 = ring.max().z();
+  for (int x : {tile.min().x(), tile.max().x() + 1})
+    seams->fill({{x - 2, ring.min().y(), z0}, {x + 1, ring.max().y(), z1}}, true, true);
+  for (int y : {tile.min().y(), tile.max().y() + 1})
+    seams->fill({{ring.min().x(), y - 2, z0}, {ring.max().x(), y + 1, z1}}, true, true);
+  return seams;
+}
+
+/// The triangles of @a mesh (world units, voxel @a voxelSize) whose centroid's voxel column
+/// lies in @a tile, with their own vertices. Every triangle of a seam-consistent tiling is
+/// owned by exactly one tile: the centroid is computed from the same bits on both sides.
+TriangleMesh ownedTriangles(const TriangleMesh& mesh, const openvdb::CoordBBox& tile,
+                            double voxelSize) {
+  TriangleMesh out;
+  std::vector<uint32_t> remap(mesh.vertices.size(), UINT32_MAX);
+  for (const auto& t : mesh.triangles) {
+    const Vec3 c = (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+    const double ix = std::floor(c.x / voxelSize), iy = std::floor(c.y / voxelSize);
+    if (ix < tile.min().x() || ix > tile.max().x() || iy < tile.min().y() || iy > tile.max().y())
+      continue;
+    std::array<uint32_t, 3> tri;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t& m = remap[t[k]];
+      if (m == UINT32_MAX) {
+        m = uint32_t(out.vertices.size());
+        out.vertices.push_back(mesh.vertices[t[k]]);
+      }
+      tri[k] = m;
+    }
+    out.triangles.push_back(tri);
+  }
+  return out;
+}
+
+/// Append @a piece to @a mesh.
+void append(TriangleMesh& mesh, const TriangleMesh& piece) {
+  const uint32_t base = uint32_t(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), piece.vertices.begin(), piece.vertices.end());
+  for (const auto& t : piece.triangles) mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+/// Active voxels of the leaves of @a grid whose origin lies in @a tile.
+size_t activeVoxelsIn(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& tile) {
+  size_t n = 0;
+  for (auto it = grid.tree().cbeginLeaf(); it; ++it)
+    if (tile.isInside(it->origin())) n += it->onVoxelCount();
+  return n;
+}
+
+/// Copy @a tile's part of @a from into @a into (which holds other tiles' parts, or is null):
+/// its leaves there, and its tiles clipped to @a tile, active or not, with their values, so
+/// the deep interior's negative tiles come along (no flood fill needed).
+/// \pre @a tile is leaf-aligned.
+void mergeTile(openvdb::FloatGrid::Ptr& into, const openvdb::FloatGrid& from,
+               const openvdb::CoordBBox& tile) {
+  if (!into) {
+    into = openvdb::FloatGrid::create(from.background());
+    into->setTransform(from.transform().copy());
+    into->setGridClass(from.getGridClass());
+  }
+  openvdb::FloatTree& out = into->tree();
+  for (auto leaf = from.tree().cbeginLeaf(); leaf; ++leaf)
+    if (tile.isInside(leaf->origin())) out.addLeaf(new openvdb::FloatTree::LeafNodeType(*leaf));
+  auto it = from.tree().cbeginValueAll();
+  it.setMaxDepth(it.getLeafDepth() - 1);  // tiles only: the leaves are copied above
+  for (; it; ++it) {
+    openvdb::CoordBBox b;
+    it.getBoundingBox(b);
+    b.intersect(tile);
+    if (!b.empty()) out.fill(b, *it, it.isValueOn());
+  }
+}
+
+/// Add a tile's deviation to @a total (whose rms is a sum of squares until the end).
+void addDeviation(MeshDeviation& total, const MeshDeviation& tile) {
+  total.max = std::max(total.max, tile.max);
+  total.rms += tile.rms * tile.rms * double(tile.samples);
+  total.samples += tile.samples;
+}
+
+/// Sum per-stage timings into @a total.
+void addTimings(std::map<std::string, double>& total, const std::vector<StageTiming>& t) {
+  for (const StageTiming& s : t) total[s.stage] += s.seconds;
+}
+
+}  // namespace
+
+openvdb::CoordBBox TilePlan::tile(int ix, int iy) const {
+  const openvdb::Coord lo(box.min().x() + ix * side, box.min().y() + iy * side, box.min().z());
+  const openvdb::Coord hi(std::min(lo.x() + side - 1, box.max().x()),
+                          std::min(lo.y() + side - 1, box.max().y()), box.max().z());
+  return {lo, hi};
+}
+
+TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
+                   double reachVoxels, size_t budget, double tileSize) {
+  TilePlan plan;
+  plan.box = levelSetBox(part, voxelSize, band);
+  // The erosion reads the part's level set within its reach of a voxel, plus the trilinear
+  // stencil and the kink test's neighbours.
+  plan.halo = (int(std::ceil(reachVoxels)) + 2 + 7) & ~7;
+  budget = memoryBudgetOrDefault(budget);
+  const size_t whole = estimatePeakBytes(part, voxelSize, band);
+  const size_t mesh = estimateMeshBytes(part, voxelSize);
+  const double perTile = double(whole > mesh ? whole - mesh : 0);
+  const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
+  auto estimate = [&](int side) {
+    // A tile's region (ring and halo included), as a share of the whole part's band.
+    const int grow = kRingVoxels + plan.halo;
+    const double share = std::min(
+        1.0, double(side + 2 * grow) * double(side + 2 * grow) /
+                 (double(plan.box.dim().x()) * double(plan.box.dim().y())));
+    return size_t(perTile * share) + mesh;
+  };
+  if (tileSize > 0) {
+    plan.side = std::max(8, int(std::ceil(tileSize / voxelSize / 8)) * 8);
+  } else {
+    plan.side = 64;
+    while (plan.side < widest && estimate(plan.side * 2) <= budget) plan.side *= 2;
+    if (estimate(plan.side) > budget) {
+      std::ostringstream os;
+      os << "even a tile of " << plan.side << " voxels needs about "
+         << double(estimate(plan.side)) / double(1 << 30) << " GiB at voxel " << voxelSize
+         << " (the whole toolpath mesh is held: "
+         << double(mesh) / double(1 << 30) << " GiB) but the memory budget is "
+         << double(budget) / double(1 << 30) << " GiB; use a larger --voxel or raise --memory-budget";
+      throw ResourceLimit(os.str());
+    }
+  }
+  plan.nx = (plan.box.dim().x() + plan.side - 1) / plan.side;
+  plan.ny = (plan.box.dim().y() + plan.side - 1) / plan.side;
+  plan.estimatedPeakBytes = estimate(plan.side);
+  return plan;
+}
+
+void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
+                       const CompensateOptions& o, const TilePlan& plan, CompensateResult& r) {
+  if (o.sharpFeatures)
+    throw BadInput("--sharp-features is not available with tiles yet (its untangling pass "
+                   "reads the whole mesh); leave it off or give the part room in --memory-budget");
+  r.tileVoxels = plan.side;
+  r.tileHaloVoxels = plan.halo;
+  std::map<std::string, double> seconds;
+  MeshDeviation deviation;  // rms holds the sum of squares until the end
+  const size_t count = size_t(plan.nx) * size_t(plan.ny);
+  size_t done = 0;
+  for (int iy = 0; iy < plan.ny; ++iy)
+    for (int ix = 0; ix < plan.nx; ++ix, ++done) {
+      const openvdb::CoordBBox tile = plan.tile(ix, iy);
+      const openvdb::CoordBBox ring = grownXY(tile, kRingVoxels);
+      const openvdb::CoordBBox region = grownXY(ring, plan.halo);
+      // Each stage's progress as a share of this tile's.
+      auto within = [&](double lo, double hi) -> ProgressFn {
+        if (!o.progress) return {};
+        return [&, lo, hi](std::string_view, double f) {
+          return o.progress("tiles", (double(done) + lo + (hi - lo) * f) / double(count));
+        };
+      };
+      std::vector<StageTiming> timings;
+      detail::StageClock clock(timings);
+      openvdb::FloatGrid::Ptr partTile =
+          voxelizeRegion(part, r.voxelSize, r.partBand, region, within(0.0, 0.45));
+      clock.stop("voxelize");
+      const size_t partVoxels = activeVoxelsIn(*partTile, tile);
+      if (partVoxels == 0) continue;
+      r.partActiveVoxels += partVoxels;
+      ++r.tiles;
+
+      MorphologyOptions eo;
+      eo.halfWidth = r.halfWidth;
+      eo.interiorBand = r.partBand.interior;
+      eo.region = ring;
+      eo.progress = within(0.45, 0.85);
+      MorphologyStats stats;
+      openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partTile, shape, eo, &stats);
+      r.erode.merge(stats);
+      clock.stop("erode");
+
+      ExtractOptions xo;
+      xo.adaptivity = r.adaptivity;
+      xo.maxDeviation = r.maxDeviation;
+      xo.projectionSteps = o.projectionSteps;
+      xo.progress = within(0.85, 1.0);
+      openvdb::BoolTree::Ptr seams;
+      if (r.adaptivity > 0) {
+        seams = seamVoxels(tile, ring);
+        xo.unmerged = seams.get();
+      }
+      ExtractStats xs;
+      const TriangleMesh owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r.voxelSize);
+      r.mesh.meshings = std::max(r.mesh.meshings, xs.meshings);
+      r.mesh.refinedCells += xs.refinedCells;
+      append(r.toolpath, owned);
+      r.toolpathActiveVoxels += activeVoxelsIn(*eroded, tile);
+      clock.stop("mesh");
+      if (o.measureDeviation || r.maxDeviation > 0) {
+        addDeviation(deviation, measureMeshDeviation(owned, *eroded));
+        clock.stop("measure");
+      }
+      if (o.onTile) o.onTile(owned, *partTile);
+      if (o.keepGrids || o.keepPart) mergeTile(r.part, *partTile, tile);
+      if (o.keepGrids)
+        mergeTile(r.compensation, *compensationField(*partTile, shape, r.halfWidth), tile);
+      if (o.keepGrids || o.keepToolpathField) mergeTile(r.toolpathField, *eroded, tile);
+      clock.stop("grids");
+      addTimings(seconds, timings);
+    }
+  weldExactDuplicates(r.toolpath);
+  if (deviation.samples) {
+    deviation.rms = std::sqrt(deviation.rms / double(deviation.samples));
+    r.deviation = deviation;
+  }
+  if (r.toolpathField) {
+    // The merged tiles' inactive values already carry their sign (each tile's own).
+    r.toolpathField->setName("toolpath");
+    r.toolpathField->setGridClass(openvdb::GRID_LEVEL_SET);
+  }
+  if (o.keepGrids && r.toolpathField) {
+    r.toolpathGrid = renormalizeLevelSet(*r.toolpathField, o.halfWidth, {});
+    r.toolpathGrid->setName("toolpath");
+    if (!o.keepToolpathField) r.toolpathField.reset();
+  }
+  if (r.part) r.part->setName("part");
+  if (r.compensation) r.compensation->setName("compensation");
+  for (const auto& [stage, s] : seconds) r.timings.push_back({stage, s});
+}
+
+}  // namespace nuoffset

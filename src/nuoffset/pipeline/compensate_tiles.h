@@ -1,0 +1,36 @@
+/// @file compensate_tiles.h
+/// @brief (internal, pipeline/) compensate() tile by tile: the plan (tile side from the
+/// memory budget) and the run. The public entry point is compensate() (compensate.h).
+#pragma once
+
+#include <cstddef>
+
+#include "nuoffset/pipeline/compensate.h"
+
+namespace nuoffset {
+
+/// How a part is cut into tiles. Voxel units; boxes inclusive, leaf-aligned.
+struct TilePlan {
+  openvdb::CoordBBox box;  ///< the part's level set (levelSetBox)
+  int side = 0;            ///< tile side, voxels (a multiple of 8)
+  int halo = 0;            ///< voxelized beyond a tile's ring: the erosion's reach, voxels
+  int nx = 0, ny = 0;      ///< tiles along x and y
+  size_t estimatedPeakBytes = 0;  ///< of one tile's run plus the whole toolpath mesh
+  /// Tile (ix, iy): its voxels, full height.
+  openvdb::CoordBBox tile(int ix, int iy) const;
+};
+
+/// The widest tiles (side a power of two times 8 voxels, or @a tileSize world units when
+/// > 0) whose run fits @a budget (bytes; 0 = memoryBudgetOrDefault), for @a part (world
+/// units) at @a voxelSize (world units) with @a band (voxels) and an erosion reach of
+/// @a reachVoxels (voxels).
+/// \throw ResourceLimit when not even a 64-voxel tile fits, naming both figures.
+TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
+                   double reachVoxels, size_t budget, double tileSize);
+
+/// The body of a tiled compensate(): @a r holds the resolved voxel, bands and bound.
+void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
+                       const CompensateOptions& options, const TilePlan& plan,
+                       CompensateResult& r);
+
+}  // namespace nuoffset
