@@ -218,11 +218,18 @@ class JobRun {
     checkPartsApart(job_, bounds_);
   }
 
-  /// Every part must fit the budget alone.
+  /// Every part must fit the budget alone: whole, or else in tiles.
   void checkMemory() {
     budget_ = nuoffset::memoryBudgetOrDefault(g_.memoryBudgetBytes());
     for (size_t i = 0; i < parts_.size(); ++i) {
       try {
+        if (estimates_[i] > budget_) {
+          nuoffset::CompensateOptions o;
+          o.voxelSize = voxels_[i];
+          o.memoryBudget = budget_;
+          o.tileWhenNeeded = true;
+          estimates_[i] = nuoffset::estimateCompensateBytes(parts_[i].mesh, *shape_, o);
+        }
         nuoffset::checkMemoryBudget(estimates_[i], budget_, voxels_[i]);
       } catch (const nuoffset::ResourceLimit& e) {
         throw nuoffset::ResourceLimit(partPrefix(i) + e.what());
@@ -333,7 +340,8 @@ class JobRun {
       o.measureDeviation = true;  // the job report states every part's
       o.keepGrids = job_.vdb;
       o.keepToolpathField = layers_.wanted();
-      o.memoryBudget = std::max(budget_, estimates_[i]);  // checked above for the whole job
+      o.memoryBudget = budget_;  // a part over it alone runs in tiles (checkMemory)
+      o.tileWhenNeeded = true;
       o.progress = progress.forPart(i);
       PartOutcome out;
       try {

@@ -64,10 +64,19 @@ void resolveMeshBound(const CompensateOptions& o, double voxelSize, double& maxD
   adaptivity = maxDeviation > 0 ? adaptivityForDeviation(maxDeviation / voxelSize) : 0;
 }
 
-CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
-                            const CompensateOptions& o) {
-  initializeOpenVdb();
-  CompensateResult r;
+namespace {
+
+/// compensate()'s checks and resolved figures before any grid: voxel, bands, the estimate
+/// and, when it tiles, the plan.
+struct Resolved {
+  double voxelSize = 0, halfWidth = 0;
+  BandWidths partBand;
+  size_t estimatedPeakBytes = 0;
+  std::optional<TilePlan> tiles;
+};
+
+Resolved resolve(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o) {
+  Resolved r;
   const Box3 box = part.bounds();
   shape.checkCovers(box, "compensate");
   r.voxelSize = resolvedVoxelSize(o, shape, box);
@@ -75,20 +84,41 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   if (!(o.halfWidth >= 1.5)) throw BadInput("half-width must be at least 1.5 voxels");
   if (!(o.extraExteriorBand >= 0) || !std::isfinite(o.extraExteriorBand))
     throw BadInput("extra exterior band must be >= 0 voxels");
+  if (!(o.tileSize >= 0) || !std::isfinite(o.tileSize))
+    throw BadInput("tile size must be a positive length");
   r.halfWidth = erosionHalfWidth(o.halfWidth);
   r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
   r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
-  if (!(o.tileSize >= 0) || !std::isfinite(o.tileSize))
-    throw BadInput("tile size must be a positive length");
   if (o.tileSize > 0 ||
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
-    resolveMeshBound(o, r.voxelSize, r.maxDeviation, r.adaptivity);
     // The erosion reads the part within its reach: the interior band (partBandFor).
-    const TilePlan plan = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior,
-                                    o.memoryBudget, o.tileSize);
-    r.estimatedPeakBytes = plan.estimatedPeakBytes;
-    compensateInTiles(part, shape, o, plan, r);
+    r.tiles = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior, o.memoryBudget,
+                        o.tileSize);
+    r.estimatedPeakBytes = r.tiles->estimatedPeakBytes;
+  }
+  return r;
+}
+
+}  // namespace
+
+size_t estimateCompensateBytes(const TriangleMesh& part, const CureShape& shape,
+                               const CompensateOptions& options) {
+  return resolve(part, shape, options).estimatedPeakBytes;
+}
+
+CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
+                            const CompensateOptions& o) {
+  initializeOpenVdb();
+  CompensateResult r;
+  const Resolved plan = resolve(part, shape, o);
+  r.voxelSize = plan.voxelSize;
+  r.halfWidth = plan.halfWidth;
+  r.partBand = plan.partBand;
+  r.estimatedPeakBytes = plan.estimatedPeakBytes;
+  if (plan.tiles) {
+    resolveMeshBound(o, r.voxelSize, r.maxDeviation, r.adaptivity);
+    compensateInTiles(part, shape, o, *plan.tiles, r);
     return r;
   }
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);

@@ -151,6 +151,14 @@ double erosionHalfWidth(double outputHalfWidth);
 BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double voxelSize,
                        double halfWidth);
 
+/// The peak memory (bytes) compensate() needs for @a part with @a options: the whole-part
+/// estimate, or, when it tiles (options.tileSize, or tileWhenNeeded with the whole part over
+/// options.memoryBudget), one tile's run plus the whole toolpath mesh. Allocates no grid.
+/// \throw as compensate() for bad options; ResourceLimit when it tiles and not even a
+/// 64-voxel tile fits the budget.
+size_t estimateCompensateBytes(const TriangleMesh& part, const CureShape& shape,
+                               const CompensateOptions& options);
+
 /// Compensate one closed, validated, placed part (world units, platform coordinates).
 /// \throw BadInput for bad options or a part outside the cure model's domain; ResourceLimit
 /// when the estimate exceeds options.memoryBudget (before any grid is allocated); Cancelled

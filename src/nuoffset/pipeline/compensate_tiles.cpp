@@ -139,7 +139,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   budget = memoryBudgetOrDefault(budget);
   const size_t whole = estimatePeakBytes(part, voxelSize, band);
   const size_t mesh = estimateMeshBytes(part, voxelSize);
-  const double perTile = double(whole > mesh ? whole - mesh : 0);
+  const double perTile = double(whole > mesh ? whole - mesh : 0) *
+                         (kTiledPeakBytesPerBandVoxel / kPeakBytesPerBandVoxel);
   const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
   auto estimate = [&](int side) {
     // A tile's region (ring and halo included), as a share of the whole part's band.

@@ -13,6 +13,10 @@ namespace nuoffset {
 /// Peak bytes per active voxel of a level set band that is voxelized (meshToVolume's index
 /// and mask grids), then eroded or dilated (input and output grids side by side).
 constexpr double kPeakBytesPerBandVoxel = 24.0;
+/// The same for one tile of a tiled compensate(): voxelizeRegion grows its band to the wider
+/// width on both sides and keeps meshToVolume's triangle index for the relaxation (38 bytes
+/// per band voxel measured on a 1 in cube at 0.003 in, against voxelizeMesh's 22).
+constexpr double kTiledPeakBytesPerBandVoxel = 40.0;
 /// Peak bytes per active part voxel of simulateCompensation (the field extended in place).
 constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 

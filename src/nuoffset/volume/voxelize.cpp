@@ -168,6 +168,58 @@ struct IndexSpaceSubset {
   }
 };
 
+/// The triangles of an IndexSpaceSubset clipped to an XY box (index space), fanned into
+/// triangles, each remembering its subset triangle: what meshToVolume voxelizes for a tile.
+class ClippedPieces {
+ public:
+  ClippedPieces(const IndexSpaceSubset& subset, const openvdb::BBoxd& box) {
+    for (size_t t = 0; t < subset.polygonCount(); ++t) {
+      std::vector<openvdb::Vec3d> poly(3);
+      for (size_t k = 0; k < 3; ++k) subset.getIndexSpacePoint(t, k, poly[k]);
+      for (int axis = 0; axis < 2 && !poly.empty(); ++axis) {
+        poly = clipPolygon(poly, axis, box.min()[axis], +1);
+        poly = clipPolygon(poly, axis, box.max()[axis], -1);
+      }
+      for (size_t k = 1; k + 1 < poly.size(); ++k) {
+        points_.push_back(poly[0]);
+        points_.push_back(poly[k]);
+        points_.push_back(poly[k + 1]);
+        owner_.push_back(int32_t(t));
+      }
+    }
+  }
+  // meshToVolume's adapter.
+  size_t polygonCount() const { return owner_.size(); }
+  size_t pointCount() const { return points_.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    pos = points_[3 * n + v];
+  }
+  /// Turn meshToVolume's piece indices in @a index into subset triangle indices.
+  void toSubsetIndices(openvdb::Int32Tree& index) const {
+    for (auto it = index.beginValueOn(); it; ++it)
+      if (*it >= 0 && size_t(*it) < owner_.size()) it.setValue(owner_[size_t(*it)]);
+  }
+
+ private:
+  /// Sutherland-Hodgman: the part of @a poly with side * (p[axis] - at) >= 0.
+  static std::vector<openvdb::Vec3d> clipPolygon(const std::vector<openvdb::Vec3d>& poly,
+                                                 int axis, double at, int side) {
+    std::vector<openvdb::Vec3d> out;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const openvdb::Vec3d& a = poly[i];
+      const openvdb::Vec3d& b = poly[(i + 1) % poly.size()];
+      const double da = side * (a[axis] - at), db = side * (b[axis] - at);
+      if (da >= 0) out.push_back(a);
+      if ((da >= 0) != (db >= 0)) out.push_back(a + (b - a) * (da / (da - db)));
+    }
+    return out;
+  }
+
+  std::vector<openvdb::Vec3d> points_;
+  std::vector<int32_t> owner_;
+};
+
 /// The triangles (indices into @a mesh, increasing) whose index-space bounds come within
 /// @a margin voxels of @a box.
 std::vector<uint32_t> trianglesNear(const TriangleMesh& mesh, double invDx, double zOffset,
@@ -304,7 +356,7 @@ class NearestTriangleRelaxation {
   void ownTriangle(const openvdb::Vec3d& p, Best& best) const {
     const float d = float(std::sqrt(squaredDistance(best.triangle, p, best.uvw))) * voxelSize_;
     best.onBoundary = onBoundary(best.uvw);
-    if (d < best.value) best.value = d;
+    best.value = d;  // the whole triangle's (meshToVolume measured a clipped piece)
   }
 
   /// Try triangle @a t for the voxel at @a p; true when it is nearer.
@@ -507,13 +559,22 @@ openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSiz
   if (!near.empty()) {
     ProgressInterrupter interrupter(progress, "voxelize");
     IndexSpaceSubset adapter{mesh, near, invDx, zOffset};
+    // meshToVolume voxelizes whole triangles: a platform-sized face would bring its whole
+    // band into every tile. It gets the triangles clipped to the box and its margin, and
+    // only finds the band and a first triangle per voxel; the relaxation then measures the
+    // distances to the whole triangles, so the clipping leaves no trace in the values.
+    openvdb::BBoxd clip(openvdb::Vec3d(grown.min().x(), grown.min().y(), 0),
+                        openvdb::Vec3d(grown.max().x(), grown.max().y(), 0));
+    clip.expand(widest + 2);
+    const ClippedPieces pieces(adapter, clip);
     openvdb::Int32Grid index;
     grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        interrupter, adapter, *xform, float(widest), 0.0f,
+        interrupter, pieces, *xform, float(widest), 0.0f,
         openvdb::tools::UNSIGNED_DISTANCE_FIELD | openvdb::tools::DISABLE_RENORMALIZATION |
             openvdb::tools::DISABLE_NARROW_BAND_TRIMMING,
         &index);
     if (interrupter.cancelled()) throw Cancelled("cancelled during voxelization");
+    pieces.toSubsetIndices(index.tree());
     NearestTriangleRelaxation(grid->tree(), index.tree(), adapter, dx).run(kRelaxPasses);
   }
   openvdb::FloatTree& tree = grid->tree();

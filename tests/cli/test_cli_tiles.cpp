@@ -1,0 +1,53 @@
+// Tiled compensate as a user runs it: --tile-size gives the one-tile run's layers byte for
+// byte and a valid STL; a bad tile size or an option tiles cannot serve exits 2, writing
+// nothing.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "cli/cli_run.h"
+#include "helpers/mesh_checks.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string demoFolder(const std::string& name) {
+  const std::string d = checks::scratchDir(name);
+  for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
+  EXPECT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  return d;
+}
+
+}  // namespace
+
+TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
+  const std::string d = demoFolder("cli_tiles");
+  const std::string common = "-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.005 ";
+  for (const char* run : {"one", "tiled"}) {
+    const std::string size = std::string(run) == "one" ? "100" : "0.25";
+    const auto r = checks::runCli(common + "--tile-size " + size + " -o " + d + "/" + run +
+                                  ".stl --layers " + d + "/" + run +
+                                  ".slc --layer-thickness 0.005 --report " + d + "/" + run +
+                                  ".json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(checks::stlSlicerDefects(d + "/" + run + ".stl"), "") << run;
+  }
+  EXPECT_EQ(checks::slurp(d + "/one.slc"), checks::slurp(d + "/tiled.slc"));
+  EXPECT_GT(fs::file_size(d + "/tiled.slc"), 10000u);
+  EXPECT_EQ(fs::file_size(d + "/one.stl"), fs::file_size(d + "/tiled.stl"));
+}
+
+TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {
+  const std::string d = demoFolder("cli_tiles_bad");
+  const std::string common = "-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.005 ";
+  auto r = checks::runCli(common + "--tile-size -1 -o " + d + "/a.stl");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--tile-size"), std::string::npos) << r.err;
+  r = checks::runCli(common + "--tile-size 0.25 --sharp-features -o " + d + "/b.stl");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--sharp-features"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d + "/a.stl"));
+  EXPECT_FALSE(fs::exists(d + "/b.stl"));
+}
