@@ -160,6 +160,24 @@ int main(int argc, char** argv) {
   CompensateResult r = compensate(part, *shape, co);
   const double tEnd = since(t);
 
+  // Tiles (issue 16): the same part as one tile (voxelizeRegion's exact distances, the cost
+  // of the tile path itself) and in 4 x 4 tiles (halos and seams on top).
+  double tOneTile = 0, tTiles = 0;
+  size_t tileCount = 0;
+  {
+    CompensateOptions ct = co;
+    ct.keepToolpathField = false;
+    ct.tileSize = 1e6;
+    t = Clock::now();
+    compensate(part, *shape, ct);
+    tOneTile = since(t);
+    const Box3 b = part.bounds();
+    ct.tileSize = std::max(b.max.x - b.min.x, b.max.y - b.min.y) / 4;
+    t = Clock::now();
+    tileCount = compensate(part, *shape, ct).tiles;
+    tTiles = since(t);
+  }
+
   // Laser layers: 250 layers over the part's height, cut from the eroded field.
   SliceOptions so;
   so.layerThickness = 1.0 / 250;
@@ -221,6 +239,12 @@ int main(int argc, char** argv) {
   std::printf("volumeToMesh (toolpath)%7.2f s  (%zu triangles)\n", tMeshH,
               toolpath.triangles.size());
   std::printf("compensate end to end  %7.2f s\n", tEnd);
+  std::printf("compensate, one tile   %7.2f s  (voxelizeRegion: exact distances, parity signs)\n",
+              tOneTile);
+  std::printf("compensate, %2zu tiles   %7.2f s\n", tileCount, tTiles);
+  std::printf("ratio one tile / whole-part run                  %.3f\n", tOneTile / tEnd);
+  std::printf("ratio tiles / one tile (per-voxel cost of tiling) %.3f  (goal <= 1.15)\n",
+              tTiles / tOneTile);
   std::printf("slice 250 layers       %7.2f s  (%zu layers, %zu contour points)\n", tSlice,
               layers.size(), points);
   if (meshSimulate) {
