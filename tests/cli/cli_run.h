@@ -51,4 +51,12 @@ inline size_t filesIn(const std::string& dir) {
   return n;
 }
 
+/// A fresh scratch folder @a name holding the demo parts (`make-demo`).
+inline std::string demoFolder(const std::string& name) {
+  const std::string d = scratchDir(name);
+  for (auto& e : std::filesystem::directory_iterator(d)) std::filesystem::remove_all(e.path());
+  if (shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d) != 0) return "";
+  return d;
+}
+
 }  // namespace checks

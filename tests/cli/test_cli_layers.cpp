@@ -19,16 +19,9 @@ using nlohmann::json;
 
 namespace {
 
+using checks::demoFolder;
 using checks::filesIn;
 using checks::slurp;
-
-/// A fresh folder with the demo parts.
-std::string demoFolder(const std::string& name) {
-  const std::string d = checks::scratchDir(name);
-  for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
-  EXPECT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
-  return d;
-}
 
 }  // namespace
 

@@ -10,17 +10,7 @@
 #include "helpers/mesh_checks.h"
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string demoFolder(const std::string& name) {
-  const std::string d = checks::scratchDir(name);
-  for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
-  EXPECT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
-  return d;
-}
-
-}  // namespace
+using checks::demoFolder;
 
 TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
   const std::string d = demoFolder("cli_tiles");

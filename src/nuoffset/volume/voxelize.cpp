@@ -521,6 +521,28 @@ void applyParitySign(openvdb::FloatTree& tree, const kernel::ColumnParity& parit
 
 }  // namespace
 
+namespace {
+
+/// The voxelizers' lattice for @a mesh: voxel centres at multiples of @a voxelSize (world
+/// units), shifted up by @a zOffset. \throw BadInput for a voxel that is not positive;
+/// ResourceLimit when the part lies more than 1e9 voxels from the origin.
+openvdb::math::Transform::Ptr voxelizerTransform(const TriangleMesh& mesh, double voxelSize,
+                                                 double zOffset) {
+  initializeOpenVdb();
+  if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw BadInput("voxel size must be > 0");
+  const Box3 b = mesh.bounds();
+  const double maxIndex = std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
+                                    std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)}) /
+                          voxelSize;
+  if (maxIndex > 1e9)
+    throw ResourceLimit("the part spans more than 1e9 voxels from the origin; use a larger voxel");
+  auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
+  if (zOffset != 0) xform->postTranslate(openvdb::Vec3d(0, 0, zOffset));
+  return xform;
+}
+
+}  // namespace
+
 openvdb::CoordBBox levelSetBox(const TriangleMesh& mesh, double voxelSize, const BandWidths& band,
                                double zOffset) {
   const Box3 b = mesh.bounds();
@@ -534,16 +556,7 @@ openvdb::CoordBBox levelSetBox(const TriangleMesh& mesh, double voxelSize, const
 openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSize,
                                        const BandWidths& band, const openvdb::CoordBBox& region,
                                        const ProgressFn& progress, double zOffset) {
-  initializeOpenVdb();
-  if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw BadInput("voxel size must be > 0");
-  const Box3 b = mesh.bounds();
-  const double maxIndex = std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
-                                    std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)}) /
-                          voxelSize;
-  if (maxIndex > 1e9)
-    throw ResourceLimit("the part spans more than 1e9 voxels from the origin; use a larger voxel");
-  auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
-  if (zOffset != 0) xform->postTranslate(openvdb::Vec3d(0, 0, zOffset));
+  const openvdb::math::Transform::Ptr xform = voxelizerTransform(mesh, voxelSize, zOffset);
   const float dx = float(xform->voxelSize()[0]);
   const float exterior = float(band.exterior) * dx, interior = float(band.interior) * dx;
   const double widest = std::max(band.exterior, band.interior);
@@ -612,16 +625,7 @@ openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSiz
 openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
                                      const BandWidths& band, const ProgressFn& progress,
                                      double zOffset) {
-  initializeOpenVdb();
-  if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw BadInput("voxel size must be > 0");
-  const Box3 b = mesh.bounds();
-  const double maxIndex = std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
-                                    std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)}) /
-                          voxelSize;
-  if (maxIndex > 1e9)
-    throw ResourceLimit("the part spans more than 1e9 voxels from the origin; use a larger voxel");
-  auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
-  if (zOffset != 0) xform->postTranslate(openvdb::Vec3d(0, 0, zOffset));
+  const openvdb::math::Transform::Ptr xform = voxelizerTransform(mesh, voxelSize, zOffset);
   ProgressInterrupter interrupter(progress, "voxelize");
   IndexSpaceMesh adapter{mesh, 1.0 / voxelSize, zOffset};
   // meshToVolume without its last two steps, which renormalizeAndTrim does faster.
