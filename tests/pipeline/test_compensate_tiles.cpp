@@ -129,8 +129,13 @@ TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {
 
 TEST(CompensateTiles, TilesItselfWhenThePartDoesNotFitTheBudget) {
   const TriangleMesh part = cornerFrame();
-  const size_t whole = estimatePeakBytes(part, 0.004, {3, 12});
-  const size_t budget = estimateMeshBytes(part, 0.004) + (whole - estimateMeshBytes(part, 0.004)) / 3;
+  CompensateOptions wholeRun;
+  wholeRun.voxelSize = 0.004;
+  const size_t whole =
+      estimateCompensateBytes(part, *makeCureShape(viperPro(), false), wholeRun);
+  // The mesh (held whole) and 80% of the rest: the whole part does not fit, a tile does.
+  const size_t mesh = estimateMeshBytes(part, 0.004);
+  const size_t budget = mesh + (whole - mesh) / 10 * 8;
   // Refused without tiling, tiled with it.
   EXPECT_THROW(run(part, 0, budget, false), ResourceLimit);
   const CompensateResult tiled = run(part, 0, budget, true);
