@@ -151,6 +151,7 @@ TEST(CompensateTiles, RefusesWhenNotEvenOneTileFits) {
   } catch (const ResourceLimit& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("tile of 64 voxels"), std::string::npos) << m;
+    EXPECT_NE(m.find("held whole: the toolpath mesh"), std::string::npos) << m;
     EXPECT_NE(m.find("--memory-budget"), std::string::npos) << m;
   }
 }

@@ -228,6 +228,9 @@ class JobRun {
           o.voxelSize = voxels_[i];
           o.memoryBudget = budget_;
           o.tileWhenNeeded = true;
+          o.keepGrids = job_.vdb;  // what the tiles assemble counts (run() asks the same)
+          o.keepToolpathField = layers_.wanted();
+          o.keepPart = !layers_.svgDir.empty();
           estimates_[i] = nuoffset::estimateCompensateBytes(parts_[i].mesh, *shape_, o);
         }
         nuoffset::checkMemoryBudget(estimates_[i], budget_, voxels_[i]);

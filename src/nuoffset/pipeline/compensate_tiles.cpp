@@ -129,8 +129,16 @@ openvdb::CoordBBox TilePlan::tile(int ix, int iy) const {
   return {lo, hi};
 }
 
+double assembledBytesPerVoxel(const CompensateOptions& o) {
+  // The part's level set (the whole band, in leaves) 6 bytes per band voxel; the
+  // compensation field, the toolpath field and its renormalized copy (thin bands) 2 each.
+  if (o.keepGrids) return 12;
+  return (o.keepPart ? 6 : 0) + (o.keepToolpathField ? 2 : 0);
+}
+
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
-                   double reachVoxels, size_t budget, double tileSize) {
+                   double reachVoxels, size_t budget, double tileSize,
+                   double assembledBytesPerVoxel) {
   TilePlan plan;
   plan.box = levelSetBox(part, voxelSize, band);
   // The erosion reads the part's level set within its reach of a voxel, plus the trilinear
@@ -138,9 +146,11 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   plan.halo = (int(std::ceil(reachVoxels)) + 2 + 7) & ~7;
   budget = memoryBudgetOrDefault(budget);
   const size_t whole = estimatePeakBytes(part, voxelSize, band);
-  const size_t mesh = estimateMeshBytes(part, voxelSize);
-  const double perTile = double(whole > mesh ? whole - mesh : 0) *
-                         (kTiledPeakBytesPerBandVoxel / kPeakBytesPerBandVoxel);
+  const size_t meshBytes = estimateMeshBytes(part, voxelSize);
+  const double bandVoxels = double(whole > meshBytes ? whole - meshBytes : 0) / kPeakBytesPerBandVoxel;
+  const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
+  const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
+  const size_t mesh = meshBytes + assembled;  // held whole
   const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
   auto estimate = [&](int side) {
     // A tile's region (ring and halo included), as a share of the whole part's band.
@@ -159,8 +169,9 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
       std::ostringstream os;
       os << "even a tile of " << plan.side << " voxels needs about "
          << double(estimate(plan.side)) / double(1 << 30) << " GiB at voxel " << voxelSize
-         << " (the whole toolpath mesh is held: "
-         << double(mesh) / double(1 << 30) << " GiB) but the memory budget is "
+         << " (held whole: the toolpath mesh " << double(meshBytes) / double(1 << 30)
+         << " GiB and the grids asked for " << double(assembled) / double(1 << 30)
+         << " GiB) but the memory budget is "
          << double(budget) / double(1 << 30) << " GiB; use a larger --voxel or raise --memory-budget";
       throw ResourceLimit(os.str());
     }

@@ -23,10 +23,16 @@ struct TilePlan {
 /// The widest tiles (side a power of two times 8 voxels, or @a tileSize world units when
 /// > 0) whose run fits @a budget (bytes; 0 = memoryBudgetOrDefault), for @a part (world
 /// units) at @a voxelSize (world units) with @a band (voxels) and an erosion reach of
-/// @a reachVoxels (voxels).
+/// @a reachVoxels (voxels). What is held whole besides one tile: the toolpath mesh and
+/// @a assembledBytesPerVoxel bytes per band voxel of the whole part (the grids assembled
+/// from the tiles for .vdb and layers; 0 when none is).
 /// \throw ResourceLimit when not even a 64-voxel tile fits, naming both figures.
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
-                   double reachVoxels, size_t budget, double tileSize);
+                   double reachVoxels, size_t budget, double tileSize,
+                   double assembledBytesPerVoxel = 0);
+
+/// Bytes per whole-part band voxel of the grids a tiled run with @a options assembles.
+double assembledBytesPerVoxel(const CompensateOptions& options);
 
 /// The body of a tiled compensate(): @a r holds the resolved voxel, bands and bound.
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
