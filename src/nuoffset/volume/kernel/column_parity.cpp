@@ -22,9 +22,14 @@ struct FixedPoint {
   double z;
 };
 
-/// Floor and ceiling of a fixed-point coordinate in whole voxels.
-int64_t floorVoxel(int64_t v) { return v >> kFixedBits; }  // arithmetic shift: floor
-int64_t ceilVoxel(int64_t v) { return -((-v) >> kFixedBits); }
+constexpr int64_t kFixedOne = int64_t(1) << kFixedBits;
+
+/// Floor and ceiling of a fixed-point coordinate in whole voxels (no shifts of negative
+/// values: undefined before C++20).
+int64_t floorVoxel(int64_t v) {
+  return v >= 0 ? v / kFixedOne : -((-v + kFixedOne - 1) / kFixedOne);
+}
+int64_t ceilVoxel(int64_t v) { return -floorVoxel(-v); }
 
 /// Twice the signed area of (a, b, p): > 0 when p lies left of a -> b.
 i128 edgeFunction(const FixedPoint& a, const FixedPoint& b, int64_t px, int64_t py) {
@@ -56,9 +61,9 @@ void rasterize(FixedPoint a, FixedPoint b, FixedPoint c, int64_t x0, int64_t y0,
   const int64_t cy1 = std::min(y1, floorVoxel(std::max({a.y, b.y, c.y})));
   const double inv = 1.0 / double(area);
   for (int64_t y = cy0; y <= cy1; ++y) {
-    const int64_t py = y << kFixedBits;
+    const int64_t py = y * kFixedOne;
     for (int64_t x = cx0; x <= cx1; ++x) {
-      const int64_t px = x << kFixedBits;
+      const int64_t px = x * kFixedOne;
       const i128 ea = edgeFunction(b, c, px, py);  // weight of a
       if (!leftOfPerturbed(ea, b, c)) continue;
       const i128 eb = edgeFunction(c, a, px, py);
