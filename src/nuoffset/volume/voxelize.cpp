@@ -286,8 +286,11 @@ class NearestTriangleRelaxation {
     leaves_.reserve(dist_.leafCount());
     dist_.getNodes(leaves_);
     indexLeaves_.resize(leaves_.size());
-    for (size_t n = 0; n < leaves_.size(); ++n)
+    leafAt_.reserve(leaves_.size());
+    for (size_t n = 0; n < leaves_.size(); ++n) {
       indexLeaves_[n] = index_.probeLeaf(leaves_[n]->origin());
+      leafAt_.emplace(leaves_[n]->origin(), n);
+    }
     nextValue_.reset(new float[FloatLeaf::SIZE * leaves_.size()]);
     nextIndex_.reset(new int32_t[FloatLeaf::SIZE * leaves_.size()]);
   }
@@ -440,10 +443,6 @@ class NearestTriangleRelaxation {
   /// The leaves that are, or touch by a face, a changed leaf.
   std::vector<char> leavesNear(const std::vector<char>& changed) const {
     std::vector<char> dirty(leaves_.size(), 0);
-    openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(dist_);
-    std::unordered_map<openvdb::Coord, size_t> at;  // (small: only built when needed)
-    at.reserve(leaves_.size());
-    for (size_t n = 0; n < leaves_.size(); ++n) at.emplace(leaves_[n]->origin(), n);
     for (size_t n = 0; n < leaves_.size(); ++n) {
       if (!changed[n]) continue;
       dirty[n] = 1;
@@ -452,8 +451,8 @@ class NearestTriangleRelaxation {
         for (int s : {-8, 8}) {
           openvdb::Coord q = o;
           q[a] += s;
-          const auto it = at.find(q);
-          if (it != at.end()) dirty[it->second] = 1;
+          const auto it = leafAt_.find(q);
+          if (it != leafAt_.end()) dirty[it->second] = 1;
         }
     }
     return dirty;
@@ -465,6 +464,7 @@ class NearestTriangleRelaxation {
   const float voxelSize_;
   std::vector<FloatLeaf*> leaves_;
   std::vector<IndexLeaf*> indexLeaves_;
+  std::unordered_map<openvdb::Coord, size_t> leafAt_;  ///< leaf origin -> index in leaves_
   std::unique_ptr<float[]> nextValue_;
   std::unique_ptr<int32_t[]> nextIndex_;
   std::vector<uint32_t> ringStart_, ring_;
@@ -597,7 +597,7 @@ openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSiz
                                     grown.max().x(), grown.max().y());
   applyParitySign(tree, parity, grown);
   // The band: exterior and interior widths. No renormalization: the distances are already
-  // the nearest triangles' (relaxToNearestTriangles), and meshToVolume's renormalization step
+  // the nearest triangles' (NearestTriangleRelaxation), and meshToVolume's renormalization step
   // flips voxels near reflex edges (a voxel 0.75 voxel inside a frame's hole, 0.25 from both
   // walls' corner, becomes -0.25).
   {
