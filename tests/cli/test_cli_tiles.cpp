@@ -17,10 +17,9 @@ TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
   const std::string common = "-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.005 ";
   for (const char* run : {"one", "tiled"}) {
     const std::string size = std::string(run) == "one" ? "100" : "0.25";
-    const auto r = checks::runCli(common + "--tile-size " + size + " -o " + d + "/" + run +
-                                  ".stl --layers " + d + "/" + run +
-                                  ".slc --layer-thickness 0.005 --report " + d + "/" + run +
-                                  ".json");
+    const auto r = checks::runCli(
+        common + "--tile-size " + size + " -o " + d + "/" + run + ".stl --layers " + d + "/" + run +
+        ".slc --layer-thickness 0.005 --report " + d + "/" + run + ".json");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(checks::stlSlicerDefects(d + "/" + run + ".stl"), "") << run;
   }

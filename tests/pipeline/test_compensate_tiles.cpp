@@ -96,8 +96,7 @@ TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
   ASSERT_TRUE(tiled.toolpathField && one.toolpathField);
   EXPECT_EQ(differingVoxels(*tiled.toolpathField, *one.toolpathField), 0u);
   std::printf("%zu tiles of %d voxels (halo %d): %zu triangles, the same as one tile's\n",
-              tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels,
-              tiled.toolpath.triangles.size());
+              tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels, tiled.toolpath.triangles.size());
 }
 
 TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {
@@ -118,9 +117,10 @@ TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {
   };
   const checks::ErrorStats ew = errors(whole.toolpath), et = errors(tiled.toolpath);
   const double vw = whole.toolpath.signedVolume(), vt = tiled.toolpath.signedVolume();
-  std::printf("against the exact erosion (voxels): whole rms %.4f max %.4f, tiles rms %.4f max "
-              "%.4f; volume %.2e relative apart\n",
-              ew.faceRms, ew.allMax, et.faceRms, et.allMax, std::fabs(vt - vw) / vw);
+  std::printf(
+      "against the exact erosion (voxels): whole rms %.4f max %.4f, tiles rms %.4f max "
+      "%.4f; volume %.2e relative apart\n",
+      ew.faceRms, ew.allMax, et.faceRms, et.allMax, std::fabs(vt - vw) / vw);
   EXPECT_LE(et.faceRms, ew.faceRms + 0.005);
   // Vertices at edges: the plain mesher bevels them by up to about 0.42 voxel (issue 15).
   EXPECT_LE(et.allMax, 0.45);
@@ -131,8 +131,7 @@ TEST(CompensateTiles, TilesItselfWhenThePartDoesNotFitTheBudget) {
   const TriangleMesh part = cornerFrame();
   CompensateOptions wholeRun;
   wholeRun.voxelSize = 0.004;
-  const size_t whole =
-      estimateCompensateBytes(part, *makeCureShape(viperPro(), false), wholeRun);
+  const size_t whole = estimateCompensateBytes(part, *makeCureShape(viperPro(), false), wholeRun);
   // The mesh (held whole) and 80% of the rest: the whole part does not fit, a tile does.
   const size_t mesh = estimateMeshBytes(part, 0.004);
   const size_t budget = mesh + (whole - mesh) / 10 * 8;

@@ -89,8 +89,8 @@ double bruteForceDistance(const TriangleMesh& mesh, double dx, const openvdb::Ve
       v[k] = openvdb::Vec3d(q.x / dx, q.y / dx, q.z / dx);
     }
     best = std::min(
-        best, (openvdb::math::closestPointOnTriangleToPoint(v[0], v[1], v[2], p, uvw) - p)
-                  .lengthSqr());
+        best,
+        (openvdb::math::closestPointOnTriangleToPoint(v[0], v[1], v[2], p, uvw) - p).lengthSqr());
     // Van Oosterom and Strackee's solid angle of the triangle seen from p.
     const openvdb::Vec3d a = v[0] - p, b = v[1] - p, c = v[2] - p;
     const double la = a.length(), lb = b.length(), lc = c.length();
@@ -108,8 +108,7 @@ double bruteForceDistance(const TriangleMesh& mesh, double dx, const openvdb::Ve
 /// everywhere; meshToVolume's own figures are printed beside it.
 std::string compareRegionWithTruth(const TriangleMesh& mesh, double dx, const BandWidths& band,
                                    double tol) {
-  const openvdb::FloatGrid::Ptr ours =
-      voxelizeRegion(mesh, dx, band, levelSetBox(mesh, dx, band));
+  const openvdb::FloatGrid::Ptr ours = voxelizeRegion(mesh, dx, band, levelSetBox(mesh, dx, band));
   const openvdb::FloatGrid::Ptr ref = voxelizeMesh(mesh, dx, band);
   openvdb::BoolGrid both(false);
   both.tree().topologyUnion(ours->tree());
@@ -138,9 +137,10 @@ std::string compareRegionWithTruth(const TriangleMesh& mesh, double dx, const Ba
       states += a.isValueOn(c);
     }
   }
-  std::printf("%zu voxels: voxelizeRegion %zu values beyond %g voxel (largest %.2g), %zu signs, "
-              "%zu band states wrong; meshToVolume %zu values (largest %.2g), %zu signs wrong\n",
-              voxels, values, tol, worst, signs, states, refValues, refWorst, refSigns);
+  std::printf(
+      "%zu voxels: voxelizeRegion %zu values beyond %g voxel (largest %.2g), %zu signs, "
+      "%zu band states wrong; meshToVolume %zu values (largest %.2g), %zu signs wrong\n",
+      voxels, values, tol, worst, signs, states, refValues, refWorst, refSigns);
   if (values || signs || states)
     return std::to_string(values) + " values, " + std::to_string(signs) + " signs, " +
            std::to_string(states) + " states wrong";
@@ -176,12 +176,12 @@ TEST(VoxelizeRegion, ExactDistancesAndSignsOnABoxAFrameAndASphere) {
   // Within float rounding of the exact distance (1e-5 voxel), where meshToVolume is off by
   // up to 0.15 voxel (sphere), 0.12 (rotated box) and a whole voxel with 76 wrong signs
   // (its renormalization at the frame's reflex edges).
-  EXPECT_EQ(compareRegionWithTruth(makeBox({14.3, 11.8, 0.4}, {0.15, 0.12, 0.1}, 17), 0.004,
-                                   {3, 9}, 1e-5),
+  EXPECT_EQ(compareRegionWithTruth(makeBox({14.3, 11.8, 0.4}, {0.15, 0.12, 0.1}, 17), 0.004, {3, 9},
+                                   1e-5),
             "");
-  EXPECT_EQ(compareRegionWithTruth(makeFrame({2, -3, 0.3}, {0.2, 0.15, 0.08}, 0.07), 0.004,
-                                   {3, 9}, 1e-5),
-            "");
+  EXPECT_EQ(
+      compareRegionWithTruth(makeFrame({2, -3, 0.3}, {0.2, 0.15, 0.08}, 0.07), 0.004, {3, 9}, 1e-5),
+      "");
   EXPECT_EQ(compareRegionWithTruth(makeSphere({-5, 4, 0.5}, 0.1, 3), 0.004, {3, 9}, 1e-5), "");
 }
 
@@ -196,16 +196,17 @@ TEST(VoxelizeRegion, ACutRegionEqualsTheWholeBitForBit) {
                              openvdb::CoordBBox(box.min(), openvdb::Coord(mid.x() + 3, mid.y() - 5,
                                                                           box.max().z()))),
             "");
-  EXPECT_EQ(compareCutRegion(frame, dx, {3, 12},
-                             openvdb::CoordBBox(openvdb::Coord(mid.x() - 40, mid.y() - 8, box.min().z()),
-                                                openvdb::Coord(mid.x() + 7, box.max().y(),
-                                                               box.max().z()))),
+  EXPECT_EQ(compareCutRegion(
+                frame, dx, {3, 12},
+                openvdb::CoordBBox(openvdb::Coord(mid.x() - 40, mid.y() - 8, box.min().z()),
+                                   openvdb::Coord(mid.x() + 7, box.max().y(), box.max().z()))),
             "");
   // A sphere with a region through its middle (columns that cross it twice).
   const TriangleMesh sphere = makeSphere({-5, 4, 0.5}, 0.3, 4);
   const openvdb::CoordBBox sb = levelSetBox(sphere, dx, {3, 9});
   const openvdb::Coord sc = openvdb::Coord::round(sb.getCenter());
-  EXPECT_EQ(compareCutRegion(sphere, dx, {3, 9},
-                             openvdb::CoordBBox(sc.offsetBy(-20, -16, -200), sc.offsetBy(16, 24, 200))),
-            "");
+  EXPECT_EQ(
+      compareCutRegion(sphere, dx, {3, 9},
+                       openvdb::CoordBBox(sc.offsetBy(-20, -16, -200), sc.offsetBy(16, 24, 200))),
+      "");
 }

@@ -38,9 +38,9 @@ struct PartRun {
 /// What a part's run produced.
 struct PartOutcome {
   nuoffset::CompensateResult result;
-  nuoffset::SliceStats layers;      ///< what the slicing made (if run.layers)
-  nlohmann::json report;            ///< the part's report (if run.report)
-  nuoffset::MeshRepair meshRepair;  ///< the toolpath mesh's defects and repairs
+  nuoffset::SliceStats layers;                   ///< what the slicing made (if run.layers)
+  nlohmann::json report;                         ///< the part's report (if run.report)
+  nuoffset::MeshRepair meshRepair;               ///< the toolpath mesh's defects and repairs
   std::optional<nuoffset::OffsetStats> offsets;  ///< measured tile by tile (tiled runs)
 };
 

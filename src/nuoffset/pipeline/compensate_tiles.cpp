@@ -30,7 +30,6 @@ openvdb::CoordBBox grownXY(const openvdb::CoordBBox& b, int by) {
   return {b.min().offsetBy(-by, -by, 0), b.max().offsetBy(by, by, 0)};
 }
 
-
 /// Voxels on both sides of a tile's four side faces, full height: cells there never merge,
 /// so that the two tiles sharing a seam mesh it alike.
 openvdb::BoolTree::Ptr seamVoxels(const openvdb::CoordBBox& tile, const openvdb::CoordBBox& ring) {
@@ -73,7 +72,8 @@ TriangleMesh ownedTriangles(const TriangleMesh& mesh, const openvdb::CoordBBox& 
 void append(TriangleMesh& mesh, const TriangleMesh& piece) {
   const uint32_t base = uint32_t(mesh.vertices.size());
   mesh.vertices.insert(mesh.vertices.end(), piece.vertices.begin(), piece.vertices.end());
-  for (const auto& t : piece.triangles) mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  for (const auto& t : piece.triangles)
+    mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
 }
 
 /// Active voxels of the leaves of @a grid whose origin lies in @a tile.
@@ -147,7 +147,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   budget = memoryBudgetOrDefault(budget);
   const size_t whole = estimatePeakBytes(part, voxelSize, band);
   const size_t meshBytes = estimateMeshBytes(part, voxelSize);
-  const double bandVoxels = double(whole > meshBytes ? whole - meshBytes : 0) / kPeakBytesPerBandVoxel;
+  const double bandVoxels =
+      double(whole > meshBytes ? whole - meshBytes : 0) / kPeakBytesPerBandVoxel;
   const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
   const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
   const size_t mesh = meshBytes + assembled;  // held whole
@@ -155,9 +156,9 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   auto estimate = [&](int side) {
     // A tile's region (ring and halo included), as a share of the whole part's band.
     const int grow = kRingVoxels + plan.halo;
-    const double share = std::min(
-        1.0, double(side + 2 * grow) * double(side + 2 * grow) /
-                 (double(plan.box.dim().x()) * double(plan.box.dim().y())));
+    const double share =
+        std::min(1.0, double(side + 2 * grow) * double(side + 2 * grow) /
+                          (double(plan.box.dim().x()) * double(plan.box.dim().y())));
     return size_t(perTile * share) + mesh;
   };
   if (tileSize > 0) {
@@ -171,8 +172,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
          << double(estimate(plan.side)) / double(1 << 30) << " GiB at voxel " << voxelSize
          << " (held whole: the toolpath mesh " << double(meshBytes) / double(1 << 30)
          << " GiB and the grids asked for " << double(assembled) / double(1 << 30)
-         << " GiB) but the memory budget is "
-         << double(budget) / double(1 << 30) << " GiB; use a larger --voxel or raise --memory-budget";
+         << " GiB) but the memory budget is " << double(budget) / double(1 << 30)
+         << " GiB; use a larger --voxel or raise --memory-budget";
       throw ResourceLimit(os.str());
     }
   }
@@ -182,11 +183,12 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   return plan;
 }
 
-void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
-                       const CompensateOptions& o, const TilePlan& plan, CompensateResult& r) {
+void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
+                       const TilePlan& plan, CompensateResult& r) {
   if (o.sharpFeatures)
-    throw BadInput("--sharp-features is not available with tiles yet (its untangling pass "
-                   "reads the whole mesh); leave it off or give the part room in --memory-budget");
+    throw BadInput(
+        "--sharp-features is not available with tiles yet (its untangling pass "
+        "reads the whole mesh); leave it off or give the part room in --memory-budget");
   r.tileVoxels = plan.side;
   r.tileHaloVoxels = plan.halo;
   std::map<std::string, double> seconds;
@@ -236,7 +238,8 @@ void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
         xo.unmerged = seams.get();
       }
       ExtractStats xs;
-      const TriangleMesh owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r.voxelSize);
+      const TriangleMesh owned =
+          ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r.voxelSize);
       r.mesh.meshings = std::max(r.mesh.meshings, xs.meshings);
       r.mesh.refinedCells += xs.refinedCells;
       append(r.toolpath, owned);

@@ -11,10 +11,10 @@ namespace nuoffset {
 
 /// How a part is cut into tiles. Voxel units; boxes inclusive, leaf-aligned.
 struct TilePlan {
-  openvdb::CoordBBox box;  ///< the part's level set (levelSetBox)
-  int side = 0;            ///< tile side, voxels (a multiple of 8)
-  int halo = 0;            ///< voxelized beyond a tile's ring: the erosion's reach, voxels
-  int nx = 0, ny = 0;      ///< tiles along x and y
+  openvdb::CoordBBox box;         ///< the part's level set (levelSetBox)
+  int side = 0;                   ///< tile side, voxels (a multiple of 8)
+  int halo = 0;                   ///< voxelized beyond a tile's ring: the erosion's reach, voxels
+  int nx = 0, ny = 0;             ///< tiles along x and y
   size_t estimatedPeakBytes = 0;  ///< of one tile's run plus the whole toolpath mesh
   /// Tile (ix, iy): its voxels, full height.
   openvdb::CoordBBox tile(int ix, int iy) const;
@@ -36,7 +36,6 @@ double assembledBytesPerVoxel(const CompensateOptions& options);
 
 /// The body of a tiled compensate(): @a r holds the resolved voxel, bands and bound.
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
-                       const CompensateOptions& options, const TilePlan& plan,
-                       CompensateResult& r);
+                       const CompensateOptions& options, const TilePlan& plan, CompensateResult& r);
 
 }  // namespace nuoffset

@@ -203,8 +203,8 @@ class ClippedPieces {
 
  private:
   /// Sutherland-Hodgman: the part of @a poly with side * (p[axis] - at) >= 0.
-  static std::vector<openvdb::Vec3d> clipPolygon(const std::vector<openvdb::Vec3d>& poly,
-                                                 int axis, double at, int side) {
+  static std::vector<openvdb::Vec3d> clipPolygon(const std::vector<openvdb::Vec3d>& poly, int axis,
+                                                 double at, int side) {
     std::vector<openvdb::Vec3d> out;
     for (size_t i = 0; i < poly.size(); ++i) {
       const openvdb::Vec3d& a = poly[i];
@@ -390,38 +390,38 @@ class NearestTriangleRelaxation {
   void relaxLeaves(const std::vector<char>& dirty, std::vector<char>& changed) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 8),
                       [&](const tbb::blocked_range<size_t>& r) {
-      openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
-      for (size_t n = r.begin(); n != r.end(); ++n) {
-        const FloatLeaf& leaf = *leaves_[n];
-        float* value = &nextValue_[n * FloatLeaf::SIZE];
-        int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
-        const IndexLeaf* own = indexLeaves_[n];
-        for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
-          value[i] = leaf.getValue(i);
-          tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
-        }
-        if (!dirty[n] || !own) continue;
-        for (auto it = leaf.cbeginValueOn(); it; ++it) {
-          const openvdb::Index i = it.pos();
-          const openvdb::Coord c = it.getCoord();
-          const openvdb::Vec3d p(c.x(), c.y(), c.z());
-          Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
-          if (best.triangle >= 0) ownTriangle(p, best);
-          for (int dz = -1; dz <= 1; ++dz)
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dx = -1; dx <= 1; ++dx) {
-                const int32_t t = idx.getValue(c.offsetBy(dx, dy, dz));
-                if (t >= 0 && t != best.triangle) tryTriangle(t, p, best);
-              }
-          if (best.triangle >= 0) walk(p, best);
-          if (best.value != value[i] || best.triangle != tri[i]) {
-            if (best.value != value[i]) changed[n] = 1;
-            value[i] = best.value;
-            tri[i] = best.triangle;
-          }
-        }
-      }
-    });
+                        openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+                        for (size_t n = r.begin(); n != r.end(); ++n) {
+                          const FloatLeaf& leaf = *leaves_[n];
+                          float* value = &nextValue_[n * FloatLeaf::SIZE];
+                          int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
+                          const IndexLeaf* own = indexLeaves_[n];
+                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
+                            value[i] = leaf.getValue(i);
+                            tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
+                          }
+                          if (!dirty[n] || !own) continue;
+                          for (auto it = leaf.cbeginValueOn(); it; ++it) {
+                            const openvdb::Index i = it.pos();
+                            const openvdb::Coord c = it.getCoord();
+                            const openvdb::Vec3d p(c.x(), c.y(), c.z());
+                            Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
+                            if (best.triangle >= 0) ownTriangle(p, best);
+                            for (int dz = -1; dz <= 1; ++dz)
+                              for (int dy = -1; dy <= 1; ++dy)
+                                for (int dx = -1; dx <= 1; ++dx) {
+                                  const int32_t t = idx.getValue(c.offsetBy(dx, dy, dz));
+                                  if (t >= 0 && t != best.triangle) tryTriangle(t, p, best);
+                                }
+                            if (best.triangle >= 0) walk(p, best);
+                            if (best.value != value[i] || best.triangle != tri[i]) {
+                              if (best.value != value[i]) changed[n] = 1;
+                              value[i] = best.value;
+                              tri[i] = best.triangle;
+                            }
+                          }
+                        }
+                      });
   }
 
   void commit(const std::vector<char>& changed) {

@@ -29,7 +29,9 @@ constexpr int64_t kFixedOne = int64_t(1) << kFixedBits;
 int64_t floorVoxel(int64_t v) {
   return v >= 0 ? v / kFixedOne : -((-v + kFixedOne - 1) / kFixedOne);
 }
-int64_t ceilVoxel(int64_t v) { return -floorVoxel(-v); }
+int64_t ceilVoxel(int64_t v) {
+  return -floorVoxel(-v);
+}
 
 /// Twice the signed area of (a, b, p): > 0 when p lies left of a -> b.
 i128 edgeFunction(const FixedPoint& a, const FixedPoint& b, int64_t px, int64_t py) {
@@ -80,7 +82,9 @@ void rasterize(FixedPoint a, FixedPoint b, FixedPoint c, int64_t x0, int64_t y0,
 
 ColumnParity::ColumnParity(const TriangleMesh& mesh, double voxelSize, double zOffset, int64_t x0,
                            int64_t y0, int64_t x1, int64_t y1)
-    : x0_(x0), y0_(y0), nx_(std::max<int64_t>(0, x1 - x0 + 1)),
+    : x0_(x0),
+      y0_(y0),
+      nx_(std::max<int64_t>(0, x1 - x0 + 1)),
       ny_(std::max<int64_t>(0, y1 - y0 + 1)) {
   const size_t columns = size_t(nx_) * size_t(ny_);
   start_.assign(columns + 1, 0);
@@ -89,15 +93,14 @@ ColumnParity::ColumnParity(const TriangleMesh& mesh, double voxelSize, double zO
   // The voxelizer's index-space coordinates (IndexSpaceMesh), then fixed point: exact, since
   // scaling by a power of two is.
   std::vector<FixedPoint> fixed(mesh.vertices.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, fixed.size(), 4096),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      for (size_t i = r.begin(); i != r.end(); ++i) {
-                        const Vec3& p = mesh.vertices[i];
-                        fixed[i] = {std::llround(std::ldexp(p.x * invDx, kFixedBits)),
-                                    std::llround(std::ldexp(p.y * invDx, kFixedBits)),
-                                    (p.z - zOffset) * invDx};
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, fixed.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          const Vec3& p = mesh.vertices[i];
+          fixed[i] = {std::llround(std::ldexp(p.x * invDx, kFixedBits)),
+                      std::llround(std::ldexp(p.y * invDx, kFixedBits)), (p.z - zOffset) * invDx};
+        }
+      });
   std::unique_ptr<std::atomic<uint32_t>[]> count(new std::atomic<uint32_t>[columns]);
   for (size_t c = 0; c < columns; ++c) count[c].store(0, std::memory_order_relaxed);
   auto eachTriangle = [&](const auto& visit) {
@@ -105,8 +108,8 @@ ColumnParity::ColumnParity(const TriangleMesh& mesh, double voxelSize, double zO
                       [&](const tbb::blocked_range<size_t>& r) {
                         for (size_t t = r.begin(); t != r.end(); ++t) {
                           const auto& tri = mesh.triangles[t];
-                          rasterize(fixed[tri[0]], fixed[tri[1]], fixed[tri[2]], x0_, y0_, x1,
-                                    y1, visit);
+                          rasterize(fixed[tri[0]], fixed[tri[1]], fixed[tri[2]], x0_, y0_, x1, y1,
+                                    visit);
                         }
                       });
   };

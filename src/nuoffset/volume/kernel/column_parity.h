@@ -27,8 +27,8 @@ class ColumnParity {
   /// Columns x in [x0, x1], y in [y0, y1] (voxel indices, inclusive), from every triangle of
   /// @a mesh (world units) whose projection reaches them. Parallel over triangles.
   /// \pre @a mesh is closed; coordinates are within 2^32 voxels of the origin.
-  ColumnParity(const TriangleMesh& mesh, double voxelSize, double zOffset, int64_t x0,
-               int64_t y0, int64_t x1, int64_t y1);
+  ColumnParity(const TriangleMesh& mesh, double voxelSize, double zOffset, int64_t x0, int64_t y0,
+               int64_t x1, int64_t y1);
 
   /// True when the lattice point (x, y, z) is inside: an odd number of crossings of column
   /// (x, y) lie strictly above @a z (index space). \pre (x, y) is one of the box's columns.
