@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli/cli_run.h"
@@ -26,6 +27,14 @@ TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
   EXPECT_EQ(checks::slurp(d + "/one.slc"), checks::slurp(d + "/tiled.slc"));
   EXPECT_GT(fs::file_size(d + "/tiled.slc"), 10000u);
   EXPECT_EQ(fs::file_size(d + "/one.stl"), fs::file_size(d + "/tiled.stl"));
+  // Both STLs were streamed, in one piece and tile by tile: the same defects found before the
+  // repair (each seam vertex examined once), the same triangles and volume.
+  const auto one = nlohmann::json::parse(checks::slurp(d + "/one.json"))["output"];
+  const auto tiled = nlohmann::json::parse(checks::slurp(d + "/tiled.json"))["output"];
+  EXPECT_EQ(one["mesh_defects"]["before_repair"], tiled["mesh_defects"]["before_repair"]);
+  EXPECT_EQ(one["triangles"], tiled["triangles"]);
+  EXPECT_NEAR(one["volume"].get<double>(), tiled["volume"].get<double>(),
+              1e-9 * one["volume"].get<double>());
 }
 
 TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {

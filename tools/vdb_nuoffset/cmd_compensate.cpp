@@ -79,7 +79,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   if (!g.quiet) {
     const CompensateResult& r = out.result;
     std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels",
-                 f.output.c_str(), r.toolpath.triangles.size(), r.voxelSize,
+                 f.output.c_str(), out.toolpathTriangles, r.voxelSize,
                  unitName(machine.unit).c_str(), r.partActiveVoxels);
     if (r.tiles) std::fprintf(stderr, ", %zu tiles of %d voxels", r.tiles, r.tileVoxels);
     std::fprintf(stderr, ")\n");

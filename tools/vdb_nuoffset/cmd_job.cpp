@@ -231,6 +231,7 @@ class JobRun {
           o.keepGrids = job_.vdb;  // what the tiles assemble counts (run() asks the same)
           o.keepToolpathField = layers_.wanted();
           o.keepPart = !layers_.svgDir.empty();
+          o.streamToolpath = job_.meshFormat != "3mf";  // as compensateAndWrite writes it
           estimates_[i] = nuoffset::estimateCompensateBytes(parts_[i].mesh, *shape_, o);
         }
         nuoffset::checkMemoryBudget(estimates_[i], budget_, voxels_[i]);

@@ -1,6 +1,7 @@
 #include "part_run.h"
 
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -8,6 +9,7 @@
 #include "nuoffset/errors.h"
 #include "nuoffset/io/write_vdb.h"
 #include "nuoffset/memory.h"
+#include "nuoffset/mesh/stl_stream.h"
 #include "nuoffset/mesh/write_stl.h"
 #include "nuoffset/report/report.h"
 
@@ -81,12 +83,12 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.estimatedPeakBytes = r.estimatedPeakBytes;
   rep.beamAngle = beamAngleRange(part.mesh, shape);
   rep.offsets = out.offsets ? *out.offsets : measureOffsets(r.toolpath, *r.part);
-  rep.toolpathTriangles = r.toolpath.triangles.size();
+  rep.toolpathTriangles = out.toolpathTriangles;
   rep.meshRepair = out.meshRepair;
   rep.deviation = r.deviation;
   if (run.layerSink) rep.layers = layerReport(*run.layers, run.layerFile, out.layers);
   rep.partVolume = std::fabs(part.mesh.signedVolume());
-  rep.toolpathVolume = r.toolpath.signedVolume();
+  rep.toolpathVolume = out.toolpathVolume;
   rep.peakRssBytes = peakRssBytes();
   rep.totalSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count();
@@ -100,12 +102,33 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
                                const PartRun& run, const ProgressFn& layerProgress) {
   PartOutcome out;
   CompensateOptions o = options;
-  // A tiled run has no whole part grid: the report's offsets are measured tile by tile.
+  const double back = unitScale(machine.unit, part.meshUnit);
+  const std::string title = run.name.empty() ? "toolpath" : "toolpath " + run.name;
+  const std::string header =
+      "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit);
+  // A tiled run has no whole part grid: the report's offsets are measured tile by tile. Its
+  // STL is written as the tiles come (3MF is built whole: lib3mf holds its model anyway).
   OffsetStats offsets;
-  if (run.report)
-    o.onTile = [&](const TriangleMesh& owned, const openvdb::FloatGrid& partTile) {
-      addOffsets(offsets, owned, partTile);
-    };
+  std::unique_ptr<ValidStlStream> stream;
+  o.streamToolpath = !isThreeMfPath(run.stl);
+  o.onTile = [&](const TileOutput& tile) {
+    if (run.report) addOffsets(offsets, tile.owned, tile.part);
+    if (!o.streamToolpath) return;
+    if (!stream) {
+      ValidStlStream::Options so;
+      so.scale = back;
+      so.header = header;
+      so.separation = kSheetSeparationVoxels * tile.part.voxelSize()[0] * back;
+      Box3 bounds = part.mesh.bounds();
+      bounds.min = bounds.min * back, bounds.max = bounds.max * back;
+      so.zeroAreaTolerance = zeroAreaTolerance(bounds);
+      so.countSelfIntersections = run.checkSelfIntersections;
+      so.margin = tile.reach;
+      so.volumeOrigin = part.mesh.bounds().center();
+      stream = std::make_unique<ValidStlStream>(run.stl, so);
+    }
+    stream->add(tile.owned, tile.pending);
+  };
   o.keepPart = run.layerReference;
   out.result = compensate(part.mesh, shape, o);
   if (run.report && out.result.tiles) {
@@ -113,23 +136,27 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
     out.offsets = offsets;
   }
   const CompensateResult& r = out.result;
-  if (r.toolpath.triangles.empty())
+  const bool streamed = r.tiles && o.streamToolpath;
+  out.toolpathTriangles =
+      streamed ? (stream ? stream->pieceTriangles() : 0) : r.toolpath.triangles.size();
+  out.toolpathVolume = streamed ? (stream ? stream->signedVolume() : 0) : r.toolpath.signedVolume();
+  if (out.toolpathTriangles == 0)
     throw BadInput(run.input +
                    ": nothing is left to draw: the part is thinner than the cure shape "
                    "everywhere (beam radius " +
                    std::to_string(machine.beamRadius) + ", cure depth " +
                    std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
-  const double back = unitScale(machine.unit, part.meshUnit);
-  const std::string title = run.name.empty() ? "toolpath" : "toolpath " + run.name;
-  const std::optional<ThreeMfInfo> threeMf =
-      isThreeMfPath(run.stl) ? std::optional<ThreeMfInfo>(toolpathThreeMfInfo(
-                                   part, machine, shape, r.voxelSize, run, title))
-                             : std::nullopt;
-  out.meshRepair = writeValidStl(
-      r.toolpath, run.stl, back,
-      "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit),
-      kSheetSeparationVoxels * r.voxelSize * back, run.checkSelfIntersections,
-      threeMf ? &*threeMf : nullptr);
+  if (streamed) {
+    out.meshRepair = stream->finish();
+  } else {
+    const std::optional<ThreeMfInfo> threeMf =
+        isThreeMfPath(run.stl) ? std::optional<ThreeMfInfo>(toolpathThreeMfInfo(
+                                     part, machine, shape, r.voxelSize, run, title))
+                               : std::nullopt;
+    out.meshRepair = writeValidStl(r.toolpath, run.stl, back, header,
+                                   kSheetSeparationVoxels * r.voxelSize * back,
+                                   run.checkSelfIntersections, threeMf ? &*threeMf : nullptr);
+  }
   if (!run.vdb.empty()) {
     auto meta = vdbMetadata(machine, shape, part.meshUnit, r.voxelSize, run.input);
     if (!run.name.empty()) meta["part_name"] = run.name;

@@ -42,12 +42,15 @@ struct PartOutcome {
   nlohmann::json report;                         ///< the part's report (if run.report)
   nuoffset::MeshRepair meshRepair;               ///< the toolpath mesh's defects and repairs
   std::optional<nuoffset::OffsetStats> offsets;  ///< measured tile by tile (tiled runs)
+  size_t toolpathTriangles = 0;  ///< of the toolpath mesh (tiled: of the streamed tiles)
+  double toolpathVolume = 0;     ///< its signed volume, world units^3
 };
 
 /// Compensate @a part with @a options, then write its toolpath STL (in the mesh's unit) and,
 /// if asked, its .vdb; slice its layers into run.layerSink (not finished) and build its report.
-/// The STL is written only when valid (writeValidStl: closed, oriented, manifold, no zero-area
-/// triangles, and no self-intersections with run.checkSelfIntersections).
+/// The STL is written only when valid (writeValidStl: closed, oriented, manifold, zero-area
+/// triangles removed; self-intersections counted with run.checkSelfIntersections). A tiled
+/// run streams it tile by tile through the same checks (ValidStlStream); its 3MF is whole.
 /// \throw BadInput naming run.input when nothing is left to draw (the part is thinner than
 /// the cure shape everywhere); DefectiveOutput when the mesh cannot be made valid; whatever
 /// compensate() and the writers throw.

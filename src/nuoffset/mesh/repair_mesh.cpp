@@ -84,7 +84,11 @@ struct VertexAnalysis {
 
 class VertexExaminer {
  public:
-  VertexExaminer(const TriangleMesh& m, const VertexCorners& vc) : m_(m), vc_(vc) {}
+  /// With @a state (a window, see repairWindow), each edge is counted at the end that
+  /// settles first; without it, at its smaller end.
+  VertexExaminer(const TriangleMesh& m, const VertexCorners& vc,
+                 const std::vector<VertexState>* state = nullptr)
+      : m_(m), vc_(vc), state_(state) {}
 
   /// Examine vertex @a v; @a uses and @a uf are scratch space.
   void examine(uint32_t v, VertexAnalysis& out, std::vector<EdgeUse>& uses,
@@ -127,7 +131,7 @@ class VertexExaminer {
   void linkEdge(uint32_t v, EdgeUse* use, size_t count, VertexAnalysis& out,
                 SmallUnionFind& uf) const {
     const uint32_t w = use[0].w;
-    const bool counts = v < w;  // each edge counted at its smaller end
+    const bool counts = countsAt(v, w);
     size_t outs = 0;
     for (size_t i = 0; i < count; ++i) outs += use[i].outgoing;
     const size_t ins = count - outs;
@@ -170,29 +174,56 @@ class VertexExaminer {
     }
   }
 
+  /// Whether the edge (v, w) is counted at v: once per edge, at its smaller end, or in a
+  /// window at the end examined first (w still open, or both settling and v the smaller).
+  bool countsAt(uint32_t v, uint32_t w) const {
+    if (!state_) return v < w;
+    const VertexState sw = (*state_)[w];
+    return sw == VertexState::open || (sw == VertexState::settling && v < w);
+  }
+
   const TriangleMesh& m_;
   const VertexCorners& vc_;
+  const std::vector<VertexState>* state_;
 };
 
+bool settling(const std::vector<VertexState>* state, uint32_t v) {
+  return !state || (*state)[v] == VertexState::settling;
+}
+
+/// Whether triangle @a t is examined: always, or in a window when it is ready (no open
+/// vertex, one settling).
+bool examined(const std::vector<VertexState>* state, const std::array<uint32_t, 3>& t) {
+  if (!state) return true;
+  bool any = false;
+  for (uint32_t v : t) {
+    if ((*state)[v] == VertexState::open) return false;
+    any |= (*state)[v] == VertexState::settling;
+  }
+  return any;
+}
+
 double zeroAreaTolerance(const TriangleMesh& m) {
-  const double diag = length(m.bounds().size());
-  return 1e-12 * diag * diag;
+  return nuoffset::zeroAreaTolerance(m.bounds());
 }
 
 double doubleArea(const TriangleMesh& m, const std::array<uint32_t, 3>& t) {
   return length(cross(m.vertices[t[1]] - m.vertices[t[0]], m.vertices[t[2]] - m.vertices[t[0]]));
 }
 
-/// Examine every vertex in parallel; @a visit(v, analysis) is called for each (any thread).
+/// Examine every vertex (with @a state, every settling one) in parallel; @a visit(v,
+/// analysis) is called for each (any thread).
 template <class Visit>
-void examineVertices(const TriangleMesh& m, const VertexCorners& vc, Visit&& visit) {
-  const VertexExaminer ex(m, vc);
+void examineVertices(const TriangleMesh& m, const VertexCorners& vc, Visit&& visit,
+                     const std::vector<VertexState>* state = nullptr) {
+  const VertexExaminer ex(m, vc, state);
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(m.vertices.size()), 4096),
                     [&](const tbb::blocked_range<uint32_t>& r) {
                       VertexAnalysis a;
                       std::vector<EdgeUse> uses;
                       SmallUnionFind uf;
                       for (uint32_t v = r.begin(); v != r.end(); ++v) {
+                        if (!settling(state, v)) continue;
                         ex.examine(v, a, uses, uf);
                         visit(v, a);
                       }
@@ -200,12 +231,14 @@ void examineVertices(const TriangleMesh& m, const VertexCorners& vc, Visit&& vis
 }
 
 /// Drop zero-area triangles (see repairMesh), in up to 8 passes; any left are counted later.
-void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep) {
-  const double tol = zeroAreaTolerance(m);
+/// With @a state, only ready triangles (see examined), and no settled vertex is merged away.
+void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
+                             const std::vector<VertexState>* state = nullptr) {
   for (int pass = 0; pass < 8; ++pass) {
     std::vector<uint32_t> bad;
     for (uint32_t t = 0; t < m.triangles.size(); ++t)
-      if (!(doubleArea(m, m.triangles[t]) > tol)) bad.push_back(t);
+      if (!(doubleArea(m, m.triangles[t]) > tol) && examined(state, m.triangles[t]))
+        bad.push_back(t);
     if (bad.empty()) return;
     // Coincident corners: merge them (the edge between them has no length).
     std::vector<uint32_t> remap(m.vertices.size());
@@ -220,7 +253,13 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep) {
         const uint32_t a = root(tri[k]), b = root(tri[(k + 1) % 3]);
         if (a != b && m.vertices[a].x == m.vertices[b].x && m.vertices[a].y == m.vertices[b].y &&
             m.vertices[a].z == m.vertices[b].z) {
-          remap[std::max(a, b)] = std::min(a, b);
+          if (state && (*state)[a] == VertexState::settled && (*state)[b] == VertexState::settled)
+            continue;  // both fans partly written: leave the triangle (counted after)
+          // The settled one stays (its written triangles use it), else the smaller index.
+          const bool keepB = state ? (*state)[b] == VertexState::settled ||
+                                         ((*state)[a] != VertexState::settled && b < a)
+                                   : b < a;
+          remap[keepB ? a : b] = keepB ? b : a;
           ++rep.mergedVertices;
         }
       }
@@ -283,7 +322,9 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep) {
 /// Give every fan of a vertex beyond its first its own copy of the vertex; with
 /// @a separation > 0 (mesh units) move every copy that far (at most a quarter of the way)
 /// toward the centroid of its fan's other vertices, into its own sheet.
-void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep) {
+/// With @a state, only settling vertices, and each copy settles with them.
+void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep,
+                          std::vector<VertexState>* state = nullptr) {
   const VertexCorners vc(m);
   struct Split {
     uint32_t v;
@@ -291,9 +332,12 @@ void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep) {
     uint32_t fans;
   };
   tbb::combinable<std::vector<Split>> found;
-  examineVertices(m, vc, [&](uint32_t v, const VertexAnalysis& a) {
-    if (a.fans > 1) found.local().push_back({v, a.fanOfCorner, a.fans});
-  });
+  examineVertices(
+      m, vc,
+      [&](uint32_t v, const VertexAnalysis& a) {
+        if (a.fans > 1) found.local().push_back({v, a.fanOfCorner, a.fans});
+      },
+      state);
   std::vector<Split> splits;
   found.combine_each(
       [&](const std::vector<Split>& s) { splits.insert(splits.end(), s.begin(), s.end()); });
@@ -304,6 +348,7 @@ void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep) {
     const Vec3 p = m.vertices[s.v];
     const uint32_t first = uint32_t(m.vertices.size());
     for (uint32_t f = 1; f < s.fans; ++f) m.vertices.push_back(p);
+    if (state) state->resize(m.vertices.size(), VertexState::settling);
     rep.splitVertices += s.fans - 1;
     const uint32_t begin = vc.offset[s.v];
     sum.assign(s.fans, Vec3{});
@@ -327,8 +372,8 @@ void splitPinchedVertices(TriangleMesh& m, double separation, MeshRepair& rep) {
   }
 }
 
-/// Vertices no triangle uses are dropped (merging leaves them behind).
-void dropUnusedVertices(TriangleMesh& m) {
+/// Vertices no triangle uses are dropped (merging leaves them behind), with their @a state.
+void dropUnusedVertices(TriangleMesh& m, std::vector<VertexState>* state = nullptr) {
   std::vector<uint32_t> index(m.vertices.size(), UINT32_MAX);
   for (const auto& t : m.triangles)
     for (uint32_t v : t) index[v] = 0;
@@ -336,10 +381,12 @@ void dropUnusedVertices(TriangleMesh& m) {
   for (uint32_t v = 0; v < m.vertices.size(); ++v)
     if (index[v] == 0) {
       m.vertices[n] = m.vertices[v];
+      if (state) (*state)[n] = (*state)[v];
       index[v] = n++;
     }
   if (n == m.vertices.size()) return;
   m.vertices.resize(n);
+  if (state) state->resize(n);
   for (auto& t : m.triangles)
     for (uint32_t& v : t) v = index[v];
 }
@@ -362,28 +409,42 @@ std::string MeshDefects::describe() const {
   return os.tellp() > 0 ? os.str() : "no defects";
 }
 
-MeshDefects findDefects(const TriangleMesh& m, bool countSelf) {
+namespace {
+
+/// findDefects' topology and zero-area counts (over a window's settling vertices and ready
+/// triangles with @a state).
+MeshDefects localDefects(const TriangleMesh& m, double tol, const std::vector<VertexState>* state) {
   MeshDefects d;
   const VertexCorners vc(m);
   struct Counts {
     size_t boundary = 0, nonManifold = 0, misoriented = 0, pinched = 0;
   };
   tbb::combinable<Counts> counts;
-  examineVertices(m, vc, [&](uint32_t, const VertexAnalysis& a) {
-    Counts& c = counts.local();
-    c.boundary += a.boundary;
-    c.nonManifold += a.nonManifold;
-    c.misoriented += a.misoriented;
-    c.pinched += a.fans > 1;
-  });
+  examineVertices(
+      m, vc,
+      [&](uint32_t, const VertexAnalysis& a) {
+        Counts& c = counts.local();
+        c.boundary += a.boundary;
+        c.nonManifold += a.nonManifold;
+        c.misoriented += a.misoriented;
+        c.pinched += a.fans > 1;
+      },
+      state);
   counts.combine_each([&](const Counts& c) {
     d.boundaryEdges += c.boundary;
     d.nonManifoldEdges += c.nonManifold;
     d.misorientedEdges += c.misoriented;
     d.nonManifoldVertices += c.pinched;
   });
-  const double tol = zeroAreaTolerance(m);
-  for (const auto& t : m.triangles) d.zeroAreaTriangles += !(doubleArea(m, t) > tol);
+  for (const auto& t : m.triangles)
+    d.zeroAreaTriangles += !(doubleArea(m, t) > tol) && examined(state, t);
+  return d;
+}
+
+}  // namespace
+
+MeshDefects findDefects(const TriangleMesh& m, bool countSelf) {
+  MeshDefects d = localDefects(m, zeroAreaTolerance(m), nullptr);
   if (countSelf) {
     d.selfIntersections = countSelfIntersections(m);
     d.selfIntersectionsCounted = true;
@@ -398,11 +459,28 @@ MeshRepair repairMesh(TriangleMesh& m, double separation, bool countSelf) {
     rep.after = rep.before;
     return rep;
   }
-  if (rep.before.zeroAreaTriangles) removeZeroAreaTriangles(m, rep);
+  if (rep.before.zeroAreaTriangles) removeZeroAreaTriangles(m, rep, zeroAreaTolerance(m));
   splitPinchedVertices(m, separation, rep);
   dropUnusedVertices(m);
   rep.after = findDefects(m, countSelf);
   return rep;
+}
+
+double zeroAreaTolerance(const Box3& bounds) {
+  const double diag = length(bounds.size());
+  return 1e-12 * diag * diag;
+}
+
+MeshDefects findWindowDefects(const TriangleMesh& window, const std::vector<VertexState>& state,
+                              double zeroAreaTol) {
+  return localDefects(window, zeroAreaTol, &state);
+}
+
+void repairWindow(TriangleMesh& window, std::vector<VertexState>& state, double separation,
+                  double zeroAreaTol, MeshRepair& rep) {
+  removeZeroAreaTriangles(window, rep, zeroAreaTol, &state);
+  splitPinchedVertices(window, separation, rep, &state);
+  dropUnusedVertices(window, &state);
 }
 
 TriangleMesh roundedAsWritten(const TriangleMesh& mesh, double scale) {

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "nuoffset/mesh/triangle_mesh.h"
 
@@ -64,6 +66,29 @@ struct MeshRepair {
 /// \return the defects before and after (self-intersections counted with
 ///         @a countSelfIntersections) and what was done.
 MeshRepair repairMesh(TriangleMesh& mesh, double separation, bool countSelfIntersections = true);
+
+/// The tolerance (mesh units^2) of findDefects' zero-area test for a mesh within @a bounds:
+/// a triangle is zero-area when twice its area is not above 1e-12 * (bounds' diagonal)^2.
+double zeroAreaTolerance(const Box3& bounds);
+
+/// A vertex of a window onto a mesh that arrives piece by piece (ValidStlStream): its
+/// triangles may still grow (open), are all present now (settling: examined and repaired
+/// this once), or were examined before and some were written (settled: never moved again).
+enum class VertexState : uint8_t { open, settling, settled };
+
+/// The defects findDefects counts (no self-intersections), over a window's settling vertices
+/// and its ready triangles (no open vertex, one settling): each edge counted at the end that
+/// settles first, so the windows of a mesh together count what findDefects counts on it.
+/// @a zeroAreaTol: mesh units^2 (zeroAreaTolerance of the whole mesh's bounds).
+MeshDefects findWindowDefects(const TriangleMesh& window, const std::vector<VertexState>& state,
+                              double zeroAreaTol);
+
+/// repairMesh's repair on a window: ready zero-area triangles dropped, pinched settling
+/// vertices split (copies settling), unused vertices dropped with their states; settled
+/// vertices neither move nor merge. Adds what it did to @a repair (not before/after).
+/// \pre every triangle of a settling vertex is in @a window.
+void repairWindow(TriangleMesh& window, std::vector<VertexState>& state, double separation,
+                  double zeroAreaTol, MeshRepair& repair);
 
 /// @a mesh as a binary STL stores and a reader sees it: coordinates times @a scale, rounded
 /// to float, vertices with equal rounded coordinates welded.

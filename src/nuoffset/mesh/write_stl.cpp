@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "nuoffset/atomic_file.h"
+#include "nuoffset/detail/stl_record.h"
 #include "nuoffset/errors.h"
 
 namespace nuoffset {
@@ -14,10 +15,8 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale,
   writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw IoError(path + ": cannot create output file");
-    char head[80] = {};
-    // Never start the header with "solid": some readers would take the file for ASCII.
-    std::string h = header.rfind("solid", 0) == 0 ? "binary " + header : header;
-    std::memcpy(head, h.data(), std::min<size_t>(h.size(), 80));
+    char head[80];
+    detail::stlHeader(header, head);
     out.write(head, 80);
     const uint32_t n = uint32_t(mesh.triangles.size());
     out.write(reinterpret_cast<const char*>(&n), 4);
@@ -25,16 +24,10 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale,
     buf.reserve(50 * 4096);
     for (size_t i = 0; i < mesh.triangles.size(); ++i) {
       const auto& t = mesh.triangles[i];
-      const Vec3 a = mesh.vertices[t[0]] * scale, b = mesh.vertices[t[1]] * scale,
-                 c = mesh.vertices[t[2]] * scale;
-      const Vec3 nrm = normalize(cross(b - a, c - a));
-      float rec[12] = {float(nrm.x), float(nrm.y), float(nrm.z), float(a.x),
-                       float(a.y),   float(a.z),   float(b.x),   float(b.y),
-                       float(b.z),   float(c.x),   float(c.y),   float(c.z)};
       const size_t off = buf.size();
       buf.resize(off + 50);
-      std::memcpy(buf.data() + off, rec, 48);
-      buf[off + 48] = buf[off + 49] = 0;
+      detail::stlRecord(mesh.vertices[t[0]] * scale, mesh.vertices[t[1]] * scale,
+                        mesh.vertices[t[2]] * scale, buf.data() + off);
       if (buf.size() >= 50 * 4096) {
         out.write(buf.data(), std::streamsize(buf.size()));
         buf.clear();

@@ -94,7 +94,7 @@ Resolved resolve(const TriangleMesh& part, const CureShape& shape, const Compens
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
     // The erosion reads the part within its reach: the interior band (partBandFor).
     r.tiles = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior, o.memoryBudget,
-                        o.tileSize, assembledBytesPerVoxel(o));
+                        o.tileSize, assembledBytesPerVoxel(o), o.streamToolpath);
     r.estimatedPeakBytes = r.tiles->estimatedPeakBytes;
   }
   return r;

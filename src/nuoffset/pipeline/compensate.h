@@ -32,12 +32,26 @@
 
 namespace nuoffset {
 
+/// What a tiled compensate() hands out per tile (TileObserver).
+struct TileOutput {
+  /// The toolpath triangles the tile owns, with their own vertices (world units). Seam
+  /// vertices are bit-identical to the neighbours', so the tiles' triangles weld.
+  const TriangleMesh& owned;
+  /// The part's level set on the tile and its halo (world units, negative inside; bit for
+  /// bit the whole part's there).
+  const openvdb::FloatGrid& part;
+  /// XY boxes (world units, unbounded in z) holding the centroids of every later tile's
+  /// triangles; empty after the last tile.
+  std::vector<Box3> pending;
+  /// How far (world units) a triangle's vertices may lie from its owner's tile.
+  double reach = 0;
+};
+
 /// Called once per tile of a tiled compensate() (CompensateOptions::tileSize), in tile
-/// order: @a owned, the toolpath triangles the tile owns (with their own vertices, world
-/// units), and @a part, the part's level set on the tile and its halo (world units, negative
-/// inside; bit for bit the whole part's there). What needs the part's level set at the
-/// toolpath (the report's offsets) is measured here, since the whole grid never exists.
-using TileObserver = std::function<void(const TriangleMesh& owned, const openvdb::FloatGrid& part)>;
+/// order. What needs the part's level set at the toolpath (the report's offsets) is
+/// measured here, since the whole grid never exists; a streamed toolpath is written here
+/// (CompensateOptions::streamToolpath).
+using TileObserver = std::function<void(const TileOutput& tile)>;
 
 /// Options of compensate(). Lengths in world units (the machine profile's unit).
 struct CompensateOptions {
@@ -88,12 +102,18 @@ struct CompensateOptions {
   /// tile side then follows from the budget; ResourceLimit only when one tile cannot fit).
   bool tileWhenNeeded = false;
   TileObserver onTile;  ///< see TileObserver (tiled runs only)
+  /// Tiled runs: the owned triangles go to onTile only, not into CompensateResult::toolpath,
+  /// and the plan counts one tile's mesh (and a window of its neighbours') instead of the
+  /// whole mesh. A whole-part run returns its mesh regardless.
+  bool streamToolpath = false;
   ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh (tiled: "tiles")
 };
 
 /// Output of compensate().
 struct CompensateResult {
-  TriangleMesh toolpath;  ///< watertight, outward oriented, world units, platform coordinates
+  /// Watertight, outward oriented, world units, platform coordinates (empty for a tiled run
+  /// with streamToolpath: the tiles' triangles went to onTile).
+  TriangleMesh toolpath;
   openvdb::FloatGrid::Ptr part;  ///< level set of F (always; tiled: with keepGrids or keepPart)
   openvdb::FloatGrid::Ptr toolpathGrid;   ///< renormalized level set of H (if keepGrids)
   openvdb::FloatGrid::Ptr compensation;   ///< local offset sigma_v(n), world units (if keepGrids)
@@ -153,7 +173,8 @@ BandWidths partBandFor(const CureShape& shape, const TriangleMesh& part, double 
 
 /// The peak memory (bytes) compensate() needs for @a part with @a options: the whole-part
 /// estimate, or, when it tiles (options.tileSize, or tileWhenNeeded with the whole part over
-/// options.memoryBudget), one tile's run plus the whole toolpath mesh. Allocates no grid.
+/// options.memoryBudget), one tile's run plus the whole toolpath mesh (one tile's with
+/// options.streamToolpath). Allocates no grid.
 /// \throw as compensate() for bad options; ResourceLimit when it tiles and not even a
 /// 64-voxel tile fits the budget.
 size_t estimateCompensateBytes(const TriangleMesh& part, const CureShape& shape,

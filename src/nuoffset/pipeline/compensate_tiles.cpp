@@ -26,6 +26,31 @@ namespace {
 /// leaf-aligned.
 constexpr int kRingVoxels = 8;
 
+/// A streamed toolpath's bytes per byte of its tile's share of the mesh (estimateMeshBytes):
+/// the mesher's output, the owned copy, the stream's window with its weld map and the
+/// self-intersection grid over it.
+constexpr double kStreamedMeshFactor = 4.0;
+
+/// How far (voxels) a toolpath triangle's vertices may lie from the column of its centroid:
+/// a cell's corners, the vertex projection and, with adaptivity, cells merged up to the
+/// unmerged seam strip (seamVoxels) all stay within two voxels; the rest is slack.
+constexpr double kOwnerReachVoxels = 4.0;
+
+/// XY boxes (world units, unbounded z) of the tiles of @a plan after tile (ix, iy) in the
+/// loop's order (rows of x within y): the rest of the row and the rows above.
+std::vector<Box3> pendingBoxes(const TilePlan& plan, int ix, int iy, double voxelSize) {
+  std::vector<Box3> out;
+  auto box = [&](const openvdb::CoordBBox& lo, const openvdb::CoordBBox& hi) {
+    Box3 b;
+    b.min = {lo.min().x() * voxelSize, lo.min().y() * voxelSize, -HUGE_VAL};
+    b.max = {(hi.max().x() + 1) * voxelSize, (hi.max().y() + 1) * voxelSize, HUGE_VAL};
+    out.push_back(b);
+  };
+  if (ix + 1 < plan.nx) box(plan.tile(ix + 1, iy), plan.tile(plan.nx - 1, iy));
+  if (iy + 1 < plan.ny) box(plan.tile(0, iy + 1), plan.tile(plan.nx - 1, plan.ny - 1));
+  return out;
+}
+
 openvdb::CoordBBox grownXY(const openvdb::CoordBBox& b, int by) {
   return {b.min().offsetBy(-by, -by, 0), b.max().offsetBy(by, by, 0)};
 }
@@ -138,7 +163,7 @@ double assembledBytesPerVoxel(const CompensateOptions& o) {
 
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
                    double reachVoxels, size_t budget, double tileSize,
-                   double assembledBytesPerVoxel) {
+                   double assembledBytesPerVoxel, bool streamToolpath) {
   TilePlan plan;
   plan.box = levelSetBox(part, voxelSize, band);
   // The erosion reads the part's level set within its reach of a voxel, plus the trilinear
@@ -151,7 +176,7 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
       double(whole > meshBytes ? whole - meshBytes : 0) / kPeakBytesPerBandVoxel;
   const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
   const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
-  const size_t mesh = meshBytes + assembled;  // held whole
+  const size_t heldWhole = (streamToolpath ? 0 : meshBytes) + assembled;
   const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
   auto estimate = [&](int side) {
     // A tile's region (ring and halo included), as a share of the whole part's band.
@@ -159,7 +184,9 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
     const double share =
         std::min(1.0, double(side + 2 * grow) * double(side + 2 * grow) /
                           (double(plan.box.dim().x()) * double(plan.box.dim().y())));
-    return size_t(perTile * share) + mesh;
+    // A streamed mesh: the tile's triangles, the stream's window and its checks.
+    const double window = streamToolpath ? kStreamedMeshFactor * double(meshBytes) * share : 0;
+    return size_t(perTile * share + window) + heldWhole;
   };
   if (tileSize > 0) {
     plan.side = std::max(8, int(std::ceil(tileSize / voxelSize / 8)) * 8);
@@ -170,7 +197,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
       std::ostringstream os;
       os << "even a tile of " << plan.side << " voxels needs about "
          << double(estimate(plan.side)) / double(1 << 30) << " GiB at voxel " << voxelSize
-         << " (held whole: the toolpath mesh " << double(meshBytes) / double(1 << 30)
+         << " (held whole: the toolpath mesh "
+         << (streamToolpath ? 0.0 : double(meshBytes) / double(1 << 30))
          << " GiB and the grids asked for " << double(assembled) / double(1 << 30)
          << " GiB) but the memory budget is " << double(budget) / double(1 << 30)
          << " GiB; use a larger --voxel or raise --memory-budget";
@@ -242,14 +270,16 @@ void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const C
           ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r.voxelSize);
       r.mesh.meshings = std::max(r.mesh.meshings, xs.meshings);
       r.mesh.refinedCells += xs.refinedCells;
-      append(r.toolpath, owned);
+      if (!o.streamToolpath) append(r.toolpath, owned);
       r.toolpathActiveVoxels += activeVoxelsIn(*eroded, tile);
       clock.stop("mesh");
       if (o.measureDeviation || r.maxDeviation > 0) {
         addDeviation(deviation, measureMeshDeviation(owned, *eroded));
         clock.stop("measure");
       }
-      if (o.onTile) o.onTile(owned, *partTile);
+      if (o.onTile)
+        o.onTile({owned, *partTile, pendingBoxes(plan, ix, iy, r.voxelSize),
+                  kOwnerReachVoxels * r.voxelSize});
       if (o.keepGrids || o.keepPart) mergeTile(r.part, *partTile, tile);
       if (o.keepGrids)
         mergeTile(r.compensation, *compensationField(*partTile, shape, r.halfWidth), tile);

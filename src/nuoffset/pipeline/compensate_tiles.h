@@ -15,7 +15,7 @@ struct TilePlan {
   int side = 0;                   ///< tile side, voxels (a multiple of 8)
   int halo = 0;                   ///< voxelized beyond a tile's ring: the erosion's reach, voxels
   int nx = 0, ny = 0;             ///< tiles along x and y
-  size_t estimatedPeakBytes = 0;  ///< of one tile's run plus the whole toolpath mesh
+  size_t estimatedPeakBytes = 0;  ///< one tile's run plus what is held whole
   /// Tile (ix, iy): its voxels, full height.
   openvdb::CoordBBox tile(int ix, int iy) const;
 };
@@ -25,11 +25,12 @@ struct TilePlan {
 /// units) at @a voxelSize (world units) with @a band (voxels) and an erosion reach of
 /// @a reachVoxels (voxels). What is held whole besides one tile: the toolpath mesh and
 /// @a assembledBytesPerVoxel bytes per band voxel of the whole part (the grids assembled
-/// from the tiles for .vdb and layers; 0 when none is).
+/// from the tiles for .vdb and layers; 0 when none is). With @a streamToolpath, the mesh is
+/// not held whole: one tile's share of it is counted, four times over (the stream's window).
 /// \throw ResourceLimit when not even a 64-voxel tile fits, naming both figures.
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
                    double reachVoxels, size_t budget, double tileSize,
-                   double assembledBytesPerVoxel = 0);
+                   double assembledBytesPerVoxel = 0, bool streamToolpath = false);
 
 /// Bytes per whole-part band voxel of the grids a tiled run with @a options assembles.
 double assembledBytesPerVoxel(const CompensateOptions& options);
