@@ -1,6 +1,7 @@
 # The library, module by module in the layer order of the README's Architecture section.
-# The OpenVDB-heavy units (tools/ headers) are few: volume/voxelize (MeshToVolume),
-# volume/extract (VolumeToMesh), volume/renormalize, volume/kernel/leaf_driver, volume/dilate.
+# The OpenVDB-heavy units (tools/ headers) are few: volume/voxelize and volume/voxelize_region
+# (MeshToVolume), volume/extract (VolumeToMesh), volume/renormalize, volume/kernel/leaf_driver,
+# volume/dilate.
 add_library(nuoffset STATIC
   # core
   nuoffset/progress.cpp
@@ -34,6 +35,7 @@ add_library(nuoffset STATIC
   # volume
   nuoffset/volume/level_set.cpp
   nuoffset/volume/voxelize.cpp
+  nuoffset/volume/voxelize_region.cpp
   nuoffset/volume/kernel/column_parity.cpp
   nuoffset/volume/morphology.cpp
   nuoffset/volume/kernel/leaf_driver.cpp

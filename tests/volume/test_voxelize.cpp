@@ -18,6 +18,7 @@
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
 #include "nuoffset/volume/voxelize.h"
+#include "nuoffset/volume/voxelize_region.h"
 
 using namespace nuoffset;
 

@@ -15,7 +15,7 @@
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/probe.h"
 #include "nuoffset/volume/renormalize.h"
-#include "nuoffset/volume/voxelize.h"
+#include "nuoffset/volume/voxelize_region.h"
 
 namespace nuoffset {
 

@@ -1,0 +1,479 @@
+// The tiles' voxelizer: meshToVolume (unsigned) on the triangles near a box, clipped to it,
+// then every band value re-measured against the whole triangles and signed by ray parity.
+#include "nuoffset/volume/voxelize_region.h"
+
+#include <tbb/parallel_for.h>
+
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/MeshToVolume.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <memory>
+#include <unordered_map>
+
+#include "nuoffset/errors.h"
+#include "nuoffset/volume/kernel/column_parity.h"
+#include "nuoffset/volume/kernel/voxelizer_lattice.h"
+
+namespace nuoffset {
+
+namespace {
+
+using kernel::ProgressInterrupter;
+using kernel::voxelizerTransform;
+using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+
+/// Most passes of NearestTriangleRelaxation (later passes visit only changed leaves).
+constexpr int kRelaxPasses = 16;
+
+/// The triangles of a mesh whose index-space bounds reach a box, in the mesh's order, as
+/// meshToVolume reads them (the same points as IndexSpaceMesh).
+struct IndexSpaceSubset {
+  const TriangleMesh& mesh;
+  const std::vector<uint32_t>& triangles;
+  double invDx;
+  double zOffset;
+  size_t polygonCount() const { return triangles.size(); }
+  size_t pointCount() const { return mesh.vertices.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    const Vec3& p = mesh.vertices[mesh.triangles[triangles[n]][v]];
+    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, (p.z - zOffset) * invDx);
+  }
+};
+
+/// The triangles of an IndexSpaceSubset clipped to an XY box (index space), fanned into
+/// triangles, each remembering its subset triangle: what meshToVolume voxelizes for a tile.
+class ClippedPieces {
+ public:
+  ClippedPieces(const IndexSpaceSubset& subset, const openvdb::BBoxd& box) {
+    for (size_t t = 0; t < subset.polygonCount(); ++t) {
+      std::vector<openvdb::Vec3d> poly(3);
+      for (size_t k = 0; k < 3; ++k) subset.getIndexSpacePoint(t, k, poly[k]);
+      for (int axis = 0; axis < 2 && !poly.empty(); ++axis) {
+        poly = clipPolygon(poly, axis, box.min()[axis], +1);
+        poly = clipPolygon(poly, axis, box.max()[axis], -1);
+      }
+      for (size_t k = 1; k + 1 < poly.size(); ++k) {
+        points_.push_back(poly[0]);
+        points_.push_back(poly[k]);
+        points_.push_back(poly[k + 1]);
+        owner_.push_back(int32_t(t));
+      }
+    }
+  }
+  // meshToVolume's adapter.
+  size_t polygonCount() const { return owner_.size(); }
+  size_t pointCount() const { return points_.size(); }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    pos = points_[3 * n + v];
+  }
+  /// Turn meshToVolume's piece indices in @a index into subset triangle indices.
+  void toSubsetIndices(openvdb::Int32Tree& index) const {
+    for (auto it = index.beginValueOn(); it; ++it)
+      if (*it >= 0 && size_t(*it) < owner_.size()) it.setValue(owner_[size_t(*it)]);
+  }
+
+ private:
+  /// Sutherland-Hodgman: the part of @a poly with side * (p[axis] - at) >= 0.
+  static std::vector<openvdb::Vec3d> clipPolygon(const std::vector<openvdb::Vec3d>& poly, int axis,
+                                                 double at, int side) {
+    std::vector<openvdb::Vec3d> out;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const openvdb::Vec3d& a = poly[i];
+      const openvdb::Vec3d& b = poly[(i + 1) % poly.size()];
+      const double da = side * (a[axis] - at), db = side * (b[axis] - at);
+      if (da >= 0) out.push_back(a);
+      if ((da >= 0) != (db >= 0)) out.push_back(a + (b - a) * (da / (da - db)));
+    }
+    return out;
+  }
+
+  std::vector<openvdb::Vec3d> points_;
+  std::vector<int32_t> owner_;
+};
+
+/// The triangles (indices into @a mesh, increasing) whose index-space bounds come within
+/// @a margin voxels of @a box.
+std::vector<uint32_t> trianglesNear(const TriangleMesh& mesh, double invDx, double zOffset,
+                                    const openvdb::CoordBBox& box, double margin) {
+  const double lo[3] = {box.min().x() - margin, box.min().y() - margin, box.min().z() - margin};
+  const double hi[3] = {box.max().x() + margin, box.max().y() + margin, box.max().z() + margin};
+  std::vector<uint32_t> out;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    bool overlaps = true;
+    for (int a = 0; a < 3 && overlaps; ++a) {
+      double mn = 1e300, mx = -1e300;
+      for (int v = 0; v < 3; ++v) {
+        const Vec3& p = mesh.vertices[mesh.triangles[t][v]];
+        const double c = a == 0 ? p.x * invDx : a == 1 ? p.y * invDx : (p.z - zOffset) * invDx;
+        mn = std::min(mn, c);
+        mx = std::max(mx, c);
+      }
+      overlaps = mx >= lo[a] && mn <= hi[a];
+    }
+    if (overlaps) out.push_back(uint32_t(t));
+  }
+  return out;
+}
+
+/// Mends meshToVolume's band distances into the distance to the nearest triangle.
+///
+/// meshToVolume's values are distances to *a* triangle, found through neighbours limited by
+/// Manhattan distance: up to a voxel above the nearest one's (a sphere: 0.15 voxel; a frame:
+/// 1.0), and a value is not always its own index's distance. Each active voxel here tries
+/// its own and its six face neighbours' triangles, then walks the surface: while the nearest
+/// point of its best triangle lies on that triangle's boundary, the triangles around the
+/// boundary's vertices may be nearer. Passes repeat (Jacobi: each reads the last) over the
+/// leaves whose neighbourhood changed, until none improves. A value only ever becomes the
+/// distance to another, nearer triangle, in meshToVolume's own arithmetic.
+class NearestTriangleRelaxation {
+ public:
+  NearestTriangleRelaxation(openvdb::FloatTree& dist, openvdb::Int32Tree& index,
+                            const IndexSpaceSubset& mesh, float voxelSize)
+      : dist_(dist), index_(index), mesh_(mesh), voxelSize_(voxelSize) {
+    collectLeaves();
+    buildVertexRings();
+    buildTriangleBounds();
+  }
+
+  /// Relax until no value improves or @a maxPasses. \return the passes that improved one.
+  int run(int maxPasses) {
+    std::vector<char> dirty(leaves_.size(), 1);
+    int improving = 0;
+    for (int pass = 0; pass < maxPasses; ++pass) {
+      std::vector<char> changed(leaves_.size(), 0);
+      relaxLeaves(dirty, changed);
+      if (std::find(changed.begin(), changed.end(), 1) == changed.end()) break;
+      ++improving;
+      commit(changed);
+      dirty = leavesNear(changed);
+    }
+    return improving;
+  }
+
+ private:
+  using IndexLeaf = openvdb::Int32Tree::LeafNodeType;
+
+  void collectLeaves() {
+    leaves_.reserve(dist_.leafCount());
+    dist_.getNodes(leaves_);
+    indexLeaves_.resize(leaves_.size());
+    leafAt_.reserve(leaves_.size());
+    for (size_t n = 0; n < leaves_.size(); ++n) {
+      indexLeaves_[n] = index_.probeLeaf(leaves_[n]->origin());
+      leafAt_.emplace(leaves_[n]->origin(), n);
+    }
+    nextValue_.reset(new float[FloatLeaf::SIZE * leaves_.size()]);
+    nextIndex_.reset(new int32_t[FloatLeaf::SIZE * leaves_.size()]);
+  }
+
+  /// The subset's triangles (subset indices) around each vertex of the whole mesh.
+  void buildVertexRings() {
+    ringStart_.assign(mesh_.mesh.vertices.size() + 1, 0);
+    for (uint32_t t : mesh_.triangles)
+      for (uint32_t v : mesh_.mesh.triangles[t]) ++ringStart_[v + 1];
+    for (size_t v = 0; v + 1 < ringStart_.size(); ++v) ringStart_[v + 1] += ringStart_[v];
+    ring_.resize(ringStart_.back());
+    std::vector<uint32_t> fill(ringStart_.begin(), ringStart_.end() - 1);
+    for (size_t n = 0; n < mesh_.triangles.size(); ++n)
+      for (uint32_t v : mesh_.mesh.triangles[mesh_.triangles[n]]) ring_[fill[v]++] = uint32_t(n);
+  }
+
+  void buildTriangleBounds() {
+    bounds_.resize(mesh_.triangles.size());
+    for (size_t t = 0; t < bounds_.size(); ++t) {
+      openvdb::Vec3d p;
+      mesh_.getIndexSpacePoint(t, 0, p);
+      openvdb::BBoxd box(p, p);
+      for (int k = 1; k < 3; ++k) {
+        mesh_.getIndexSpacePoint(t, size_t(k), p);
+        box.expand(p);
+      }
+      bounds_[t] = box;
+    }
+  }
+
+  /// Squared distance (index space) from @a p to subset triangle @a t, with the nearest
+  /// point's barycentric weights in @a uvw.
+  double squaredDistance(int32_t t, const openvdb::Vec3d& p, openvdb::Vec3d& uvw) const {
+    openvdb::Vec3d a, b, c;
+    mesh_.getIndexSpacePoint(size_t(t), 0, a);
+    mesh_.getIndexSpacePoint(size_t(t), 1, b);
+    mesh_.getIndexSpacePoint(size_t(t), 2, c);
+    return (p - openvdb::math::closestPointOnTriangleToPoint(a, c, b, p, uvw)).lengthSqr();
+  }
+
+  /// A lower bound of the squared distance from @a p to triangle @a t: to its bounds.
+  double squaredBoundsDistance(int32_t t, const openvdb::Vec3d& p) const {
+    const openvdb::BBoxd& b = bounds_[size_t(t)];
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double d = std::max({b.min()[a] - p[a], 0.0, p[a] - b.max()[a]});
+      d2 += d * d;
+    }
+    return d2;
+  }
+
+  /// The voxel's best (value world units, triangle, nearest point's weights) so far.
+  struct Best {
+    float value;
+    int32_t triangle;
+    openvdb::Vec3d uvw{1, 0, 0};
+    bool onBoundary = false;
+  };
+
+  static bool onBoundary(const openvdb::Vec3d& uvw) {
+    return std::min({uvw[0], uvw[1], uvw[2]}) <= 1e-9;
+  }
+
+  /// The voxel's own triangle: its distance when nearer than the stored value (which may be
+  /// another triangle's), and its nearest point's weights for the walk.
+  void ownTriangle(const openvdb::Vec3d& p, Best& best) const {
+    const float d = float(std::sqrt(squaredDistance(best.triangle, p, best.uvw))) * voxelSize_;
+    best.onBoundary = onBoundary(best.uvw);
+    best.value = d;  // the whole triangle's (meshToVolume measured a clipped piece)
+  }
+
+  /// Try triangle @a t for the voxel at @a p; true when it is nearer.
+  bool tryTriangle(int32_t t, const openvdb::Vec3d& p, Best& best) const {
+    const double limit = double(best.value) / double(voxelSize_);
+    if (squaredBoundsDistance(t, p) >= limit * limit) return false;
+    openvdb::Vec3d uvw;
+    const float d = float(std::sqrt(squaredDistance(t, p, uvw))) * voxelSize_;
+    if (!(d < best.value)) return false;
+    best = {d, t, uvw, onBoundary(uvw)};
+    return true;
+  }
+
+  /// Walk from the best triangle to nearer ones around its nearest point's vertices.
+  void walk(const openvdb::Vec3d& p, Best& best) const {
+    for (int step = 0; step < 32 && best.onBoundary; ++step) {
+      const auto& corners = mesh_.mesh.triangles[mesh_.triangles[size_t(best.triangle)]];
+      bool moved = false;
+      for (int k = 0; k < 3 && !moved; ++k) {
+        if (best.uvw[k] <= 1e-9) continue;  // the nearest point is not at or next to it
+        for (uint32_t j = ringStart_[corners[k]]; j < ringStart_[corners[k] + 1] && !moved; ++j)
+          moved = tryTriangle(int32_t(ring_[j]), p, best);
+      }
+      if (!moved) break;
+    }
+  }
+
+  void relaxLeaves(const std::vector<char>& dirty, std::vector<char>& changed) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 8),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+                        for (size_t n = r.begin(); n != r.end(); ++n) {
+                          const FloatLeaf& leaf = *leaves_[n];
+                          float* value = &nextValue_[n * FloatLeaf::SIZE];
+                          int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
+                          const IndexLeaf* own = indexLeaves_[n];
+                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
+                            value[i] = leaf.getValue(i);
+                            tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
+                          }
+                          if (!dirty[n] || !own) continue;
+                          for (auto it = leaf.cbeginValueOn(); it; ++it) {
+                            const openvdb::Index i = it.pos();
+                            const openvdb::Coord c = it.getCoord();
+                            const openvdb::Vec3d p(c.x(), c.y(), c.z());
+                            Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
+                            if (best.triangle >= 0) ownTriangle(p, best);
+                            for (int dz = -1; dz <= 1; ++dz)
+                              for (int dy = -1; dy <= 1; ++dy)
+                                for (int dx = -1; dx <= 1; ++dx) {
+                                  const int32_t t = idx.getValue(c.offsetBy(dx, dy, dz));
+                                  if (t >= 0 && t != best.triangle) tryTriangle(t, p, best);
+                                }
+                            if (best.triangle >= 0) walk(p, best);
+                            if (best.value != value[i] || best.triangle != tri[i]) {
+                              if (best.value != value[i]) changed[n] = 1;
+                              value[i] = best.value;
+                              tri[i] = best.triangle;
+                            }
+                          }
+                        }
+                      });
+  }
+
+  void commit(const std::vector<char>& changed) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 16),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t n = r.begin(); n != r.end(); ++n) {
+                          if (!changed[n]) continue;
+                          const float* value = &nextValue_[n * FloatLeaf::SIZE];
+                          const int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
+                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i)
+                            leaves_[n]->setValueOnly(i, value[i]);
+                          if (indexLeaves_[n])
+                            for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i)
+                              indexLeaves_[n]->setValueOnly(i, tri[i]);
+                        }
+                      });
+  }
+
+  /// The leaves that are, or touch by a face, a changed leaf.
+  std::vector<char> leavesNear(const std::vector<char>& changed) const {
+    std::vector<char> dirty(leaves_.size(), 0);
+    for (size_t n = 0; n < leaves_.size(); ++n) {
+      if (!changed[n]) continue;
+      dirty[n] = 1;
+      const openvdb::Coord o = leaves_[n]->origin();
+      for (int a = 0; a < 3; ++a)
+        for (int s : {-8, 8}) {
+          openvdb::Coord q = o;
+          q[a] += s;
+          const auto it = leafAt_.find(q);
+          if (it != leafAt_.end()) dirty[it->second] = 1;
+        }
+    }
+    return dirty;
+  }
+
+  openvdb::FloatTree& dist_;
+  openvdb::Int32Tree& index_;
+  const IndexSpaceSubset& mesh_;
+  const float voxelSize_;
+  std::vector<FloatLeaf*> leaves_;
+  std::vector<IndexLeaf*> indexLeaves_;
+  std::unordered_map<openvdb::Coord, size_t> leafAt_;  ///< leaf origin -> index in leaves_
+  std::unique_ptr<float[]> nextValue_;
+  std::unique_ptr<int32_t[]> nextIndex_;
+  std::vector<uint32_t> ringStart_, ring_;
+  std::vector<openvdb::BBoxd> bounds_;
+};
+
+/// Give every voxel of @a tree's leaves the sign of ray parity (active: the unsigned
+/// distance negated inside; inactive: -1 inside, +1 outside, for the background change
+/// after), and add an inactive leaf-sized tile of -1 for every empty leaf slot of @a box
+/// whose centre is inside: the part's interior beyond the band.
+void applyParitySign(openvdb::FloatTree& tree, const kernel::ColumnParity& parity,
+                     const openvdb::CoordBBox& box) {
+  std::vector<FloatLeaf*> leaves;
+  leaves.reserve(tree.leafCount());
+  tree.getNodes(leaves);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 16),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t n = r.begin(); n != r.end(); ++n) {
+                        FloatLeaf& leaf = *leaves[n];
+                        for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
+                          const openvdb::Coord c = leaf.offsetToGlobalCoord(i);
+                          if (!box.isInside(c)) continue;
+                          const bool in = parity.inside(c.x(), c.y(), double(c.z()));
+                          const float v = leaf.getValue(i);
+                          if (leaf.isValueOn(i))
+                            leaf.setValueOnly(i, in ? -std::fabs(v) : std::fabs(v));
+                          else
+                            leaf.setValueOnly(i, in ? -1.0f : 1.0f);
+                        }
+                      }
+                    });
+  // Empty leaf slots lie a whole band from the surface: one sign each, read at the centre.
+  const openvdb::Coord lo(box.min().x() & ~7, box.min().y() & ~7, box.min().z() & ~7);
+  const int slabs = (box.max().x() - lo.x()) / 8 + 1;
+  std::vector<std::vector<openvdb::Coord>> inside(size_t(std::max(slabs, 0)));
+  tbb::parallel_for(tbb::blocked_range<int>(0, slabs), [&](const tbb::blocked_range<int>& r) {
+    openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
+    for (int s = r.begin(); s != r.end(); ++s) {
+      const int x = lo.x() + 8 * s;
+      for (int y = lo.y(); y <= box.max().y(); y += 8)
+        for (int z = lo.z(); z <= box.max().z(); z += 8) {
+          const openvdb::Coord o(x, y, z);
+          if (acc.probeConstLeaf(o)) continue;
+          const openvdb::Coord c = openvdb::Coord(x + 4, y + 4, z + 4);
+          const int64_t cx = std::clamp<int64_t>(c.x(), box.min().x(), box.max().x());
+          const int64_t cy = std::clamp<int64_t>(c.y(), box.min().y(), box.max().y());
+          if (parity.inside(cx, cy, double(c.z()))) inside[size_t(s)].push_back(o);
+        }
+    }
+  });
+  for (const auto& slab : inside)
+    for (const openvdb::Coord& o : slab) tree.addTile(1, o, -1.0f, false);
+}
+
+}  // namespace
+
+openvdb::CoordBBox levelSetBox(const TriangleMesh& mesh, double voxelSize, const BandWidths& band,
+                               double zOffset) {
+  const Box3 b = mesh.bounds();
+  const double grow = std::max(band.exterior, band.interior) + 1;
+  auto lo = [&](double v) { return int(std::floor(v / voxelSize - grow)) & ~7; };
+  auto hi = [&](double v) { return (int(std::ceil(v / voxelSize + grow)) | 7); };
+  return openvdb::CoordBBox(openvdb::Coord(lo(b.min.x), lo(b.min.y), lo(b.min.z - zOffset)),
+                            openvdb::Coord(hi(b.max.x), hi(b.max.y), hi(b.max.z - zOffset)));
+}
+
+openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSize,
+                                       const BandWidths& band, const openvdb::CoordBBox& region,
+                                       const ProgressFn& progress, double zOffset) {
+  const openvdb::math::Transform::Ptr xform = voxelizerTransform(mesh, voxelSize, zOffset);
+  const float dx = float(xform->voxelSize()[0]);
+  const float exterior = float(band.exterior) * dx, interior = float(band.interior) * dx;
+  const double widest = std::max(band.exterior, band.interior);
+  // One voxel more than asked, for the renormalization's stencil at the region's faces.
+  openvdb::CoordBBox grown = region;
+  grown.expand(1);
+  const double invDx = 1.0 / voxelSize;
+  // Distances: only from the triangles within the band of the box (meshToVolume's values are
+  // then those of the whole mesh there); unsigned, so that the cut leaves no wrong sign.
+  const std::vector<uint32_t> near = trianglesNear(mesh, invDx, zOffset, grown, 2 * widest + 2);
+  auto grid = openvdb::FloatGrid::create(exterior);
+  grid->setTransform(xform);
+  if (!near.empty()) {
+    ProgressInterrupter interrupter(progress, "voxelize");
+    IndexSpaceSubset adapter{mesh, near, invDx, zOffset};
+    // meshToVolume voxelizes whole triangles: a platform-sized face would bring its whole
+    // band into every tile. It gets the triangles clipped to the box and its margin, and
+    // only finds the band and a first triangle per voxel; the relaxation then measures the
+    // distances to the whole triangles, so the clipping leaves no trace in the values.
+    openvdb::BBoxd clip(openvdb::Vec3d(grown.min().x(), grown.min().y(), 0),
+                        openvdb::Vec3d(grown.max().x(), grown.max().y(), 0));
+    clip.expand(widest + 2);
+    const ClippedPieces pieces(adapter, clip);
+    openvdb::Int32Grid index;
+    grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+        interrupter, pieces, *xform, float(widest), 0.0f,
+        openvdb::tools::UNSIGNED_DISTANCE_FIELD | openvdb::tools::DISABLE_RENORMALIZATION |
+            openvdb::tools::DISABLE_NARROW_BAND_TRIMMING,
+        &index);
+    if (interrupter.cancelled()) throw Cancelled("cancelled during voxelization");
+    pieces.toSubsetIndices(index.tree());
+    NearestTriangleRelaxation(grid->tree(), index.tree(), adapter, dx).run(kRelaxPasses);
+  }
+  openvdb::FloatTree& tree = grid->tree();
+  tree.clip(grown);
+  // Signs: ray parity over the whole mesh's triangles in each column.
+  const kernel::ColumnParity parity(mesh, voxelSize, zOffset, grown.min().x(), grown.min().y(),
+                                    grown.max().x(), grown.max().y());
+  applyParitySign(tree, parity, grown);
+  // The band: exterior and interior widths. No renormalization: the distances are already
+  // the nearest triangles' (NearestTriangleRelaxation), and meshToVolume's renormalization step
+  // flips voxels near reflex edges (a voxel 0.75 voxel inside a frame's hole, 0.25 from both
+  // walls' corner, becomes -0.25).
+  {
+    std::vector<FloatLeaf*> leaves;
+    leaves.reserve(tree.leafCount());
+    tree.getNodes(leaves);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 16),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t n = r.begin(); n != r.end(); ++n)
+                          for (auto it = leaves[n]->beginValueOn(); it; ++it) {
+                            const float v = *it;
+                            if (v >= 0 ? !(v < exterior) : !(v > -interior)) it.setValueOff();
+                          }
+                      });
+  }
+  tree.root().setBackground(exterior, false);
+  openvdb::tools::changeAsymmetricLevelSetBackground(tree, exterior, -interior);
+  tree.clip(region);
+  tree.prune();  // exact: leaves cut by the region's faces hold both signs
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  grid->setName("part");
+  return grid;
+}
+
+}  // namespace nuoffset
