@@ -6,8 +6,10 @@
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Morphology.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <memory>
@@ -120,28 +122,30 @@ std::vector<uint32_t> trianglesNear(const TriangleMesh& mesh, double invDx, doub
   return out;
 }
 
-/// Mends meshToVolume's band distances into the distance to the nearest triangle.
+/// Grows meshToVolume's narrow band to the level set's widths and mends its distances into
+/// the distance to the nearest triangle.
 ///
 /// meshToVolume's values are distances to *a* triangle, found through neighbours limited by
 /// Manhattan distance: up to a voxel above the nearest one's (a sphere: 0.15 voxel; a frame:
-/// 1.0), and a value is not always its own index's distance. Each active voxel here tries
-/// its own and its six face neighbours' triangles, then walks the surface: while the nearest
-/// point of its best triangle lies on that triangle's boundary, the triangles around the
-/// boundary's vertices may be nearer. Passes repeat (Jacobi: each reads the last) over the
-/// leaves whose neighbourhood changed, until none improves. A value only ever becomes the
-/// distance to another, nearer triangle, in meshToVolume's own arithmetic.
+/// 1.0), and a value is not always its own index's distance. grow() adds the band layer by
+/// layer from its voxels' triangles; run() relaxes: each active voxel tries its own and its
+/// 26 neighbours' triangles (each once), then walks the surface: while the nearest point of
+/// its best triangle lies on that triangle's boundary, the triangles around the boundary's
+/// vertices may be nearer. Passes repeat (Jacobi: each reads the last) over the leaves whose
+/// neighbourhood changed, until none improves. A value only ever becomes the distance to
+/// another, nearer triangle, in meshToVolume's own arithmetic.
 class NearestTriangleRelaxation {
  public:
   NearestTriangleRelaxation(openvdb::FloatTree& dist, openvdb::Int32Tree& index,
                             const IndexSpaceSubset& mesh, float voxelSize)
       : dist_(dist), index_(index), mesh_(mesh), voxelSize_(voxelSize) {
-    collectLeaves();
     buildVertexRings();
     buildTriangleBounds();
   }
 
   /// Relax until no value improves or @a maxPasses. \return the passes that improved one.
   int run(int maxPasses) {
+    collectLeaves();
     std::vector<char> dirty(leaves_.size(), 1);
     int improving = 0;
     for (int pass = 0; pass < maxPasses; ++pass) {
@@ -155,10 +159,97 @@ class NearestTriangleRelaxation {
     return improving;
   }
 
+  /// Grow the band face by face within @a box (voxel indices): a voxel next to the band
+  /// gets the nearest of its 26 neighbours' triangles (and the walk) and joins it while that
+  /// distance is below its side's width plus one voxel (@a exteriorVoxels outside,
+  /// @a interiorVoxels inside, by @a parity), until a layer adds none. Then run(): each
+  /// voxel is only as good as the layer it grew from.
+  void grow(const openvdb::CoordBBox& box, const kernel::ColumnParity& parity,
+            double exteriorVoxels, double interiorVoxels) {
+    using BoolLeaf = openvdb::BoolTree::LeafNodeType;
+    auto front = std::make_unique<openvdb::BoolTree>(false);
+    front->topologyUnion(dist_);
+    while (!front->empty()) {
+      openvdb::BoolTree candidates(*front);
+      openvdb::tools::dilateActiveValues(candidates, 1, openvdb::tools::NN_FACE,
+                                         openvdb::tools::IGNORE_TILES);
+      candidates.topologyDifference(dist_);
+      candidates.clip(box);
+      std::vector<BoolLeaf*> leaves;
+      candidates.getNodes(leaves);
+      if (leaves.empty()) break;
+      std::vector<float> value(leaves.size() * BoolLeaf::SIZE);
+      std::vector<int32_t> tri(leaves.size() * BoolLeaf::SIZE, -1);
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, leaves.size(), 4),
+          [&](const tbb::blocked_range<size_t>& r) {
+            openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+            std::vector<int32_t> block(1000);
+            for (size_t n = r.begin(); n != r.end(); ++n) {
+              fillIndexBlock(idx, leaves[n]->origin(), block.data());
+              for (auto it = leaves[n]->cbeginValueOn(); it; ++it) {
+                const openvdb::Coord c = it.getCoord();
+                const int i = int(it.pos());
+                const int centre = ((i >> 6) + 1) * 100 + (((i >> 3) & 7) + 1) * 10 + (i & 7) + 1;
+                const openvdb::Vec3d p(c.x(), c.y(), c.z());
+                const bool in = parity.inside(c.x(), c.y(), double(c.z()));
+                const double width = (in ? interiorVoxels : exteriorVoxels) + 1;
+                Best best{float(width) * voxelSize_, -1};
+                int32_t tried[27];
+                int count = 0;
+                for (int dz = -1; dz <= 1; ++dz)
+                  for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                      const int32_t t = block[size_t(centre + dx * 100 + dy * 10 + dz)];
+                      if (t < 0 || t == best.triangle) continue;
+                      bool seen = false;
+                      for (int k = 0; k < count && !seen; ++k) seen = tried[k] == t;
+                      if (seen) continue;
+                      tried[count++] = t;
+                      tryTriangle(t, p, best);
+                    }
+                if (best.triangle < 0) continue;
+                walk(p, best);
+                value[n * BoolLeaf::SIZE + it.pos()] = best.value;
+                tri[n * BoolLeaf::SIZE + it.pos()] = best.triangle;
+              }
+            }
+          });
+      // New leaves one by one, then their voxels in parallel.
+      auto next = std::make_unique<openvdb::BoolTree>(false);
+      std::vector<std::array<void*, 3>> into(leaves.size(), {nullptr, nullptr, nullptr});
+      for (size_t n = 0; n < leaves.size(); ++n) {
+        const int32_t* t = &tri[n * BoolLeaf::SIZE];
+        if (std::all_of(t, t + BoolLeaf::SIZE, [](int32_t x) { return x < 0; })) continue;
+        const openvdb::Coord o = leaves[n]->origin();
+        into[n] = {dist_.touchLeaf(o), index_.touchLeaf(o), next->touchLeaf(o)};
+      }
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 16),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t n = r.begin(); n != r.end(); ++n) {
+                            if (!into[n][0]) continue;
+                            auto* d = static_cast<FloatLeaf*>(into[n][0]);
+                            auto* x = static_cast<IndexLeaf*>(into[n][1]);
+                            auto* f = static_cast<BoolLeaf*>(into[n][2]);
+                            for (openvdb::Index i = 0; i < BoolLeaf::SIZE; ++i) {
+                              const int32_t t = tri[n * BoolLeaf::SIZE + i];
+                              if (t < 0) continue;
+                              d->setValueOn(i, value[n * BoolLeaf::SIZE + i]);
+                              x->setValueOn(i, t);
+                              f->setValueOn(i, true);
+                            }
+                          }
+                        });
+      front = std::move(next);
+    }
+  }
+
  private:
   using IndexLeaf = openvdb::Int32Tree::LeafNodeType;
 
   void collectLeaves() {
+    leaves_.clear();
+    leafAt_.clear();
     leaves_.reserve(dist_.leafCount());
     dist_.getNodes(leaves_);
     indexLeaves_.resize(leaves_.size());
@@ -183,16 +274,16 @@ class NearestTriangleRelaxation {
       for (uint32_t v : mesh_.mesh.triangles[mesh_.triangles[n]]) ring_[fill[v]++] = uint32_t(n);
   }
 
+  /// Every subset triangle's index-space corners (the adapter's points, read once) and
+  /// bounds.
   void buildTriangleBounds() {
     bounds_.resize(mesh_.triangles.size());
+    corners_.resize(mesh_.triangles.size());
     for (size_t t = 0; t < bounds_.size(); ++t) {
-      openvdb::Vec3d p;
-      mesh_.getIndexSpacePoint(t, 0, p);
-      openvdb::BBoxd box(p, p);
-      for (int k = 1; k < 3; ++k) {
-        mesh_.getIndexSpacePoint(t, size_t(k), p);
-        box.expand(p);
-      }
+      for (int k = 0; k < 3; ++k) mesh_.getIndexSpacePoint(t, size_t(k), corners_[t][k]);
+      openvdb::BBoxd box(corners_[t][0], corners_[t][0]);
+      box.expand(corners_[t][1]);
+      box.expand(corners_[t][2]);
       bounds_[t] = box;
     }
   }
@@ -200,11 +291,8 @@ class NearestTriangleRelaxation {
   /// Squared distance (index space) from @a p to subset triangle @a t, with the nearest
   /// point's barycentric weights in @a uvw.
   double squaredDistance(int32_t t, const openvdb::Vec3d& p, openvdb::Vec3d& uvw) const {
-    openvdb::Vec3d a, b, c;
-    mesh_.getIndexSpacePoint(size_t(t), 0, a);
-    mesh_.getIndexSpacePoint(size_t(t), 1, b);
-    mesh_.getIndexSpacePoint(size_t(t), 2, c);
-    return (p - openvdb::math::closestPointOnTriangleToPoint(a, c, b, p, uvw)).lengthSqr();
+    const auto& c = corners_[size_t(t)];
+    return (p - openvdb::math::closestPointOnTriangleToPoint(c[0], c[2], c[1], p, uvw)).lengthSqr();
   }
 
   /// A lower bound of the squared distance from @a p to triangle @a t: to its bounds.
@@ -263,41 +351,77 @@ class NearestTriangleRelaxation {
     }
   }
 
+  /// The triangle indices of a leaf and a one-voxel shell around it: block[(x+1) * 100 +
+  /// (y+1) * 10 + z+1] for leaf offsets x, y, z in [-1, 8].
+  static void fillIndexBlock(openvdb::tree::ValueAccessor<const openvdb::Int32Tree>& idx,
+                             const openvdb::Coord& o, int32_t* block) {
+    // The 27 leaves around (or the tiles there), each looked up once.
+    const IndexLeaf* near[27];
+    int32_t tile[27];
+    for (int i = 0; i < 27; ++i) {
+      const openvdb::Coord q = o.offsetBy((i / 9 - 1) * 8, (i / 3 % 3 - 1) * 8, (i % 3 - 1) * 8);
+      near[i] = idx.probeConstLeaf(q);
+      tile[i] = near[i] ? 0 : idx.getValue(q);
+    }
+    auto part = [](int v) { return v < 0 ? 0 : v < 8 ? 1 : 2; };
+    for (int x = -1; x <= 8; ++x)
+      for (int y = -1; y <= 8; ++y)
+        for (int z = -1; z <= 8; ++z) {
+          const int i = part(x) * 9 + part(y) * 3 + part(z);
+          block[(x + 1) * 100 + (y + 1) * 10 + z + 1] =
+              near[i] ? near[i]->getValue(openvdb::Index(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)))
+                      : tile[i];
+        }
+  }
+
   void relaxLeaves(const std::vector<char>& dirty, std::vector<char>& changed) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 8),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                        openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
-                        for (size_t n = r.begin(); n != r.end(); ++n) {
-                          const FloatLeaf& leaf = *leaves_[n];
-                          float* value = &nextValue_[n * FloatLeaf::SIZE];
-                          int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
-                          const IndexLeaf* own = indexLeaves_[n];
-                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
-                            value[i] = leaf.getValue(i);
-                            tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
-                          }
-                          if (!dirty[n] || !own) continue;
-                          for (auto it = leaf.cbeginValueOn(); it; ++it) {
-                            const openvdb::Index i = it.pos();
-                            const openvdb::Coord c = it.getCoord();
-                            const openvdb::Vec3d p(c.x(), c.y(), c.z());
-                            Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
-                            if (best.triangle >= 0) ownTriangle(p, best);
-                            for (int dz = -1; dz <= 1; ++dz)
-                              for (int dy = -1; dy <= 1; ++dy)
-                                for (int dx = -1; dx <= 1; ++dx) {
-                                  const int32_t t = idx.getValue(c.offsetBy(dx, dy, dz));
-                                  if (t >= 0 && t != best.triangle) tryTriangle(t, p, best);
-                                }
-                            if (best.triangle >= 0) walk(p, best);
-                            if (best.value != value[i] || best.triangle != tri[i]) {
-                              if (best.value != value[i]) changed[n] = 1;
-                              value[i] = best.value;
-                              tri[i] = best.triangle;
-                            }
-                          }
-                        }
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, leaves_.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
+          openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+          std::vector<int32_t> block(1000);
+          for (size_t n = r.begin(); n != r.end(); ++n) {
+            const FloatLeaf& leaf = *leaves_[n];
+            float* value = &nextValue_[n * FloatLeaf::SIZE];
+            int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
+            const IndexLeaf* own = indexLeaves_[n];
+            for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
+              value[i] = leaf.getValue(i);
+              tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
+            }
+            if (!dirty[n] || !own) continue;
+            fillIndexBlock(idx, own->origin(), block.data());
+            for (auto it = leaf.cbeginValueOn(); it; ++it) {
+              const openvdb::Index i = it.pos();
+              const openvdb::Coord c = it.getCoord();
+              const openvdb::Vec3d p(c.x(), c.y(), c.z());
+              Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
+              if (best.triangle >= 0) ownTriangle(p, best);
+              // The 26 neighbours' triangles, each tried once, in the order
+              // of the neighbours (z outermost, x fastest).
+              int32_t tried[27];
+              int count = 0;
+              const int centre =
+                  ((int(i) >> 6) + 1) * 100 + (((int(i) >> 3) & 7) + 1) * 10 + (int(i) & 7) + 1;
+              for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                  for (int dx = -1; dx <= 1; ++dx) {
+                    const int32_t t = block[size_t(centre + dx * 100 + dy * 10 + dz)];
+                    if (t < 0 || t == best.triangle) continue;
+                    bool seen = false;
+                    for (int k = 0; k < count && !seen; ++k) seen = tried[k] == t;
+                    if (seen) continue;
+                    tried[count++] = t;
+                    tryTriangle(t, p, best);
+                  }
+              if (best.triangle >= 0) walk(p, best);
+              if (best.value != value[i] || best.triangle != tri[i]) {
+                if (best.value != value[i]) changed[n] = 1;
+                value[i] = best.value;
+                tri[i] = best.triangle;
+              }
+            }
+          }
+        });
   }
 
   void commit(const std::vector<char>& changed) {
@@ -345,6 +469,7 @@ class NearestTriangleRelaxation {
   std::unique_ptr<int32_t[]> nextIndex_;
   std::vector<uint32_t> ringStart_, ring_;
   std::vector<openvdb::BBoxd> bounds_;
+  std::vector<std::array<openvdb::Vec3d, 3>> corners_;
 };
 
 /// Give every voxel of @a tree's leaves the sign of ray parity (active: the unsigned
@@ -434,15 +559,28 @@ openvdb::FloatGrid::Ptr voxelizeRegion(const TriangleMesh& mesh, double voxelSiz
                         openvdb::Vec3d(grown.max().x(), grown.max().y(), 0));
     clip.expand(widest + 2);
     const ClippedPieces pieces(adapter, clip);
+    // meshToVolume's band is the narrower side's; the relaxation grows it to both widths.
+    const double seed = std::max(1.0, std::min(band.exterior, band.interior));
     openvdb::Int32Grid index;
     grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        interrupter, pieces, *xform, float(widest), 0.0f,
+        interrupter, pieces, *xform, float(seed), 0.0f,
         openvdb::tools::UNSIGNED_DISTANCE_FIELD | openvdb::tools::DISABLE_RENORMALIZATION |
             openvdb::tools::DISABLE_NARROW_BAND_TRIMMING,
         &index);
     if (interrupter.cancelled()) throw Cancelled("cancelled during voxelization");
     pieces.toSubsetIndices(index.tree());
-    NearestTriangleRelaxation(grid->tree(), index.tree(), adapter, dx).run(kRelaxPasses);
+    // The band grown from meshToVolume's triangles to both widths, then relaxed: the
+    // growth's values are distances to real triangles, the relaxation makes them the
+    // nearest ones'.
+    NearestTriangleRelaxation relaxation(grid->tree(), index.tree(), adapter, dx);
+    // Grown as far as meshToVolume's pieces reach, so that a voxel of the box finds its
+    // nearest triangle through the band however far outside the box that triangle lies.
+    openvdb::CoordBBox reach = grown;
+    reach.expand(int(std::ceil(widest)) + 2);
+    const kernel::ColumnParity around(mesh, voxelSize, zOffset, reach.min().x(), reach.min().y(),
+                                      reach.max().x(), reach.max().y());
+    relaxation.grow(reach, around, band.exterior, band.interior);
+    relaxation.run(kRelaxPasses);
   }
   openvdb::FloatTree& tree = grid->tree();
   tree.clip(grown);

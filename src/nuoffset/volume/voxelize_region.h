@@ -12,11 +12,12 @@ namespace nuoffset {
 /// whole: the signed distance (world units, negative inside) of the closed @a mesh at every
 /// voxel of @a region (voxel indices, inclusive) within @a band, on voxelizeMesh's lattice.
 ///
-/// Distances come from meshToVolume (unsigned) over only the triangles within the band of
-/// the box; the sign comes from ray parity along +z over all of the mesh's triangles in each
-/// column (kernel::ColumnParity), so a tile that cuts the part has no wrong sign at the cut.
-/// Voxels and leaf slots farther than the band hold -band.interior (inside) or
-/// +band.exterior (outside) voxels, world units. Every value, active state and sign in
+/// Distances: meshToVolume (unsigned, the narrower side's width) over only the triangles
+/// near the box, clipped to it, grown to both widths and relaxed to the nearest triangles; the sign
+/// comes from ray parity along +z over all of the mesh's triangles in each column
+/// (kernel::ColumnParity), so a tile that cuts the part has no wrong sign at the cut. Voxels and
+/// leaf slots farther than the band hold -band.interior (inside) or +band.exterior (outside)
+/// voxels, world units. Every value, active state and sign in
 /// @a region is the same, bit for bit, as in any larger region's run, so tiles agree with the
 /// whole part. The values are the exact distances to the nearest triangle (within 1.2e-6
 /// voxel of brute force, tests/volume/test_voxelize), which voxelizeMesh's are not: they
