@@ -244,3 +244,41 @@ TEST(CliJob, APartThatFailsWhileRunningStopsTheJobWithoutAReport) {
   for (const auto& e : fs::directory_iterator(d + "/out"))  // no temporaries left behind
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
+
+TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
+  // The frame at 0.003 in needs about 0.3 GiB whole; under a 0.15 GiB budget the job runs it
+  // in tiles, writing its STL tile by tile (ValidStlStream), and stays near the estimate.
+  const std::string d = checks::scratchDir("cli_job_tiles");
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  std::ofstream(d + "/job.json") << R"({"machine": "viper-pro-like", "output": "out",
+      "voxel": 0.003, "parts": [{"file": "frame.stl", "at": [-13, -10]}]})";
+  const auto r = checks::runCli("--memory-budget 0.15 job " + d + "/job.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json rep = readJson(d + "/out/job_report.json");
+  const json& part = rep["parts"][0];
+  ASSERT_TRUE(part["resolution"]["tiles"].is_object()) << part["resolution"].dump();
+  EXPECT_GT(part["resolution"]["tiles"]["count"].get<int>(), 1);
+  size_t triangles = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(d + "/out/frame.stl", &triangles), "");
+  EXPECT_GT(triangles, 100000u);
+  EXPECT_FALSE(part["output"]["mesh_defects"]["written"]["boundary_edges"].get<size_t>());
+  // The estimate is one tile's run and the stream's window, not the whole mesh. (The peak
+  // RSS is printed, not checked: at this size the process's own ~0.1 GiB dominates it.)
+  const double estimate = part["memory_bytes"]["estimated_peak"].get<double>();
+  EXPECT_LE(estimate, 0.15 * double(1 << 30));
+  // The tiles' triangles are a forced one-tile run's: the same count and volume.
+  const auto one =
+      checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +
+                     "--tile-size 100 -o " + d + "/one.stl --report " + d + "/one.json");
+  ASSERT_EQ(one.code, 0) << one.err;
+  const json single = readJson(d + "/one.json");
+  EXPECT_EQ(part["output"]["triangles"], single["output"]["triangles"]);
+  EXPECT_NEAR(part["output"]["volume"].get<double>(), single["output"]["volume"].get<double>(),
+              1e-9 * single["output"]["volume"].get<double>());
+  std::printf(
+      "[job tiles] %d tiles of %d voxels, %zu triangles, estimate %.0f MiB, peak RSS %.0f "
+      "MiB\n",
+      part["resolution"]["tiles"]["count"].get<int>(),
+      part["resolution"]["tiles"]["side_voxels"].get<int>(), triangles, estimate / (1 << 20),
+      part["memory_bytes"]["peak_rss"].get<double>() / (1 << 20));
+}

@@ -86,6 +86,9 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.toolpathTriangles = out.toolpathTriangles;
   rep.meshRepair = out.meshRepair;
   rep.deviation = r.deviation;
+  rep.tiles = r.tiles;
+  rep.tileVoxels = r.tileVoxels;
+  rep.tileHaloVoxels = r.tileHaloVoxels;
   if (run.layerSink) rep.layers = layerReport(*run.layers, run.layerFile, out.layers);
   rep.partVolume = std::fabs(part.mesh.signedVolume());
   rep.toolpathVolume = out.toolpathVolume;

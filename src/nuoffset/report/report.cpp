@@ -92,7 +92,11 @@ nlohmann::json reportJson(const CompensationReport& r) {
         {"adaptivity", r.adaptivity},
         {"max_deviation", r.maxDeviation > 0 ? json(r.maxDeviation) : json(nullptr)},
         {"part_band_voxels",
-         {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}}}},
+         {{"exterior", r.partBand.exterior}, {"interior", r.partBand.interior}}},
+        {"tiles", r.tiles ? json{{"count", r.tiles},
+                                 {"side_voxels", r.tileVoxels},
+                                 {"halo_voxels", r.tileHaloVoxels}}
+                          : json(nullptr)}}},
       {"voxels",
        {{"part_active", r.partActiveVoxels},
         {"toolpath_active", r.toolpathActiveVoxels},

@@ -52,7 +52,10 @@ struct CompensationReport {
   OffsetStats offsets;
   size_t toolpathTriangles = 0;
   MeshRepair meshRepair;  ///< the toolpath mesh's defects before the repair and in the file
-  std::optional<MeshDeviation> deviation;     ///< the toolpath mesh from its level set's zero set
+  std::optional<MeshDeviation> deviation;  ///< the toolpath mesh from its level set's zero set
+  /// Tiled runs: the tiles that held toolpath, their side and halo (voxels); 0: whole part.
+  size_t tiles = 0;
+  int tileVoxels = 0, tileHaloVoxels = 0;
   LayerReport layers;                         ///< the layer file written, if any
   double partVolume = 0, toolpathVolume = 0;  ///< cubed profile units
 };
