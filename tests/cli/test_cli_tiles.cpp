@@ -49,3 +49,27 @@ TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(d + "/a.stl"));
   EXPECT_FALSE(fs::exists(d + "/b.stl"));
 }
+
+TEST(CliTiles, TheStreamedStlIsRepairedAsTheWholeMeshWriterRepairsIt) {
+  // The demo frame at (10, 8) in 0.25 in tiles: its toolpath has two zero-area triangles
+  // whose removal also mends two pinched vertices. The STL is streamed tile by tile; a 3MF
+  // is still written by the whole-mesh writer: both must find and repair the same.
+  const std::string d = demoFolder("cli_tiles_repair");
+  const std::string common =
+      "-q compensate " + d + "/frame.stl --at 10,8 --voxel 0.004 " + "--tile-size 0.25 ";
+  for (const char* out : {"t.stl", "t.3mf"}) {
+    const auto r =
+        checks::runCli(common + "-o " + d + "/" + out + " --report " + d + "/" + out + ".json");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  const auto stl = nlohmann::json::parse(checks::slurp(d + "/t.stl.json"))["output"];
+  const auto mf = nlohmann::json::parse(checks::slurp(d + "/t.3mf.json"))["output"];
+  EXPECT_GT(stl["mesh_defects"]["before_repair"]["zero_area_triangles"].get<int>(), 0);
+  EXPECT_EQ(stl["mesh_defects"]["before_repair"], mf["mesh_defects"]["before_repair"]);
+  EXPECT_EQ(stl["mesh_defects"]["repairs"], mf["mesh_defects"]["repairs"]);
+  EXPECT_EQ(stl["triangles"], mf["triangles"]);
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(d + "/t.stl", &n), "");
+  EXPECT_EQ(n, stl["triangles"].get<size_t>() -
+                   stl["mesh_defects"]["repairs"]["zero_area_triangles_removed"].get<size_t>());
+}

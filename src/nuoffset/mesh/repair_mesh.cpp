@@ -175,11 +175,13 @@ class VertexExaminer {
   }
 
   /// Whether the edge (v, w) is counted at v: once per edge, at its smaller end, or in a
-  /// window at the end examined first (w still open, or both settling and v the smaller).
+  /// window at the end examined first (w not yet examined, or both settling and v the
+  /// smaller).
   bool countsAt(uint32_t v, uint32_t w) const {
     if (!state_) return v < w;
     const VertexState sw = (*state_)[w];
-    return sw == VertexState::open || (sw == VertexState::settling && v < w);
+    return sw == VertexState::open || sw == VertexState::complete ||
+           (sw == VertexState::settling && v < w);
   }
 
   const TriangleMesh& m_;

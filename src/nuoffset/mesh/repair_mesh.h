@@ -72,13 +72,14 @@ MeshRepair repairMesh(TriangleMesh& mesh, double separation, bool countSelfInter
 double zeroAreaTolerance(const Box3& bounds);
 
 /// A vertex of a window onto a mesh that arrives piece by piece (ValidStlStream): its
-/// triangles may still grow (open), are all present now (settling: examined and repaired
-/// this once), or were examined before and some were written (settled: never moved again).
-enum class VertexState : uint8_t { open, settling, settled };
+/// triangles may still grow (open); are all present but it waits for a neighbour (complete);
+/// are all present and it is examined and repaired now, once (settling); or it was examined
+/// before and some of its triangles were written (settled: never moved again).
+enum class VertexState : uint8_t { open, complete, settling, settled };
 
 /// The defects findDefects counts (no self-intersections), over a window's settling vertices
-/// and its ready triangles (no open vertex, one settling): each edge counted at the end that
-/// settles first, so the windows of a mesh together count what findDefects counts on it.
+/// and its ready triangles (no open vertex, a settling one): each edge counted at the end
+/// that settles first, so the windows of a mesh together count what findDefects counts.
 /// @a zeroAreaTol: mesh units^2 (zeroAreaTolerance of the whole mesh's bounds).
 MeshDefects findWindowDefects(const TriangleMesh& window, const std::vector<VertexState>& state,
                               double zeroAreaTol);

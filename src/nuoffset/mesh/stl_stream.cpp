@@ -132,7 +132,7 @@ class ValidStlStream::Impl {
       if (inserted) {
         window_.vertices.push_back(p);
         state_.push_back(VertexState::open);
-      } else if (state_[it->second] != VertexState::open) {
+      } else if (state_[it->second] != VertexState::open) {  // complete or later
         throw std::logic_error(file_.path() +
                                ": a piece reached a vertex that had settled (the pending "
                                "region or the margin is too small)");
@@ -143,20 +143,28 @@ class ValidStlStream::Impl {
       window_.triangles.push_back({local[t[0]], local[t[1]], local[t[2]]});
   }
 
-  /// Settle the open vertices beyond the margin of @a pending; examine, repair and write.
+  /// Settle the open vertices beyond the margin of @a pending whose neighbours are beyond it
+  /// too (so that every triangle around a settling vertex is ready: a zero-area one is
+  /// removed before the vertex is examined, as repairMesh does); examine, repair and write.
   void settle(const std::vector<Box3>& pending) {
     const double margin = o_.margin;
+    std::vector<char> beyond(window_.vertices.size(), 1);
     for (uint32_t v = 0; v < window_.vertices.size(); ++v) {
-      if (state_[v] != VertexState::open) continue;
+      if (state_[v] != VertexState::open) continue;  // a complete one stays beyond
       const Vec3 p = window_.vertices[v] / o_.scale;
-      bool reachable = false;
       for (const Box3& b : pending)
         if (distanceTo(p, b) <= margin) {
-          reachable = true;
+          beyond[v] = 0;
           break;
         }
-      if (!reachable) state_[v] = VertexState::settling;
     }
+    std::vector<char> blocked(window_.vertices.size(), 0);
+    for (const auto& t : window_.triangles)
+      if (!beyond[t[0]] || !beyond[t[1]] || !beyond[t[2]])
+        for (uint32_t v : t) blocked[v] = 1;
+    for (uint32_t v = 0; v < window_.vertices.size(); ++v)
+      if ((state_[v] == VertexState::open || state_[v] == VertexState::complete) && beyond[v])
+        state_[v] = blocked[v] ? VertexState::complete : VertexState::settling;
     const double tol = o_.zeroAreaTolerance;
     MeshRepair round;
     round.before = findWindowDefects(window_, state_, tol);
@@ -178,11 +186,12 @@ class ValidStlStream::Impl {
     writeReady();
   }
 
-  /// Triangles with no open vertex and a settling one: what this round writes.
+  /// Triangles whose vertices are all settling or settled, one settling: what this round
+  /// writes.
   bool ready(const std::array<uint32_t, 3>& t) const {
     bool any = false;
     for (uint32_t v : t) {
-      if (state_[v] == VertexState::open) return false;
+      if (state_[v] == VertexState::open || state_[v] == VertexState::complete) return false;
       any |= state_[v] == VertexState::settling;
     }
     return any;
