@@ -28,6 +28,9 @@ if(NUOFFSET_FUZZ)
   return()
 endif()
 
+# MPI (Debian's OpenMPI) is optional: with it, `mpirun ... vdb_nuoffset job` spreads a job's
+# parts over ranks, and the tests run a job through mpirun.
+find_package(MPI COMPONENTS CXX QUIET)
 add_subdirectory(src)
 add_subdirectory(tools/vdb_nuoffset)
 if(NUOFFSET_BUILD_BENCH)

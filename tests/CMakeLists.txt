@@ -27,11 +27,15 @@ nuoffset_test(test_mesh mesh/test_mesh_io.cpp mesh/test_repair_mesh.cpp mesh/tes
 nuoffset_test(test_pipeline pipeline/test_compensate.cpp pipeline/test_evaluate.cpp
   pipeline/test_cure_models.cpp pipeline/test_compensate_tiles.cpp)
 nuoffset_test(test_cli cli/test_cli.cpp cli/test_cli_simulate.cpp cli/test_cli_robust.cpp
-  cli/test_cli_job.cpp cli/test_cli_layers.cpp cli/test_cli_3mf.cpp cli/test_cli_tiles.cpp)
+  cli/test_cli_job.cpp cli/test_cli_layers.cpp cli/test_cli_3mf.cpp cli/test_cli_tiles.cpp
+  cli/test_cli_mpi.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json PNG::PNG)
 target_compile_definitions(test_cli PRIVATE NUOFFSET_CLI="$<TARGET_FILE:vdb_nuoffset>"
   NUOFFSET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli vdb_nuoffset)
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(test_cli PRIVATE NUOFFSET_MPIRUN="${MPIEXEC_EXECUTABLE}")
+endif()
 nuoffset_test(test_layers layers/test_slice.cpp layers/test_slc_file.cpp layers/test_hatch.cpp
   layers/test_layer_sink.cpp)
 nuoffset_test(test_job job/test_job_file.cpp)

@@ -12,6 +12,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libpng-dev libpolyclipping-dev lib3mf-dev libzip-dev
   prusa-slicer
   libcpp-httplib-dev libsqlite3-dev libssl-dev chromium chromium-driver python3-selenium procps
+  libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev
 )
 missing=()

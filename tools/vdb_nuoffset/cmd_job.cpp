@@ -3,14 +3,20 @@
 // SLC file per part: SLC has no part labels).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "commands.h"
+#include "job_ranks.h"
 #include "layer_output.h"
 #include "nuoffset/atomic_file.h"
 #include "nuoffset/detail/csv.h"
@@ -155,13 +161,20 @@ class JobRun {
 
   int run() {
     useOutputFolderFlag();
+    if (ranks_.distributed()) checkEveryRankHasThisJob();
     ThreadLimit threads(g_.threads);
     shape_ = nuoffset::makeCureShape(job_.machine, false);
     loadAndEstimateParts();
     checkMemory();
-    if (f_.dryRun) return printPlan();
+    assignParts();
+    if (f_.dryRun) return ranks_.rank() == 0 ? printPlan() : 0;
+    if (ranks_.rank() != 0) {
+      runAsWorker();
+      return 0;
+    }
     prepareOutputs();
     compensateParts();
+    receiveFromWorkers();
     writeLayers();
     writeReport();
     return 0;
@@ -216,6 +229,122 @@ class JobRun {
           partBandFor(*shape_, mesh, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth))));
     }
     checkPartsApart(job_, bounds_);
+  }
+
+  /// Under mpirun: every rank must have been given the same job (file bytes, path and
+  /// output folder); a rank that was not stops them all with exit 2.
+  void checkEveryRankHasThisJob() const {
+    std::ifstream in(f_.job, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const uint64_t mine = fingerprint(f_.job + "\n" + job_.outputDir + "\n", fingerprint(bytes));
+    const std::vector<uint64_t> all = ranks_.allGather(mine);
+    for (int r = 0; r < ranks_.size(); ++r)
+      if (all[size_t(r)] != all[0])
+        throw nuoffset::BadInput(
+            f_.job + ": rank " + std::to_string(r) + " of " + std::to_string(ranks_.size()) +
+            " was given a different job (file contents, path or output folder) than rank 0; "
+            "every rank of an MPI job must run the same job file");
+  }
+
+  /// Which rank compensates which part: the largest estimates first, each to the rank with
+  /// the least estimated work so far (the same on every rank: no message needed).
+  void assignParts() {
+    owner_.assign(parts_.size(), 0);
+    if (!ranks_.distributed()) return;
+    std::vector<size_t> order(parts_.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return estimates_[a] > estimates_[b]; });
+    std::vector<double> load(size_t(ranks_.size()), 0.0);
+    for (size_t i : order) {
+      const int r = int(std::min_element(load.begin(), load.end()) - load.begin());
+      owner_[i] = r;
+      load[size_t(r)] += double(estimates_[i]);
+    }
+  }
+
+  /// The output files of part @a i (names in the output folder), as compensateParts()
+  /// writes them.
+  std::vector<std::string> outputNames(size_t i) const {
+    const nuoffset::JobPart& p = job_.parts[i];
+    std::vector<std::string> names = {p.name + "." + job_.meshFormat};
+    if (job_.vdb) names.push_back(p.name + ".vdb");
+    if (layers_.wanted() && layers_.slc()) names.push_back(fs::path(slcFile(p)).filename());
+    return names;
+  }
+
+  /// A rank other than 0: compensate its parts into a private folder, then send rank 0 each
+  /// part's report, files and layer spool, in part order, and remove them.
+  void runAsWorker() {
+    const char* base = std::getenv("TMPDIR");
+    std::string dir = (fs::path(base && *base ? base : "/tmp") / "vdb_nuoffset_rank.XXXXXX");
+    if (!::mkdtemp(dir.data()))
+      throw nuoffset::IoError(dir + ": cannot create this rank's working folder");
+    struct Remove {
+      std::string d;
+      ~Remove() {
+        std::error_code ec;
+        fs::remove_all(d, ec);
+      }
+    } remove{dir};
+    job_.outputDir = dir;
+    if (layers_.wanted()) layers_.output = outFile(fs::path(layers_.output).filename());
+    quietProgress_ = true;
+    prepareOutputs();
+    compensateParts();
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      if (owner_[i] != ranks_.rank()) continue;
+      const std::vector<std::string> names = outputNames(i);
+      const nlohmann::json manifest = {
+          {"part", i},
+          {"folder", dir},
+          {"report", partReports_[i].dump()},
+          {"files", names},
+          {"spooled_layers", spools_[i] ? nlohmann::json(spools_[i]->layerCount()) : nullptr}};
+      ranks_.send(0, kManifestTag, manifest.dump());
+      for (const std::string& n : names) {
+        ranks_.sendFile(0, kFileTag, outFile(n));
+        fs::remove(outFile(n));
+      }
+      if (spools_[i]) {
+        spools_[i]->finish();
+        ranks_.sendFile(0, kFileTag, spools_[i]->path());
+        spools_[i].reset();
+      }
+    }
+  }
+
+  /// Rank 0: every other rank's parts, in part order: their files written in the output
+  /// folder (each atomically), their spools and reports taken as if computed here.
+  void receiveFromWorkers() {
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      const int from = owner_[i];
+      if (from == 0) continue;
+      const nlohmann::json manifest = nlohmann::json::parse(ranks_.receive(from, kManifestTag));
+      if (manifest["part"].get<size_t>() != i)
+        throw std::logic_error("rank " + std::to_string(from) + " sent part " +
+                               manifest["part"].dump() + " where part " + std::to_string(i) +
+                               " was due");
+      for (const auto& n : manifest["files"]) {
+        nuoffset::TemporaryFile file(outFile(n.get<std::string>()), "part output");
+        ranks_.receive(from, kFileTag, file.out());
+        file.commit();
+      }
+      if (!manifest["spooled_layers"].is_null()) {
+        std::ostringstream bytes;
+        ranks_.receive(from, kFileTag, bytes);
+        spools_[i] = std::make_unique<nuoffset::LayerSpool>(outFile(job_.parts[i].name));
+        spools_[i]->addSpooled(bytes.str(), manifest["spooled_layers"].get<size_t>());
+      }
+      // The report names the rank's private folder: it names the output folder here.
+      std::string report = manifest["report"].get<std::string>();
+      const std::string folder = manifest["folder"].get<std::string>();
+      for (size_t at = report.find(folder); at != std::string::npos;
+           at = report.find(folder, at + job_.outputDir.size()))
+        report.replace(at, folder.size(), job_.outputDir);
+      partReports_[i] = nlohmann::json::parse(report);
+      partReports_[i]["rank"] = from;
+    }
   }
 
   /// Every part must fit the budget alone: whole, or else in tiles.
@@ -300,13 +429,18 @@ class JobRun {
   /// The parts, as many at once as the budget allows; each writes its own files.
   void compensateParts() {
     using namespace nuoffset;
-    JobProgress progress(g_.quiet, g_.progressJson,
-                         std::vector<double>(estimates_.begin(), estimates_.end()));
+    // This rank's parts (all of them in one process).
+    std::vector<size_t> mine(estimates_.size(), 0);
+    for (size_t i = 0; i < mine.size(); ++i)
+      if (owner_[i] == ranks_.rank()) mine[i] = estimates_[i];
+    JobProgress progress(g_.quiet || quietProgress_, g_.progressJson,
+                         std::vector<double>(mine.begin(), mine.end()));
     spools_.resize(parts_.size());
     partReports_.resize(parts_.size());
     const int workers =
         g_.threads > 0 ? g_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    schedule_ = runWithinMemoryBudget(estimates_, budget_, workers, [&](size_t i) {
+    schedule_ = runWithinMemoryBudget(mine, budget_, workers, [&](size_t i) {
+      if (owner_[i] != ranks_.rank()) return;
       const JobPart& jp = job_.parts[i];
       PartRun run;
       run.input = jp.file;
@@ -359,6 +493,7 @@ class JobRun {
       rep["json_path"] = jp.jsonPath;
       rep["vdb"] = job_.vdb ? nlohmann::json(run.vdb) : nlohmann::json(nullptr);
       rep["label_id"] = int(i + 1);
+      if (ranks_.distributed()) rep["rank"] = ranks_.rank();
       partReports_[i] = std::move(rep);
       progress.partDone(i, jp.name);
     });
@@ -420,6 +555,7 @@ class JobRun {
           {"max_estimated_concurrent", schedule_.maxReservedBytes},
           {"peak_rss", nuoffset::peakRssBytes()}}},
         {"max_concurrent_parts", schedule_.maxConcurrent},
+        {"ranks", ranks_.size()},
         {"total_seconds", totalSeconds},
         {"parts", partReports_},
     };
@@ -429,8 +565,12 @@ class JobRun {
                    parts_.size(), totalSeconds, schedule_.maxConcurrent, job_.outputDir.c_str());
   }
 
+  static constexpr int kManifestTag = 1, kFileTag = 2;
   const JobFlags& f_;
   const GlobalFlags& g_;
+  const Ranks& ranks_ = Ranks::world();
+  std::vector<int> owner_;      ///< the rank that compensates each part
+  bool quietProgress_ = false;  ///< ranks other than 0 draw no progress
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   nuoffset::JobSpec job_;
   LayerFlags layers_;

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "job_ranks.h"
 #include "nuoffset/atomic_file.h"
 #include "nuoffset/errors.h"
 
@@ -17,13 +18,31 @@ extern "C" void onSignal(int sig) {
   (void)!::write(2, msg, sizeof msg - 1);
   ::_exit(128 + sig);
 }
+/// Print the error and return its code; under mpirun, stop every rank with it (the other
+/// ranks' temporaries are removed by their SIGTERM handler).
 int fail(int code, const char* kind, const std::string& what) {
+  const cli::Ranks& ranks = cli::Ranks::world();
+  if (ranks.distributed()) {
+    std::fprintf(stderr, "vdb_nuoffset (rank %d of %d): %s%s\n", ranks.rank(), ranks.size(), kind,
+                 what.c_str());
+    ranks.abort(code);
+  }
   std::fprintf(stderr, "vdb_nuoffset: %s%s\n", kind, what.c_str());
   return code;
 }
+
+int run(int argc, char** argv);
 }  // namespace
 
 int main(int argc, char** argv) {
+  cli::Ranks::init(argc, argv);
+  const int code = run(argc, argv);
+  cli::Ranks::finalize();
+  return code;
+}
+
+namespace {
+int run(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   CLI::App app{"vdb_nuoffset: location-dependent laser-beam compensation for SLA"};
@@ -52,11 +71,16 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    return code == 0 ? 0 : (cli::Ranks::world().distributed() ? fail(2, "", "bad usage") : 2);
   }
   try {
-    for (auto& [sub, run] : commands)
-      if (sub->parsed()) return run();
+    for (auto& [sub, run] : commands) {
+      if (!sub->parsed()) continue;
+      if (cli::Ranks::world().distributed() && sub->get_name() != "job")
+        throw nuoffset::BadInput("under mpirun only `job` runs across ranks (`" + sub->get_name() +
+                                 "` would have every rank write the same files)");
+      return run();
+    }
     return 2;
   } catch (const nuoffset::BadInput& e) {
     return fail(2, "error: ", e.what());
@@ -74,3 +98,4 @@ int main(int argc, char** argv) {
     return fail(1, "internal error: ", e.what());
   }
 }
+}  // namespace

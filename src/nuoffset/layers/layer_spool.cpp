@@ -97,6 +97,13 @@ void LayerSpool::add(const Layer& L) {
   ++count_;
 }
 
+void LayerSpool::addSpooled(const std::string& bytes, size_t layers) {
+  std::ostream& out = file_->tmp.out();
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+  if (!out) throw IoError(file_->tmp.path() + ": write failed (layer spool; disk full?)");
+  count_ += layers;
+}
+
 void LayerSpool::finish() {
   file_->tmp.close();
 }

@@ -19,6 +19,9 @@ class LayerSpool final : public LayerSink {
   explicit LayerSpool(const std::string& nearPath);
   ~LayerSpool() override;
   void add(const Layer& layer) override;
+  /// Append @a layers layers spooled elsewhere: @a bytes, another spool's file (an MPI
+  /// rank's). \throw IoError
+  void addSpooled(const std::string& bytes, size_t layers);
   /// Close the file for reading. \throw IoError
   void finish() override;
   size_t layerCount() const { return count_; }
