@@ -180,41 +180,27 @@ class NearestTriangleRelaxation {
       if (leaves.empty()) break;
       std::vector<float> value(leaves.size() * BoolLeaf::SIZE);
       std::vector<int32_t> tri(leaves.size() * BoolLeaf::SIZE, -1);
-      tbb::parallel_for(
-          tbb::blocked_range<size_t>(0, leaves.size(), 4),
-          [&](const tbb::blocked_range<size_t>& r) {
-            openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
-            std::vector<int32_t> block(1000);
-            for (size_t n = r.begin(); n != r.end(); ++n) {
-              fillIndexBlock(idx, leaves[n]->origin(), block.data());
-              for (auto it = leaves[n]->cbeginValueOn(); it; ++it) {
-                const openvdb::Coord c = it.getCoord();
-                const int i = int(it.pos());
-                const int centre = ((i >> 6) + 1) * 100 + (((i >> 3) & 7) + 1) * 10 + (i & 7) + 1;
-                const openvdb::Vec3d p(c.x(), c.y(), c.z());
-                const bool in = parity.inside(c.x(), c.y(), double(c.z()));
-                const double width = (in ? interiorVoxels : exteriorVoxels) + 1;
-                Best best{float(width) * voxelSize_, -1};
-                int32_t tried[27];
-                int count = 0;
-                for (int dz = -1; dz <= 1; ++dz)
-                  for (int dy = -1; dy <= 1; ++dy)
-                    for (int dx = -1; dx <= 1; ++dx) {
-                      const int32_t t = block[size_t(centre + dx * 100 + dy * 10 + dz)];
-                      if (t < 0 || t == best.triangle) continue;
-                      bool seen = false;
-                      for (int k = 0; k < count && !seen; ++k) seen = tried[k] == t;
-                      if (seen) continue;
-                      tried[count++] = t;
-                      tryTriangle(t, p, best);
-                    }
-                if (best.triangle < 0) continue;
-                walk(p, best);
-                value[n * BoolLeaf::SIZE + it.pos()] = best.value;
-                tri[n * BoolLeaf::SIZE + it.pos()] = best.triangle;
-              }
-            }
-          });
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 4),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+                          std::vector<int32_t> block(1000);
+                          for (size_t n = r.begin(); n != r.end(); ++n) {
+                            fillIndexBlock(idx, leaves[n]->origin(), block.data());
+                            for (auto it = leaves[n]->cbeginValueOn(); it; ++it) {
+                              const openvdb::Coord c = it.getCoord();
+                              const int centre = blockCentre(it.pos());
+                              const openvdb::Vec3d p(c.x(), c.y(), c.z());
+                              const bool in = parity.inside(c.x(), c.y(), double(c.z()));
+                              const double width = (in ? interiorVoxels : exteriorVoxels) + 1;
+                              Best best{float(width) * voxelSize_, -1};
+                              tryNeighbours(block.data(), centre, p, best);
+                              if (best.triangle < 0) continue;
+                              walk(p, best);
+                              value[n * BoolLeaf::SIZE + it.pos()] = best.value;
+                              tri[n * BoolLeaf::SIZE + it.pos()] = best.triangle;
+                            }
+                          }
+                        });
       // New leaves one by one, then their voxels in parallel.
       auto next = std::make_unique<openvdb::BoolTree>(false);
       std::vector<std::array<void*, 3>> into(leaves.size(), {nullptr, nullptr, nullptr});
@@ -374,54 +360,61 @@ class NearestTriangleRelaxation {
         }
   }
 
+  /// The place of leaf offset @a i in fillIndexBlock's block.
+  static int blockCentre(openvdb::Index i) {
+    return (int(i >> 6) + 1) * 100 + (int((i >> 3) & 7) + 1) * 10 + int(i & 7) + 1;
+  }
+
+  /// Try the triangles of the 26 neighbours of the block's voxel @a centre for the voxel at
+  /// @a p, each once, in the neighbours' order (z outermost, x fastest).
+  void tryNeighbours(const int32_t* block, int centre, const openvdb::Vec3d& p, Best& best) const {
+    int32_t tried[27];
+    int count = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int32_t t = block[size_t(centre + dx * 100 + dy * 10 + dz)];
+          if (t < 0 || t == best.triangle) continue;
+          bool seen = false;
+          for (int k = 0; k < count && !seen; ++k) seen = tried[k] == t;
+          if (seen) continue;
+          tried[count++] = t;
+          tryTriangle(t, p, best);
+        }
+  }
+
   void relaxLeaves(const std::vector<char>& dirty, std::vector<char>& changed) {
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, leaves_.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
-          openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
-          std::vector<int32_t> block(1000);
-          for (size_t n = r.begin(); n != r.end(); ++n) {
-            const FloatLeaf& leaf = *leaves_[n];
-            float* value = &nextValue_[n * FloatLeaf::SIZE];
-            int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
-            const IndexLeaf* own = indexLeaves_[n];
-            for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
-              value[i] = leaf.getValue(i);
-              tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
-            }
-            if (!dirty[n] || !own) continue;
-            fillIndexBlock(idx, own->origin(), block.data());
-            for (auto it = leaf.cbeginValueOn(); it; ++it) {
-              const openvdb::Index i = it.pos();
-              const openvdb::Coord c = it.getCoord();
-              const openvdb::Vec3d p(c.x(), c.y(), c.z());
-              Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
-              if (best.triangle >= 0) ownTriangle(p, best);
-              // The 26 neighbours' triangles, each tried once, in the order
-              // of the neighbours (z outermost, x fastest).
-              int32_t tried[27];
-              int count = 0;
-              const int centre =
-                  ((int(i) >> 6) + 1) * 100 + (((int(i) >> 3) & 7) + 1) * 10 + (int(i) & 7) + 1;
-              for (int dz = -1; dz <= 1; ++dz)
-                for (int dy = -1; dy <= 1; ++dy)
-                  for (int dx = -1; dx <= 1; ++dx) {
-                    const int32_t t = block[size_t(centre + dx * 100 + dy * 10 + dz)];
-                    if (t < 0 || t == best.triangle) continue;
-                    bool seen = false;
-                    for (int k = 0; k < count && !seen; ++k) seen = tried[k] == t;
-                    if (seen) continue;
-                    tried[count++] = t;
-                    tryTriangle(t, p, best);
-                  }
-              if (best.triangle >= 0) walk(p, best);
-              if (best.value != value[i] || best.triangle != tri[i]) {
-                if (best.value != value[i]) changed[n] = 1;
-                value[i] = best.value;
-                tri[i] = best.triangle;
-              }
-            }
-          }
-        });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 8),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
+                        std::vector<int32_t> block(1000);
+                        for (size_t n = r.begin(); n != r.end(); ++n) {
+                          const FloatLeaf& leaf = *leaves_[n];
+                          float* value = &nextValue_[n * FloatLeaf::SIZE];
+                          int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
+                          const IndexLeaf* own = indexLeaves_[n];
+                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
+                            value[i] = leaf.getValue(i);
+                            tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
+                          }
+                          if (!dirty[n] || !own) continue;
+                          fillIndexBlock(idx, own->origin(), block.data());
+                          for (auto it = leaf.cbeginValueOn(); it; ++it) {
+                            const openvdb::Index i = it.pos();
+                            const openvdb::Coord c = it.getCoord();
+                            const openvdb::Vec3d p(c.x(), c.y(), c.z());
+                            Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
+                            if (best.triangle >= 0) ownTriangle(p, best);
+                            tryNeighbours(block.data(), blockCentre(i), p, best);
+                            if (best.triangle >= 0) walk(p, best);
+                            if (best.value != value[i] || best.triangle != tri[i]) {
+                              if (best.value != value[i]) changed[n] = 1;
+                              value[i] = best.value;
+                              tri[i] = best.triangle;
+                            }
+                          }
+                        }
+                      });
   }
 
   void commit(const std::vector<char>& changed) {
