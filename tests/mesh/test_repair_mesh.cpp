@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "helpers/defect_fixtures.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/mesh/primitives.h"
@@ -85,16 +86,7 @@ TEST(RepairMesh, CoincidentCopiesAreWeldedAgainByAnStlReader) {
 }
 
 TEST(RepairMesh, AZeroAreaCapIsRemovedAndItsNeighbourSplitWithoutMovingTheSurface) {
-  // A box whose edge (a, b) carries a midpoint m on one side: the triangle (a, b, c) beside
-  // it becomes (a, m, c) + (m, b, c), and the cap (a, b, m) closes the mesh.
-  TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
-  const auto t1 = m.triangles[0];
-  const uint32_t a = t1[0], b = t1[1], c = t1[2];
-  const uint32_t mid = uint32_t(m.vertices.size());
-  m.vertices.push_back((m.vertices[a] + m.vertices[b]) * 0.5);
-  m.triangles[0] = {a, mid, c};
-  m.triangles.push_back({mid, b, c});
-  m.triangles.push_back({a, b, mid});  // zero area
+  TriangleMesh m = checks::boxWithZeroAreaCap();
   const MeshDefects d = findDefects(m);
   EXPECT_EQ(d.zeroAreaTriangles, 1u);
   EXPECT_EQ(d.boundaryEdges + d.nonManifoldEdges + d.misorientedEdges, 0u);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "helpers/defect_fixtures.h"
 #include "helpers/mesh_checks.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/mesh/primitives.h"
@@ -170,14 +171,7 @@ TEST(ValidStlStream, PinchesOnTheSeamsAreFoundOnceAndRepairedAsTheWholeWriterDoe
 }
 
 TEST(ValidStlStream, AZeroAreaCapOnASeamIsRemovedWithItsNeighbourSplit) {
-  TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
-  const auto t1 = m.triangles[0];
-  const uint32_t a = t1[0], b = t1[1], c = t1[2];
-  const uint32_t mid = uint32_t(m.vertices.size());
-  m.vertices.push_back((m.vertices[a] + m.vertices[b]) * 0.5);
-  m.triangles[0] = {a, mid, c};
-  m.triangles.push_back({mid, b, c});
-  m.triangles.push_back({a, b, mid});  // zero area
+  const TriangleMesh m = checks::boxWithZeroAreaCap();
   const std::string dir = checks::scratchDir("stl_stream_cap");
   const MeshRepair r = streamInTiles(m, {{-0.5, -0.5, 0}, 0.5, 2}, dir + "/tiles.stl", 1e-3);
   EXPECT_EQ(r.before.zeroAreaTriangles, 1u);

@@ -478,6 +478,10 @@ MeshDefects findWindowDefects(const TriangleMesh& window, const std::vector<Vert
   return localDefects(window, zeroAreaTol, &state);
 }
 
+void dropUnusedWindowVertices(TriangleMesh& window, std::vector<VertexState>& state) {
+  dropUnusedVertices(window, &state);
+}
+
 void repairWindow(TriangleMesh& window, std::vector<VertexState>& state, double separation,
                   double zeroAreaTol, MeshRepair& rep) {
   removeZeroAreaTriangles(window, rep, zeroAreaTol, &state);

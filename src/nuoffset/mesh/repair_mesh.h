@@ -91,6 +91,10 @@ MeshDefects findWindowDefects(const TriangleMesh& window, const std::vector<Vert
 void repairWindow(TriangleMesh& window, std::vector<VertexState>& state, double separation,
                   double zeroAreaTol, MeshRepair& repair);
 
+/// Drop the vertices of @a window no triangle uses, with their @a state (triangles
+/// renumbered, the rest kept in order).
+void dropUnusedWindowVertices(TriangleMesh& window, std::vector<VertexState>& state);
+
 /// @a mesh as a binary STL stores and a reader sees it: coordinates times @a scale, rounded
 /// to float, vertices with equal rounded coordinates welded.
 TriangleMesh roundedAsWritten(const TriangleMesh& mesh, double scale);

@@ -242,21 +242,7 @@ class ValidStlStream::Impl {
     if (!file_.out()) throw IoError(file_.path() + ": write failed (disk full?)");
     for (VertexState& s : state_)
       if (s == VertexState::settling) s = VertexState::settled;
-    // Vertices no triangle left uses leave the window.
-    std::vector<uint32_t> index(window_.vertices.size(), UINT32_MAX);
-    for (const auto& t : window_.triangles)
-      for (uint32_t v : t) index[v] = 0;
-    uint32_t n = 0;
-    for (uint32_t v = 0; v < window_.vertices.size(); ++v)
-      if (index[v] == 0) {
-        window_.vertices[n] = window_.vertices[v];
-        state_[n] = state_[v];
-        index[v] = n++;
-      }
-    window_.vertices.resize(n);
-    state_.resize(n);
-    for (auto& t : window_.triangles)
-      for (uint32_t& v : t) v = index[v];
+    dropUnusedWindowVertices(window_, state_);  // the vertices only written triangles used
   }
 
   Options o_;
