@@ -36,6 +36,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/level_set.cpp
   nuoffset/volume/voxelize.cpp
   nuoffset/volume/voxelize_region.cpp
+  nuoffset/volume/kernel/triangle_subset.cpp
   nuoffset/volume/kernel/column_parity.cpp
   nuoffset/volume/morphology.cpp
   nuoffset/volume/kernel/leaf_driver.cpp

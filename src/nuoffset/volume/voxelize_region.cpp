@@ -17,110 +17,22 @@
 
 #include "nuoffset/errors.h"
 #include "nuoffset/volume/kernel/column_parity.h"
+#include "nuoffset/volume/kernel/triangle_subset.h"
 #include "nuoffset/volume/kernel/voxelizer_lattice.h"
 
 namespace nuoffset {
 
 namespace {
 
+using kernel::ClippedPieces;
+using kernel::IndexSpaceSubset;
 using kernel::ProgressInterrupter;
+using kernel::trianglesNear;
 using kernel::voxelizerTransform;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 
 /// Most passes of NearestTriangleRelaxation (later passes visit only changed leaves).
 constexpr int kRelaxPasses = 16;
-
-/// The triangles of a mesh whose index-space bounds reach a box, in the mesh's order, as
-/// meshToVolume reads them (the same points as IndexSpaceMesh).
-struct IndexSpaceSubset {
-  const TriangleMesh& mesh;
-  const std::vector<uint32_t>& triangles;
-  double invDx;
-  double zOffset;
-  size_t polygonCount() const { return triangles.size(); }
-  size_t pointCount() const { return mesh.vertices.size(); }
-  size_t vertexCount(size_t) const { return 3; }
-  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    const Vec3& p = mesh.vertices[mesh.triangles[triangles[n]][v]];
-    pos = openvdb::Vec3d(p.x * invDx, p.y * invDx, (p.z - zOffset) * invDx);
-  }
-};
-
-/// The triangles of an IndexSpaceSubset clipped to an XY box (index space), fanned into
-/// triangles, each remembering its subset triangle: what meshToVolume voxelizes for a tile.
-class ClippedPieces {
- public:
-  ClippedPieces(const IndexSpaceSubset& subset, const openvdb::BBoxd& box) {
-    for (size_t t = 0; t < subset.polygonCount(); ++t) {
-      std::vector<openvdb::Vec3d> poly(3);
-      for (size_t k = 0; k < 3; ++k) subset.getIndexSpacePoint(t, k, poly[k]);
-      for (int axis = 0; axis < 2 && !poly.empty(); ++axis) {
-        poly = clipPolygon(poly, axis, box.min()[axis], +1);
-        poly = clipPolygon(poly, axis, box.max()[axis], -1);
-      }
-      for (size_t k = 1; k + 1 < poly.size(); ++k) {
-        points_.push_back(poly[0]);
-        points_.push_back(poly[k]);
-        points_.push_back(poly[k + 1]);
-        owner_.push_back(int32_t(t));
-      }
-    }
-  }
-  // meshToVolume's adapter.
-  size_t polygonCount() const { return owner_.size(); }
-  size_t pointCount() const { return points_.size(); }
-  size_t vertexCount(size_t) const { return 3; }
-  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
-    pos = points_[3 * n + v];
-  }
-  /// Turn meshToVolume's piece indices in @a index into subset triangle indices.
-  void toSubsetIndices(openvdb::Int32Tree& index) const {
-    for (auto it = index.beginValueOn(); it; ++it)
-      if (*it >= 0 && size_t(*it) < owner_.size()) it.setValue(owner_[size_t(*it)]);
-  }
-
- private:
-  /// Sutherland-Hodgman: the part of @a poly with side * (p[axis] - at) >= 0.
-  static std::vector<openvdb::Vec3d> clipPolygon(const std::vector<openvdb::Vec3d>& poly, int axis,
-                                                 double at, int side) {
-    std::vector<openvdb::Vec3d> out;
-    for (size_t i = 0; i < poly.size(); ++i) {
-      const openvdb::Vec3d& a = poly[i];
-      const openvdb::Vec3d& b = poly[(i + 1) % poly.size()];
-      const double da = side * (a[axis] - at), db = side * (b[axis] - at);
-      if (da >= 0) out.push_back(a);
-      if ((da >= 0) != (db >= 0)) out.push_back(a + (b - a) * (da / (da - db)));
-    }
-    return out;
-  }
-
-  std::vector<openvdb::Vec3d> points_;
-  std::vector<int32_t> owner_;
-};
-
-/// The triangles (indices into @a mesh, increasing) whose index-space bounds come within
-/// @a margin voxels of @a box.
-std::vector<uint32_t> trianglesNear(const TriangleMesh& mesh, double invDx, double zOffset,
-                                    const openvdb::CoordBBox& box, double margin) {
-  const double lo[3] = {box.min().x() - margin, box.min().y() - margin, box.min().z() - margin};
-  const double hi[3] = {box.max().x() + margin, box.max().y() + margin, box.max().z() + margin};
-  std::vector<uint32_t> out;
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    bool overlaps = true;
-    for (int a = 0; a < 3 && overlaps; ++a) {
-      double mn = 1e300, mx = -1e300;
-      for (int v = 0; v < 3; ++v) {
-        const Vec3& p = mesh.vertices[mesh.triangles[t][v]];
-        const double c = a == 0 ? p.x * invDx : a == 1 ? p.y * invDx : (p.z - zOffset) * invDx;
-        mn = std::min(mn, c);
-        mx = std::max(mx, c);
-      }
-      overlaps = mx >= lo[a] && mn <= hi[a];
-    }
-    if (overlaps) out.push_back(uint32_t(t));
-  }
-  return out;
-}
 
 /// Grows meshToVolume's narrow band to the level set's widths and mends its distances into
 /// the distance to the nearest triangle.
