@@ -64,6 +64,7 @@ add_library(nuoffset STATIC
   nuoffset/pipeline/memory_estimate.cpp
   nuoffset/pipeline/compensate.cpp
   nuoffset/pipeline/compensate_tiles.cpp
+  nuoffset/pipeline/detail/tile_work.cpp
   nuoffset/pipeline/simulate.cpp
   nuoffset/pipeline/evaluate.cpp
   # report, job

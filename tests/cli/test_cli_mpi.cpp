@@ -1,5 +1,6 @@
-// `mpirun -np 2 vdb_nuoffset job`: the parts spread over two ranks give the one-process run's
-// files byte for byte; ranks given different job files stop with exit 2 and write nothing.
+// `mpirun -np 2 vdb_nuoffset job`: the parts spread over two ranks, and the tiles of a part
+// over the budget shared by them, give the one-process run's files byte for byte; ranks
+// given different job files stop with exit 2 and write nothing.
 // Skipped when the build has no MPI.
 #include <gtest/gtest.h>
 
@@ -74,6 +75,36 @@ TEST(CliMpi, TwoRanksWriteTheOneProcessFilesByteForByte) {
     }
     EXPECT_EQ(ranks, (std::set<int>{0, 1})) << "both ranks compensated parts";
   }
+#endif
+}
+
+TEST(CliMpi, TwoRanksShareTheTilesOfAPartOverTheBudgetByteForByte) {
+#ifndef NUOFFSET_MPIRUN
+  GTEST_SKIP() << "built without MPI (install libopenmpi-dev openmpi-bin)";
+#else
+  // Under a 0.12 GiB budget per rank the frame at 0.004 in runs in tiles: both ranks
+  // compute some of them and rank 0 writes it; the cube fits and goes whole to one rank.
+  const std::string d = checks::demoFolder("cli_mpi_tiles");
+  std::ofstream(d + "/job.json") << R"({"machine": "viper-pro-like", "output": "out",
+      "voxel": 0.004, "layers": {"file": "platform.cli", "thickness": 0.03},
+      "parts": [{"file": "frame.stl", "at": [-13, -10]},
+                {"file": "cube_1in.stl", "at": [10, 8], "voxel": 0.012}]})";
+  const std::string one = d + "/one", two = d + "/two", flags = " -q --memory-budget 0.12 job ";
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + flags + d + "/job.json -o " + one), 0);
+  ASSERT_EQ(checks::shell(mpirun() + " -np 2 " + NUOFFSET_CLI + flags + d + "/job.json -o " + two +
+                          " 2>" + d + "/mpi.err"),
+            0)
+      << checks::slurp(d + "/mpi.err");
+  for (const char* name : {"frame.stl", "frame.vdb", "cube_1in.stl", "cube_1in.vdb", "platform.cli"})
+    EXPECT_TRUE(checks::slurp(one + "/" + name) == checks::slurp(two + "/" + name)) << name;
+  EXPECT_EQ(checks::stlSlicerDefects(two + "/frame.stl"), "");
+  const auto rep = nlohmann::json::parse(checks::slurp(two + "/job_report.json"));
+  const auto& frame = rep["parts"][0];
+  ASSERT_TRUE(frame["resolution"]["tiles"].is_object()) << frame["resolution"].dump();
+  EXPECT_GE(frame["resolution"]["tiles"]["count"].get<int>(), 4);
+  EXPECT_EQ(frame["rank"], nlohmann::json::array({0, 1})) << "the tiles are shared";
+  EXPECT_TRUE(rep["parts"][1]["rank"].is_number()) << "a part that fits runs on one rank";
+  EXPECT_TRUE(rep["parts"][1]["resolution"]["tiles"].is_null());
 #endif
 }
 

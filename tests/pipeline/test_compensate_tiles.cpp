@@ -6,7 +6,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <condition_variable>
+#include <map>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "helpers/mesh_checks.h"
@@ -97,6 +101,103 @@ TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
   EXPECT_EQ(differingVoxels(*tiled.toolpathField, *one.toolpathField), 0u);
   std::printf("%zu tiles of %d voxels (halo %d): %zu triangles, the same as one tile's\n",
               tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels, tiled.toolpath.triangles.size());
+}
+
+/// Process 0's mailbox of a TileExchange between threads: what the others sent, by tile.
+class Mailbox {
+ public:
+  void put(size_t k, const std::string& bytes) {
+    std::lock_guard<std::mutex> lock(m_);
+    box_[k] = bytes;
+    cv_.notify_all();
+  }
+  std::string take(size_t k) {
+    std::unique_lock<std::mutex> lock(m_);
+    cv_.wait(lock, [&] { return box_.count(k) != 0; });
+    std::string b = std::move(box_[k]);
+    box_.erase(k);
+    return b;
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::map<size_t, std::string> box_;
+};
+
+TEST(CompensateTiles, TilesSharedByThreeProcessesGiveTheOneProcessResult) {
+  // Three callers of compensate() on threads, joined by a TileExchange: process 0's result
+  // (mesh, counters, every assembled grid, the onTile calls) is the one-process run's.
+  const TriangleMesh part = cornerFrame();
+  auto shape = makeCureShape(viperPro(), false);
+  CompensateOptions o;
+  o.voxelSize = 0.004;
+  o.keepGrids = true;
+  o.keepToolpathField = true;
+  o.measureDeviation = true;
+  o.tileSize = 0.2;
+  std::vector<size_t> seen;  // onTile calls: owned triangles of each
+  CompensateOptions alone = o;
+  alone.onTile = [&](const TileOutput& t) { seen.push_back(t.owned.triangles.size()); };
+  const CompensateResult want = compensate(part, *shape, alone);
+  const std::vector<size_t> wantSeen = seen;
+  seen.clear();
+
+  Mailbox mail;
+  std::vector<TileExchange> x(3);
+  std::vector<CompensateResult> got(3);
+  std::vector<size_t> sent(3, 0);
+  std::vector<std::thread> threads;
+  for (int p = 0; p < 3; ++p) {
+    x[size_t(p)].processes = 3;
+    x[size_t(p)].self = p;
+    x[size_t(p)].send = [&, p](size_t k, const std::string& bytes) {
+      EXPECT_EQ(int(k % 3), p);
+      ++sent[size_t(p)];
+      mail.put(k, bytes);
+    };
+    x[size_t(p)].receive = [&](size_t k, int from) {
+      EXPECT_EQ(size_t(from), k % 3);
+      return mail.take(k);
+    };
+  }
+  for (int p = 0; p < 3; ++p)
+    threads.emplace_back([&, p] {
+      CompensateOptions mine = alone;
+      mine.tileExchange = &x[size_t(p)];
+      got[size_t(p)] = compensate(part, *shape, mine);
+    });
+  for (auto& t : threads) t.join();
+  const CompensateResult& r = got[0];
+  EXPECT_GT(sent[1], 2u);
+  EXPECT_GT(sent[2], 2u);
+  EXPECT_EQ(sent[0], 0u);
+  EXPECT_EQ(seen, wantSeen) << "onTile is called on process 0 only, once per tile, in order";
+  EXPECT_EQ(r.tiles, want.tiles);
+  EXPECT_EQ(got[1].tiles, 0u);
+  EXPECT_TRUE(got[1].toolpath.triangles.empty());
+  EXPECT_EQ(r.toolpath.triangles, want.toolpath.triangles);
+  ASSERT_EQ(r.toolpath.vertices.size(), want.toolpath.vertices.size());
+  size_t moved = 0;
+  for (size_t i = 0; i < r.toolpath.vertices.size(); ++i) {
+    const Vec3 &a = r.toolpath.vertices[i], &b = want.toolpath.vertices[i];
+    moved += a.x != b.x || a.y != b.y || a.z != b.z;
+  }
+  EXPECT_EQ(moved, 0u);
+  EXPECT_EQ(r.partActiveVoxels, want.partActiveVoxels);
+  EXPECT_EQ(r.toolpathActiveVoxels, want.toolpathActiveVoxels);
+  EXPECT_EQ(r.erode.exact, want.erode.exact);
+  ASSERT_TRUE(r.deviation && want.deviation);
+  EXPECT_EQ(r.deviation->max, want.deviation->max);
+  EXPECT_EQ(r.deviation->rms, want.deviation->rms);
+  for (const auto& [a, b] : {std::pair{r.part, want.part}, std::pair{r.compensation, want.compensation},
+                             std::pair{r.toolpathField, want.toolpathField},
+                             std::pair{r.toolpathGrid, want.toolpathGrid}}) {
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->getName(), b->getName());
+    EXPECT_EQ(a->tree().leafCount(), b->tree().leafCount()) << a->getName();
+    EXPECT_EQ(differingVoxels(*a, *b), 0u) << a->getName();
+  }
 }
 
 TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {

@@ -60,7 +60,8 @@ class JobProgress {
           {"voxelize", {0.0, 0.2}},
           {"erode", {0.2, 0.7}},
           {"renormalize", {0.7, 0.8}},
-          {"mesh", {0.8, 1.0}}};
+          {"mesh", {0.8, 1.0}},
+          {"tiles", {0.0, 1.0}}};  // a tiled part: its tiles, each with all stages
       for (const auto& [name, span] : kStages)
         if (stage == name) set(i, span.first + (span.second - span.first) * f, name);
       return true;
@@ -246,21 +247,39 @@ class JobRun {
             "every rank of an MPI job must run the same job file");
   }
 
-  /// Which rank compensates which part: the largest estimates first, each to the rank with
-  /// the least estimated work so far (the same on every rank: no message needed).
+  /// Which rank compensates which part. Under MPI, a part that runs in tiles (over the
+  /// budget whole) is shared: every rank computes some of its tiles and rank 0 writes it
+  /// (TileExchange). The others go whole to one rank each: the largest estimates first, to
+  /// the rank with the least estimated work so far, a shared part counting 1/N on each.
+  /// The same on every rank: no message needed.
   void assignParts() {
     owner_.assign(parts_.size(), 0);
+    shared_.assign(parts_.size(), false);
     if (!ranks_.distributed()) return;
-    std::vector<size_t> order(parts_.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](size_t a, size_t b) { return estimates_[a] > estimates_[b]; });
+    const double n = double(ranks_.size());
     std::vector<double> load(size_t(ranks_.size()), 0.0);
+    std::vector<size_t> order;
+    for (size_t i = 0; i < parts_.size(); ++i) {
+      shared_[i] = wholeEstimates_[i] > budget_;
+      if (shared_[i])
+        for (double& l : load) l += double(wholeEstimates_[i]) / n;
+      else
+        order.push_back(i);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return wholeEstimates_[a] > wholeEstimates_[b];
+    });
     for (size_t i : order) {
       const int r = int(std::min_element(load.begin(), load.end()) - load.begin());
       owner_[i] = r;
-      load[size_t(r)] += double(estimates_[i]);
+      load[size_t(r)] += double(wholeEstimates_[i]);
     }
+    tileExchange_.processes = ranks_.size();
+    tileExchange_.self = ranks_.rank();
+    tileExchange_.send = [this](size_t, const std::string& bytes) {
+      ranks_.send(0, kTileTag, bytes);
+    };
+    tileExchange_.receive = [this](size_t, int from) { return ranks_.receive(from, kTileTag); };
   }
 
   /// The output files of part @a i (names in the output folder), as compensateParts()
@@ -347,9 +366,16 @@ class JobRun {
     }
   }
 
-  /// Every part must fit the budget alone: whole, or else in tiles.
+  /// Every part must fit the budget alone: whole, or else in tiles. Under MPI the budget is
+  /// the smallest rank's.
   void checkMemory() {
     budget_ = nuoffset::memoryBudgetOrDefault(g_.memoryBudgetBytes());
+    // Ranks must agree on which parts tile, and how: the smallest rank's budget holds for all.
+    if (ranks_.distributed()) {
+      const std::vector<uint64_t> all = ranks_.allGather(budget_);
+      budget_ = size_t(*std::min_element(all.begin(), all.end()));
+    }
+    wholeEstimates_ = estimates_;
     for (size_t i = 0; i < parts_.size(); ++i) {
       try {
         if (estimates_[i] > budget_) {
@@ -426,9 +452,9 @@ class JobRun {
     return layers_.wanted() && (!layers_.slc() || !layers_.svgDir.empty());
   }
 
-  /// The parts, as many at once as the budget allows; each writes its own files.
+  /// The parts, as many at once as the budget allows; each writes its own files. Shared
+  /// parts (MPI) come first, one at a time, on this thread, in part order on every rank.
   void compensateParts() {
-    using namespace nuoffset;
     // This rank's parts (all of them in one process).
     std::vector<size_t> mine(estimates_.size(), 0);
     for (size_t i = 0; i < mine.size(); ++i)
@@ -437,67 +463,88 @@ class JobRun {
                          std::vector<double>(mine.begin(), mine.end()));
     spools_.resize(parts_.size());
     partReports_.resize(parts_.size());
+    for (size_t i = 0; i < parts_.size(); ++i)
+      if (shared_[i]) {
+        runPart(i, progress);
+        mine[i] = 0;
+      }
     const int workers =
         g_.threads > 0 ? g_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    schedule_ = runWithinMemoryBudget(mine, budget_, workers, [&](size_t i) {
-      if (owner_[i] != ranks_.rank()) return;
-      const JobPart& jp = job_.parts[i];
-      PartRun run;
-      run.input = jp.file;
-      run.stl = outFile(jp.name + "." + job_.meshFormat);
-      run.vdb = job_.vdb ? outFile(jp.name + ".vdb") : "";
-      run.name = jp.name;
-      run.layers = &layers_;
-      run.labelId = int(i + 1);
-      // SLC: the part's own file, written as it is sliced. CLI and SVGs: a spool, merged by
-      // height with the other parts' at the end.
-      std::unique_ptr<LayerOutputs> slc;
-      LayerFanOut layerSinks;
-      if (layers_.wanted() && layers_.slc()) {
-        run.layerFile = slcFile(jp);
-        slc = std::make_unique<LayerOutputs>(
-            layers_, run.layerFile, true, false, std::vector<std::pair<int, std::string>>{},
-            parts_[i].meshUnit, nuoffset::unitScale(job_.machine.unit, parts_[i].meshUnit),
-            planBounds({bounds_[i]}));
-        layerSinks.attach(&slc->sink());
-      } else if (layers_.wanted()) {
-        run.layerFile = layers_.output;
-      }
-      if (spoolLayers()) {
-        spools_[i] = std::make_unique<LayerSpool>(outFile(jp.name));
-        layerSinks.attach(spools_[i].get());
-      }
-      if (!layerSinks.empty()) run.layerSink = &layerSinks;
-      run.layerReference = !layers_.svgDir.empty();
-      run.voxelFlag = voxels_[i];
-      CompensateOptions o;
-      o.voxelSize = voxels_[i];
-      o.adaptivity = job_.adaptivity;
-      o.maxDeviation = job_.maxDeviation;
-      o.sharpFeatures = job_.sharpFeatures;
-      o.measureDeviation = true;  // the job report states every part's
-      o.keepGrids = job_.vdb;
-      o.keepToolpathField = layers_.wanted();
-      o.memoryBudget = budget_;  // a part over it alone runs in tiles (checkMemory)
-      o.tileWhenNeeded = true;
-      o.progress = progress.forPart(i);
-      PartOutcome out;
-      try {
-        out = compensateAndWrite(parts_[i], job_.machine, *shape_, o, run, {});
-      } catch (const BadInput& e) {
-        throw BadInput(partPrefix(i) + e.what());
-      }
-      if (run.layerSink) layerSinks.finish();
-      nlohmann::json& rep = out.report;
-      rep["name"] = jp.name;
-      rep["json_path"] = jp.jsonPath;
-      rep["vdb"] = job_.vdb ? nlohmann::json(run.vdb) : nlohmann::json(nullptr);
-      rep["label_id"] = int(i + 1);
-      if (ranks_.distributed()) rep["rank"] = ranks_.rank();
-      partReports_[i] = std::move(rep);
-      progress.partDone(i, jp.name);
+    schedule_ = nuoffset::runWithinMemoryBudget(mine, budget_, workers, [&](size_t i) {
+      if (owner_[i] == ranks_.rank() && !shared_[i]) runPart(i, progress);
     });
     progress.finish();
+  }
+
+  /// Compensate part @a i and write its files (a shared part on a rank other than 0: only
+  /// compute this rank's tiles of it and hand them to rank 0).
+  void runPart(size_t i, JobProgress& progress) {
+    using namespace nuoffset;
+    const bool computeOnly = shared_[i] && ranks_.rank() != 0;
+    const JobPart& jp = job_.parts[i];
+    PartRun run;
+    run.input = jp.file;
+    run.stl = outFile(jp.name + "." + job_.meshFormat);
+    run.vdb = job_.vdb ? outFile(jp.name + ".vdb") : "";
+    run.name = jp.name;
+    run.layers = &layers_;
+    run.labelId = int(i + 1);
+    // SLC: the part's own file, written as it is sliced. CLI and SVGs: a spool, merged by
+    // height with the other parts' at the end.
+    std::unique_ptr<LayerOutputs> slc;
+    LayerFanOut layerSinks;
+    if (computeOnly) {
+      // No sinks: rank 0 slices and writes this part.
+    } else if (layers_.wanted() && layers_.slc()) {
+      run.layerFile = slcFile(jp);
+      slc = std::make_unique<LayerOutputs>(
+          layers_, run.layerFile, true, false, std::vector<std::pair<int, std::string>>{},
+          parts_[i].meshUnit, nuoffset::unitScale(job_.machine.unit, parts_[i].meshUnit),
+          planBounds({bounds_[i]}));
+      layerSinks.attach(&slc->sink());
+    } else if (layers_.wanted()) {
+      run.layerFile = layers_.output;
+    }
+    if (spoolLayers() && !computeOnly) {
+      spools_[i] = std::make_unique<LayerSpool>(outFile(jp.name));
+      layerSinks.attach(spools_[i].get());
+    }
+    if (!layerSinks.empty()) run.layerSink = &layerSinks;
+    run.layerReference = !layers_.svgDir.empty();
+    run.voxelFlag = voxels_[i];
+    CompensateOptions o;
+    o.voxelSize = voxels_[i];
+    o.adaptivity = job_.adaptivity;
+    o.maxDeviation = job_.maxDeviation;
+    o.sharpFeatures = job_.sharpFeatures;
+    o.measureDeviation = true;  // the job report states every part's
+    o.keepGrids = job_.vdb;
+    o.keepToolpathField = layers_.wanted();
+    o.memoryBudget = budget_;  // a part over it alone runs in tiles (checkMemory)
+    o.tileWhenNeeded = true;
+    o.progress = progress.forPart(i);
+    o.tileExchange = shared_[i] ? &tileExchange_ : nullptr;
+    PartOutcome out;
+    try {
+      out = compensateAndWrite(parts_[i], job_.machine, *shape_, o, run, {});
+    } catch (const BadInput& e) {
+      throw BadInput(partPrefix(i) + e.what());
+    }
+    if (computeOnly) return;
+    if (run.layerSink) layerSinks.finish();
+    nlohmann::json& rep = out.report;
+    rep["name"] = jp.name;
+    rep["json_path"] = jp.jsonPath;
+    rep["vdb"] = job_.vdb ? nlohmann::json(run.vdb) : nlohmann::json(nullptr);
+    rep["label_id"] = int(i + 1);
+    if (shared_[i]) {
+      rep["rank"] = nlohmann::json::array();
+      for (int r = 0; r < ranks_.size(); ++r) rep["rank"].push_back(r);
+    } else if (ranks_.distributed()) {
+      rep["rank"] = ranks_.rank();
+    }
+    partReports_[i] = std::move(rep);
+    progress.partDone(i, jp.name);
   }
 
   /// One CLI file for the platform, a `$$LABEL` per part, in the first part's mesh unit
@@ -565,11 +612,13 @@ class JobRun {
                    parts_.size(), totalSeconds, schedule_.maxConcurrent, job_.outputDir.c_str());
   }
 
-  static constexpr int kManifestTag = 1, kFileTag = 2;
+  static constexpr int kManifestTag = 1, kFileTag = 2, kTileTag = 3;
   const JobFlags& f_;
   const GlobalFlags& g_;
   const Ranks& ranks_ = Ranks::world();
-  std::vector<int> owner_;      ///< the rank that compensates each part
+  std::vector<int> owner_;      ///< the rank that compensates (shared: writes) each part
+  std::vector<bool> shared_;    ///< parts whose tiles every rank computes (MPI)
+  nuoffset::TileExchange tileExchange_;  ///< for shared parts: tiles to rank 0
   bool quietProgress_ = false;  ///< ranks other than 0 draw no progress
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   nuoffset::JobSpec job_;
@@ -579,7 +628,8 @@ class JobRun {
   std::vector<LoadedPart> parts_;
   std::vector<nuoffset::Box3> bounds_;
   std::vector<double> voxels_;
-  std::vector<size_t> estimates_;
+  std::vector<size_t> estimates_;       ///< peak bytes as run: whole, or one tile's plan
+  std::vector<size_t> wholeEstimates_;  ///< peak bytes of each part run whole (its work)
   size_t budget_ = 0;
   nuoffset::ScheduleStats schedule_;
   std::vector<std::unique_ptr<nuoffset::LayerSpool>> spools_;

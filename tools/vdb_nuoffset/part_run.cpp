@@ -134,6 +134,8 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
   };
   o.keepPart = run.layerReference;
   out.result = compensate(part.mesh, shape, o);
+  // A process that only computed tiles for process 0 (TileExchange) has nothing to write.
+  if (o.tileExchange && o.tileExchange->self != 0) return out;
   if (run.report && out.result.tiles) {
     finishOffsets(offsets);
     out.offsets = offsets;

@@ -53,6 +53,22 @@ struct TileOutput {
 /// (CompensateOptions::streamToolpath).
 using TileObserver = std::function<void(const TileOutput& tile)>;
 
+/// Spreads a tiled compensate()'s tiles over processes that all make the same call with
+/// the same part and options (the CLI's MPI ranks): tile k of the plan (in tile order,
+/// empty tiles included) is computed by process k % processes. Process 0 takes every tile
+/// in order, its own and the others' (receive), and builds the result and calls onTile as
+/// one process would: the same bytes. Every other process only computes its tiles and
+/// hands each to process 0 (send); its result then holds the plan's figures only (no
+/// mesh, no grids, tiles = 0) and its onTile is never called.
+struct TileExchange {
+  int processes = 1;  ///< >= 1
+  int self = 0;       ///< this process, in [0, processes)
+  /// Called on the process that computed tile @a k (not 0), in tile order.
+  std::function<void(size_t k, const std::string& bytes)> send;
+  /// Called on process 0, in tile order: what process @a from sent for tile @a k.
+  std::function<std::string(size_t k, int from)> receive;
+};
+
 /// Options of compensate(). Lengths in world units (the machine profile's unit).
 struct CompensateOptions {
   double voxelSize = 0;  ///< world units; 0 = derive from @ref tolerance
@@ -106,6 +122,10 @@ struct CompensateOptions {
   /// and the plan counts one tile's mesh (and a window of its neighbours') instead of the
   /// whole mesh. A whole-part run returns its mesh regardless.
   bool streamToolpath = false;
+  /// Tiled runs: share the tiles with other processes (see TileExchange; null: all here).
+  /// \pre every process's call tiles the part the same way: the same memoryBudget (not 0)
+  /// or tileSize.
+  const TileExchange* tileExchange = nullptr;
   ProgressFn progress;  ///< stages: voxelize, erode, renormalize, mesh (tiled: "tiles")
 };
 

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/errors.h"
 #include "nuoffset/memory.h"
+#include "nuoffset/pipeline/detail/tile_work.h"
 #include "nuoffset/pipeline/memory_estimate.h"
 #include "nuoffset/volume/compensation_field.h"
 #include "nuoffset/volume/erode.h"
@@ -211,82 +213,152 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   return plan;
 }
 
+namespace {
+
+/// A tiled run, a tile at a time: each tile is computed (here, or by another process of a
+/// TileExchange), then taken into the result in tile order.
+class TiledRun {
+ public:
+  TiledRun(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
+           const TilePlan& plan, CompensateResult& r)
+      : part_(part), shape_(shape), o_(o), plan_(plan), r_(r),
+        count_(size_t(plan.nx) * size_t(plan.ny)) {}
+
+  void run() {
+    const TileExchange* x = o_.tileExchange;
+    const int processes = x ? std::max(1, x->processes) : 1, self = x ? x->self : 0;
+    for (int iy = 0; iy < plan_.ny; ++iy)
+      for (int ix = 0; ix < plan_.nx; ++ix) {
+        const size_t k = size_t(iy) * size_t(plan_.nx) + size_t(ix);
+        const int computer = int(k % size_t(processes));
+        if (computer == self) {
+          detail::TileWork work = computeTile(ix, iy, k);
+          if (self == 0)
+            takeTile(work, ix, iy);
+          else
+            x->send(k, detail::tileWorkBytes(work));
+        } else if (self == 0) {
+          detail::TileWork work = detail::tileWorkFromBytes(
+              x->receive(k, computer), "tile " + std::to_string(k) + " from process " +
+                                           std::to_string(computer));
+          takeTile(work, ix, iy);
+        }
+      }
+  }
+
+  MeshDeviation deviation;  ///< rms holds the sum of squares until the end
+  std::map<std::string, double> seconds;
+
+ private:
+  /// The grids a tile hands over: what onTile reads and what the result assembles.
+  bool keepsPartTile() const { return bool(o_.onTile) || o_.keepGrids || o_.keepPart; }
+
+  /// Voxelize, erode, mesh and measure tile (ix, iy), the @a k-th.
+  detail::TileWork computeTile(int ix, int iy, size_t k) const {
+    const openvdb::CoordBBox tile = plan_.tile(ix, iy);
+    const openvdb::CoordBBox ring = grownXY(tile, kRingVoxels);
+    const openvdb::CoordBBox region = grownXY(ring, plan_.halo);
+    // Each stage's progress as a share of this tile's.
+    auto within = [&](double lo, double hi) -> ProgressFn {
+      if (!o_.progress) return {};
+      return [this, k, lo, hi](std::string_view, double f) {
+        return o_.progress("tiles", (double(k) + lo + (hi - lo) * f) / double(count_));
+      };
+    };
+    detail::TileWork w;
+    detail::StageClock clock(w.timings);
+    openvdb::FloatGrid::Ptr partTile =
+        voxelizeRegion(part_, r_.voxelSize, r_.partBand, region, within(0.0, 0.45));
+    clock.stop("voxelize");
+    w.partVoxels = activeVoxelsIn(*partTile, tile);
+    if (w.partVoxels == 0) return w;
+    w.empty = false;
+
+    MorphologyOptions eo;
+    eo.halfWidth = r_.halfWidth;
+    eo.interiorBand = r_.partBand.interior;
+    eo.region = ring;
+    eo.progress = within(0.45, 0.85);
+    openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partTile, shape_, eo, &w.erode);
+    clock.stop("erode");
+
+    ExtractOptions xo;
+    xo.adaptivity = r_.adaptivity;
+    xo.maxDeviation = r_.maxDeviation;
+    xo.projectionSteps = o_.projectionSteps;
+    xo.progress = within(0.85, 1.0);
+    openvdb::BoolTree::Ptr seams;
+    if (r_.adaptivity > 0) {
+      seams = seamVoxels(tile, ring);
+      xo.unmerged = seams.get();
+    }
+    ExtractStats xs;
+    w.owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r_.voxelSize);
+    w.meshings = xs.meshings;
+    w.refinedCells = xs.refinedCells;
+    w.toolpathVoxels = activeVoxelsIn(*eroded, tile);
+    clock.stop("mesh");
+    if (o_.measureDeviation || r_.maxDeviation > 0) {
+      w.deviation = measureMeshDeviation(w.owned, *eroded);
+      clock.stop("measure");
+    }
+    if (o_.keepGrids) w.compensation = compensationField(*partTile, shape_, r_.halfWidth);
+    if (o_.keepGrids || o_.keepToolpathField) w.eroded = eroded;
+    if (keepsPartTile()) w.part = partTile;
+    clock.stop("grids");
+    return w;
+  }
+
+  /// Take computed tile (ix, iy) into the result, in tile order.
+  void takeTile(const detail::TileWork& w, int ix, int iy) {
+    if (!w.empty) {
+      const openvdb::CoordBBox tile = plan_.tile(ix, iy);
+      std::vector<StageTiming> timings;
+      detail::StageClock clock(timings);
+      r_.partActiveVoxels += w.partVoxels;
+      ++r_.tiles;
+      r_.erode.merge(w.erode);
+      r_.mesh.meshings = std::max(r_.mesh.meshings, w.meshings);
+      r_.mesh.refinedCells += w.refinedCells;
+      if (!o_.streamToolpath) append(r_.toolpath, w.owned);
+      r_.toolpathActiveVoxels += w.toolpathVoxels;
+      if (w.deviation) addDeviation(deviation, *w.deviation);
+      if (o_.onTile)
+        o_.onTile({w.owned, *w.part, pendingBoxes(plan_, ix, iy, r_.voxelSize),
+                   kOwnerReachVoxels * r_.voxelSize});
+      if (o_.keepGrids || o_.keepPart) mergeTile(r_.part, *w.part, tile);
+      if (o_.keepGrids) mergeTile(r_.compensation, *w.compensation, tile);
+      if (o_.keepGrids || o_.keepToolpathField) mergeTile(r_.toolpathField, *w.eroded, tile);
+      clock.stop("grids");
+      addTimings(seconds, timings);
+    }
+    addTimings(seconds, w.timings);
+  }
+
+  const TriangleMesh& part_;
+  const CureShape& shape_;
+  const CompensateOptions& o_;
+  const TilePlan& plan_;
+  CompensateResult& r_;
+  const size_t count_;
+};
+
+}  // namespace
+
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
                        const TilePlan& plan, CompensateResult& r) {
   if (o.sharpFeatures)
     throw BadInput(
         "--sharp-features is not available with tiles yet (its untangling pass "
         "reads the whole mesh); leave it off or give the part room in --memory-budget");
+  if (o.tileExchange && (o.tileExchange->self < 0 || o.tileExchange->self >= o.tileExchange->processes))
+    throw std::invalid_argument("TileExchange: self must lie in [0, processes)");
   r.tileVoxels = plan.side;
   r.tileHaloVoxels = plan.halo;
-  std::map<std::string, double> seconds;
-  MeshDeviation deviation;  // rms holds the sum of squares until the end
-  const size_t count = size_t(plan.nx) * size_t(plan.ny);
-  size_t done = 0;
-  for (int iy = 0; iy < plan.ny; ++iy)
-    for (int ix = 0; ix < plan.nx; ++ix, ++done) {
-      const openvdb::CoordBBox tile = plan.tile(ix, iy);
-      const openvdb::CoordBBox ring = grownXY(tile, kRingVoxels);
-      const openvdb::CoordBBox region = grownXY(ring, plan.halo);
-      // Each stage's progress as a share of this tile's.
-      auto within = [&](double lo, double hi) -> ProgressFn {
-        if (!o.progress) return {};
-        return [&, lo, hi](std::string_view, double f) {
-          return o.progress("tiles", (double(done) + lo + (hi - lo) * f) / double(count));
-        };
-      };
-      std::vector<StageTiming> timings;
-      detail::StageClock clock(timings);
-      openvdb::FloatGrid::Ptr partTile =
-          voxelizeRegion(part, r.voxelSize, r.partBand, region, within(0.0, 0.45));
-      clock.stop("voxelize");
-      const size_t partVoxels = activeVoxelsIn(*partTile, tile);
-      if (partVoxels == 0) continue;
-      r.partActiveVoxels += partVoxels;
-      ++r.tiles;
-
-      MorphologyOptions eo;
-      eo.halfWidth = r.halfWidth;
-      eo.interiorBand = r.partBand.interior;
-      eo.region = ring;
-      eo.progress = within(0.45, 0.85);
-      MorphologyStats stats;
-      openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partTile, shape, eo, &stats);
-      r.erode.merge(stats);
-      clock.stop("erode");
-
-      ExtractOptions xo;
-      xo.adaptivity = r.adaptivity;
-      xo.maxDeviation = r.maxDeviation;
-      xo.projectionSteps = o.projectionSteps;
-      xo.progress = within(0.85, 1.0);
-      openvdb::BoolTree::Ptr seams;
-      if (r.adaptivity > 0) {
-        seams = seamVoxels(tile, ring);
-        xo.unmerged = seams.get();
-      }
-      ExtractStats xs;
-      const TriangleMesh owned =
-          ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r.voxelSize);
-      r.mesh.meshings = std::max(r.mesh.meshings, xs.meshings);
-      r.mesh.refinedCells += xs.refinedCells;
-      if (!o.streamToolpath) append(r.toolpath, owned);
-      r.toolpathActiveVoxels += activeVoxelsIn(*eroded, tile);
-      clock.stop("mesh");
-      if (o.measureDeviation || r.maxDeviation > 0) {
-        addDeviation(deviation, measureMeshDeviation(owned, *eroded));
-        clock.stop("measure");
-      }
-      if (o.onTile)
-        o.onTile({owned, *partTile, pendingBoxes(plan, ix, iy, r.voxelSize),
-                  kOwnerReachVoxels * r.voxelSize});
-      if (o.keepGrids || o.keepPart) mergeTile(r.part, *partTile, tile);
-      if (o.keepGrids)
-        mergeTile(r.compensation, *compensationField(*partTile, shape, r.halfWidth), tile);
-      if (o.keepGrids || o.keepToolpathField) mergeTile(r.toolpathField, *eroded, tile);
-      clock.stop("grids");
-      addTimings(seconds, timings);
-    }
+  TiledRun run(part, shape, o, plan, r);
+  run.run();
+  MeshDeviation& deviation = run.deviation;
+  std::map<std::string, double>& seconds = run.seconds;
   weldExactDuplicates(r.toolpath);
   if (deviation.samples) {
     deviation.rms = std::sqrt(deviation.rms / double(deviation.samples));
