@@ -1,10 +1,12 @@
 // Deterministic and atomic outputs: byte-identical files with 1 and 2 threads and across
-// runs; an interrupted run (SIGINT, SIGTERM) exits 130 / 143 and leaves nothing behind.
+// runs; an interrupted run (SIGINT, SIGTERM) exits 130 / 143 and leaves nothing behind; the
+// memory estimate covers the run's peak.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli/cli_run.h"
@@ -47,6 +49,26 @@ TEST(CliRobust, OutputsAreByteIdenticalAcrossThreadCountsAndRuns) {
     ASSERT_GT(a.size(), 1000u) << name("a");
     EXPECT_TRUE(a == bytes(name("b"))) << name("a") << " differs with 2 threads";
     EXPECT_TRUE(a == bytes(name("c"))) << name("a") << " differs on a repeated run";
+  }
+}
+
+TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
+  // The 1 in cube at 0.0025 in: 1.9 M triangles, the writer's checks and, with .vdb and
+  // layers, the grids held for them. The estimate the budget is checked against must not be
+  // below what the run then takes (it was: 0.89 and 0.65 of the peak), nor far above it.
+  const std::string d = checks::demoFolder("cli_estimate");
+  for (const std::string extra : {std::string(), " --vdb " + d + "/c.vdb --layers " + d +
+                                          "/c.slc --layer-thickness 0.01"}) {
+    ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q compensate " + d +
+                    "/cube_1in.stl --at 0,0 --voxel 0.0025 -o " + d + "/c.stl --report " + d +
+                    "/c.json" + extra),
+              0);
+    const auto r = nlohmann::json::parse(bytes(d + "/c.json"))["memory_bytes"];
+    const double estimate = r["estimated_peak"].get<double>(), peak = r["peak_rss"].get<double>();
+    EXPECT_GE(estimate, peak) << extra;
+    EXPECT_LE(estimate, 1.5 * peak) << extra;
+    std::printf("[estimate]%s: %.0f MB estimated, %.0f MB peak RSS\n",
+                extra.empty() ? "" : " with .vdb and layers", estimate / 1e6, peak / 1e6);
   }
 }
 

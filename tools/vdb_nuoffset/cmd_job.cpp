@@ -225,9 +225,11 @@ class JobRun {
                              p.tolerance > 0 ? p.tolerance : job_.tolerance, o, job_.machine);
       const double voxel = resolvedVoxelSize(o, *shape_, bounds_.back());
       voxels_.push_back(voxel);
-      estimates_.push_back(estimatePeakBytes(
-          mesh, voxel,
-          partBandFor(*shape_, mesh, voxel, erosionHalfWidth(CompensateOptions{}.halfWidth))));
+      // Whole, with the grids the job keeps (.vdb, layers) held while the mesh is written.
+      o.voxelSize = voxel;
+      o.keepGrids = job_.vdb;
+      o.keepToolpathField = layers_.wanted();
+      estimates_.push_back(estimateCompensateBytes(mesh, *shape_, o));
     }
     checkPartsApart(job_, bounds_);
   }

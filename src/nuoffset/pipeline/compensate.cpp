@@ -66,6 +66,13 @@ void resolveMeshBound(const CompensateOptions& o, double voxelSize, double& maxD
 
 namespace {
 
+/// Bytes per part band voxel of the grids a whole-part run hands back besides the part's
+/// level set (held while its mesh is written): the renormalized toolpath grid (a thinner
+/// band) and the compensation field for .vdb output, the eroded field for layers.
+double heldBytesPerBandVoxel(const CompensateOptions& o) {
+  return (o.keepGrids ? 6.5 : 0) + (o.keepToolpathField ? 2 : 0);
+}
+
 /// compensate()'s checks and resolved figures before any grid: voxel, bands, the estimate
 /// and, when it tiles, the plan.
 struct Resolved {
@@ -89,7 +96,8 @@ Resolved resolve(const TriangleMesh& part, const CureShape& shape, const Compens
   r.halfWidth = erosionHalfWidth(o.halfWidth);
   r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
-  r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand);
+  r.estimatedPeakBytes =
+      estimatePeakBytes(part, r.voxelSize, r.partBand, heldBytesPerBandVoxel(o));
   if (o.tileSize > 0 ||
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
     // The erosion reads the part within its reach: the interior band (partBandFor).

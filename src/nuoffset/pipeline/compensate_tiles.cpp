@@ -172,10 +172,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   // stencil and the kink test's neighbours.
   plan.halo = (int(std::ceil(reachVoxels)) + 2 + 7) & ~7;
   budget = memoryBudgetOrDefault(budget);
-  const size_t whole = estimatePeakBytes(part, voxelSize, band);
   const size_t meshBytes = estimateMeshBytes(part, voxelSize);
-  const double bandVoxels =
-      double(whole > meshBytes ? whole - meshBytes : 0) / kPeakBytesPerBandVoxel;
+  const double bandVoxels = estimateBandVoxels(part, voxelSize, band);
   const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
   const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
   const size_t heldWhole = (streamToolpath ? 0 : meshBytes) + assembled;

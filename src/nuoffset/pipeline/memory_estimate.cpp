@@ -7,21 +7,34 @@ namespace nuoffset {
 
 namespace {
 
-/// The toolpath mesh for @a area voxel faces: about two triangles per face, with vertices.
+/// The process itself: code, OpenVDB's and TBB's set-up, the input mesh of a usual part
+/// (about 0.15 GB resident before the first grid).
+constexpr double kProcessBytes = 128e6;
+
+/// Triangles of a mesh of @a area voxel faces: about two per face.
+constexpr double kTrianglesPerVoxelFace = 2.2;
+
+/// The toolpath mesh for @a area voxel faces, with vertices.
 double meshBytes(double area) {
-  return area * 2.2 * (12 + 12 + 24);
+  return area * kTrianglesPerVoxelFace * (12 + 12 + 24);
 }
 
 }  // namespace
 
-size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
+double estimateBandVoxels(const TriangleMesh& part, double voxelSize, const BandWidths& band) {
   const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
   const double volume = std::fabs(part.signedVolume()) / std::pow(voxelSize, 3);
-  // Active voxels: a shell of the band's thickness, but never more than the part's volume
-  // plus its exterior shell (thin parts).
-  const double active =
-      std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
-  return size_t(active * kPeakBytesPerBandVoxel + meshBytes(area) + 64e6);
+  return std::min(area * (band.exterior + band.interior), volume + area * band.exterior);
+}
+
+size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band,
+                         double heldBytesPerBandVoxel) {
+  const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
+  const double active = estimateBandVoxels(part, voxelSize, band);
+  const double grids = active * kPeakBytesPerBandVoxel + meshBytes(area);
+  const double mesh = active * (kMeshPhaseBytesPerBandVoxel + heldBytesPerBandVoxel) +
+                      area * kTrianglesPerVoxelFace * kWrittenMeshBytesPerTriangle;
+  return size_t(std::max(grids, mesh) + kProcessBytes);
 }
 
 size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize) {

@@ -17,16 +17,32 @@ constexpr double kPeakBytesPerBandVoxel = 24.0;
 /// width on both sides and keeps meshToVolume's triangle index for the relaxation (38 bytes
 /// per band voxel measured on a 1 in cube at 0.003 in, against voxelizeMesh's 22).
 constexpr double kTiledPeakBytesPerBandVoxel = 40.0;
+/// After the grids' stage of a whole-part run: bytes per active part voxel of the grids
+/// still held while the mesh is checked and written (the part's level set and the
+/// result's field), and bytes per output triangle of the mesh with the writer's checks
+/// (edge maps, weld and self-intersection grids). Fitted to plate_holes whole at 0.004 and
+/// 0.002 in (peak RSS 6.07 and 24.7 GB; 117 M and 622 M part voxels, 26.5 M and 105.8 M
+/// triangles).
+constexpr double kMeshPhaseBytesPerBandVoxel = 5.0;
+constexpr double kWrittenMeshBytesPerTriangle = 200.0;
 /// Peak bytes per active part voxel of simulateCompensation (the field extended in place).
 constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 
+/// Active voxels of the level set of @a mesh (world units) at @a voxelSize (world units)
+/// with @a band (voxels): a shell of the band's thickness, never more than the part's volume
+/// plus its exterior shell (thin parts).
+double estimateBandVoxels(const TriangleMesh& mesh, double voxelSize, const BandWidths& band);
+
 /// Peak bytes of voxelizing @a mesh (world units) at @a voxelSize (world units) with @a band
-/// (voxels), then eroding or dilating it and meshing the result (about two triangles per
-/// voxel face): compensate() and simulate().
-size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandWidths& band);
+/// (voxels), then eroding or dilating it, meshing the result (about two triangles per voxel
+/// face) and checking and writing that mesh whole: compensate() and simulate(). The larger
+/// of the grids' stage and the mesh's stage; @a heldBytesPerBandVoxel more per band voxel
+/// in the mesh's stage for grids kept for the caller (.vdb, layers).
+size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandWidths& band,
+                         double heldBytesPerBandVoxel = 0);
 
 /// Bytes of the toolpath mesh of @a mesh (world units) at @a voxelSize (world units): about
-/// two triangles per voxel face, with their vertices; part of estimatePeakBytes.
+/// two triangles per voxel face, with their vertices (held, not checked or written).
 size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize);
 
 /// Peak bytes of widening @a toolpath (a level set) to @a band (voxels) and dilating it:
