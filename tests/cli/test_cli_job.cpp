@@ -246,13 +246,13 @@ TEST(CliJob, APartThatFailsWhileRunningStopsTheJobWithoutAReport) {
 }
 
 TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
-  // The frame at 0.003 in needs about 0.3 GiB whole; under a 0.15 GiB budget the job runs it
+  // The frame at 0.003 in needs about 0.32 GiB whole; under a 0.3 GiB budget the job runs it
   // in tiles, writing its STL tile by tile (ValidStlStream), and stays near the estimate.
   const std::string d = checks::scratchDir("cli_job_tiles");
   ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
   std::ofstream(d + "/job.json") << R"({"machine": "viper-pro-like", "output": "out",
       "voxel": 0.003, "parts": [{"file": "frame.stl", "at": [-13, -10]}]})";
-  const auto r = checks::runCli("--memory-budget 0.15 job " + d + "/job.json");
+  const auto r = checks::runCli("--memory-budget 0.3 job " + d + "/job.json");
   ASSERT_EQ(r.code, 0) << r.err;
   const json rep = readJson(d + "/out/job_report.json");
   const json& part = rep["parts"][0];
@@ -262,10 +262,12 @@ TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
   EXPECT_EQ(checks::stlSlicerDefects(d + "/out/frame.stl", &triangles), "");
   EXPECT_GT(triangles, 100000u);
   EXPECT_FALSE(part["output"]["mesh_defects"]["written"]["boundary_edges"].get<size_t>());
-  // The estimate is one tile's run and the stream's window, not the whole mesh. (The peak
-  // RSS is printed, not checked: at this size the process's own ~0.1 GiB dominates it.)
+  // The estimate is one tile's run, the stream's window, the .vdb grids and the process,
+  // not the whole mesh, and the run stays near it (it took twice the estimate when the
+  // estimate left out the process).
   const double estimate = part["memory_bytes"]["estimated_peak"].get<double>();
-  EXPECT_LE(estimate, 0.15 * double(1 << 30));
+  EXPECT_LE(estimate, 0.3 * double(1 << 30));
+  EXPECT_LE(part["memory_bytes"]["peak_rss"].get<double>(), 1.15 * estimate);
   // The tiles' triangles are a forced one-tile run's: the same count and volume.
   const auto one =
       checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +

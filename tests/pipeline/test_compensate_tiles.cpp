@@ -229,13 +229,15 @@ TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {
 }
 
 TEST(CompensateTiles, TilesItselfWhenThePartDoesNotFitTheBudget) {
-  const TriangleMesh part = cornerFrame();
-  CompensateOptions wholeRun;
+  // Large enough that tiles (each with its halo, and the process) cost less than the whole.
+  const TriangleMesh part = makeFrame({-12.4, -9.8, 0.1}, {2.2, 1.8, 0.2}, 0.8);
+  CompensateOptions wholeRun;  // as run() runs it
   wholeRun.voxelSize = 0.004;
+  wholeRun.keepGrids = false;
+  wholeRun.keepToolpathField = true;
   const size_t whole = estimateCompensateBytes(part, *makeCureShape(viperPro(), false), wholeRun);
-  // The mesh (held whole) and 80% of the rest: the whole part does not fit, a tile does.
-  const size_t mesh = estimateMeshBytes(part, 0.004);
-  const size_t budget = mesh + (whole - mesh) / 10 * 8;
+  // Just below the whole part's estimate: it does not fit, smaller tiles do.
+  const size_t budget = whole - 1;
   // Refused without tiling, tiled with it.
   EXPECT_THROW(run(part, 0, budget, false), ResourceLimit);
   const CompensateResult tiled = run(part, 0, budget, true);

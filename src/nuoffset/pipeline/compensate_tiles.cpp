@@ -186,7 +186,7 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
                           (double(plan.box.dim().x()) * double(plan.box.dim().y())));
     // A streamed mesh: the tile's triangles, the stream's window and its checks.
     const double window = streamToolpath ? kStreamedMeshFactor * double(meshBytes) * share : 0;
-    return size_t(perTile * share + window) + heldWhole;
+    return size_t(perTile * share + window + kProcessBytes) + heldWhole;
   };
   if (tileSize > 0) {
     plan.side = std::max(8, int(std::ceil(tileSize / voxelSize / 8)) * 8);

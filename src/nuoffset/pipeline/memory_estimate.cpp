@@ -7,10 +7,6 @@ namespace nuoffset {
 
 namespace {
 
-/// The process itself: code, OpenVDB's and TBB's set-up, the input mesh of a usual part
-/// (about 0.15 GB resident before the first grid).
-constexpr double kProcessBytes = 128e6;
-
 /// Triangles of a mesh of @a area voxel faces: about two per face.
 constexpr double kTrianglesPerVoxelFace = 2.2;
 

@@ -25,6 +25,9 @@ constexpr double kTiledPeakBytesPerBandVoxel = 40.0;
 /// triangles).
 constexpr double kMeshPhaseBytesPerBandVoxel = 5.0;
 constexpr double kWrittenMeshBytesPerTriangle = 200.0;
+/// The process itself, counted in every estimate: code, OpenVDB's and TBB's set-up and the
+/// input mesh of a usual part (about 0.15 GB resident before the first grid).
+constexpr double kProcessBytes = 128e6;
 /// Peak bytes per active part voxel of simulateCompensation (the field extended in place).
 constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 
