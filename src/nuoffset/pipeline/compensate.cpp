@@ -68,9 +68,10 @@ namespace {
 
 /// Bytes per part band voxel of the grids a whole-part run hands back besides the part's
 /// level set (held while its mesh is written): the renormalized toolpath grid (a thinner
-/// band) and the compensation field for .vdb output, the eroded field for layers.
+/// band) and the compensation field for .vdb output, the eroded field (on the part's leaves)
+/// for layers.
 double heldBytesPerBandVoxel(const CompensateOptions& o) {
-  return (o.keepGrids ? 6.5 : 0) + (o.keepToolpathField ? 2 : 0);
+  return (o.keepGrids ? 6.5 : 0) + (o.keepToolpathField ? 4.5 : 0);
 }
 
 /// compensate()'s checks and resolved figures before any grid: voxel, bands, the estimate

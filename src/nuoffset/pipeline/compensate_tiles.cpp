@@ -157,10 +157,13 @@ openvdb::CoordBBox TilePlan::tile(int ix, int iy) const {
 }
 
 double assembledBytesPerVoxel(const CompensateOptions& o) {
-  // The part's level set (the whole band, in leaves) 6 bytes per band voxel; the
-  // compensation field, the toolpath field and its renormalized copy (thin bands) 2 each.
-  if (o.keepGrids) return 12;
-  return (o.keepPart ? 6 : 0) + (o.keepToolpathField ? 2 : 0);
+  // Per part band voxel: the part's level set 6 bytes; the compensation field and the eroded
+  // field (the part's leaves, whose topology the erosion keeps) 4.5 each; the renormalized
+  // toolpath grid (a thin band) 2. plate_holes at 0.002 in with SLC layers in tiles took 3.8
+  // bytes per band voxel for the eroded field.
+  const double part = 6, field = 4.5, renormalized = 2;
+  if (o.keepGrids) return part + field + field + renormalized;
+  return (o.keepPart ? part : 0) + (o.keepToolpathField ? field : 0);
 }
 
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
