@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Issue 16's large-platform figures, each one run of the real binary:
 #   bench/large_runs.sh plate    [BUILD]  the generated 24 x 20 x 0.5 in plate with 40 holes
-#                                         (make-demo --bench-plate) at 0.002 in, SLC layers
-#                                         every 0.004 in, --memory-budget 8
+#                                         (make-demo --bench-plate) at 0.002 in,
+#                                         --memory-budget 8; LAYERS=1 adds SLC layers every
+#                                         0.004 in (their field is held whole: about 13.8
+#                                         GiB, refused under 8)
 #   bench/large_runs.sh platform [BUILD]  bench/platform_shared12.json: 12 shared parts at
 #                                         0.002 in on viper-pro-like, --memory-budget 8
 # Prints wall time, peak RSS (GNU time), the estimate and the tiles (from the report).
@@ -23,8 +25,8 @@ case "$what" in
 plate)
   "$bin" -q make-demo "$out" --bench-plate
   cmd=("$bin" --memory-budget "$budget" compensate "$out/plate_24x20in_40holes.stl" --at 0,0
-       --voxel 0.002 -o "$out/plate.stl" --layers "$out/plate.slc" --layer-thickness 0.004
-       --report "$out/report.json")
+       --voxel 0.002 -o "$out/plate.stl" --report "$out/report.json")
+  [ "${LAYERS:-0}" = 1 ] && cmd+=(--layers "$out/plate.slc" --layer-thickness 0.004)
   report=$out/report.json ;;
 platform)
   [ -d "$here/../../shared/models/parts" ] || { echo "large_runs.sh: ../shared/models is absent" >&2; exit 2; }
