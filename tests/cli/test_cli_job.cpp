@@ -267,7 +267,9 @@ TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
   // estimate left out the process).
   const double estimate = part["memory_bytes"]["estimated_peak"].get<double>();
   EXPECT_LE(estimate, 0.3 * double(1 << 30));
+#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer's shadow memory and quarantine are not counted
   EXPECT_LE(part["memory_bytes"]["peak_rss"].get<double>(), 1.15 * estimate);
+#endif
   // The tiles' triangles are a forced one-tile run's: the same count and volume.
   const auto one =
       checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +

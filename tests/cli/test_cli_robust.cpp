@@ -65,7 +65,9 @@ TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
               0);
     const auto r = nlohmann::json::parse(bytes(d + "/c.json"))["memory_bytes"];
     const double estimate = r["estimated_peak"].get<double>(), peak = r["peak_rss"].get<double>();
+#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer's shadow memory and quarantine are not counted
     EXPECT_GE(estimate, peak) << extra;
+#endif
     EXPECT_LE(estimate, 1.5 * peak) << extra;
     std::printf("[estimate]%s: %.0f MB estimated, %.0f MB peak RSS\n",
                 extra.empty() ? "" : " with .vdb and layers", estimate / 1e6, peak / 1e6);
