@@ -149,7 +149,10 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   if (!in.atEnd()) in.fail("bytes after the end");
   if (names.empty()) return w;
   std::istringstream is(gridBytes, std::ios_base::binary);
-  openvdb::GridPtrVecPtr grids = openvdb::io::Stream(is).getGrids();
+  // Read now, not delayed: a delayed-load stream keeps reading leaf buffers from a copy of
+  // the stream later, on whatever thread first touches them (AddressSanitizer caught a read
+  // past that copy during the renormalization's sweeps).
+  openvdb::GridPtrVecPtr grids = openvdb::io::Stream(is, /*delayLoad=*/false).getGrids();
   if (!grids || grids->size() != names.size()) in.fail("grid count");
   for (size_t i = 0; i < names.size(); ++i) {
     auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>((*grids)[i]);
