@@ -71,7 +71,8 @@ namespace {
 /// band) and the compensation field for .vdb output, the eroded field (on the part's leaves)
 /// for layers.
 double heldBytesPerBandVoxel(const CompensateOptions& o) {
-  return (o.keepGrids ? 6.5 : 0) + (o.keepToolpathField ? 4.5 : 0);
+  return (o.keepGrids ? kRenormalizedBytesPerBandVoxel + kFieldBytesPerBandVoxel : 0) +
+         (o.keepToolpathField ? kFieldBytesPerBandVoxel : 0);
 }
 
 /// compensate()'s checks and resolved figures before any grid: voxel, bands, the estimate

@@ -157,12 +157,9 @@ openvdb::CoordBBox TilePlan::tile(int ix, int iy) const {
 }
 
 double assembledBytesPerVoxel(const CompensateOptions& o) {
-  // Per part band voxel: the part's level set 6 bytes; the compensation field and the eroded
-  // field (the part's leaves, whose topology the erosion keeps) 4.5 each; the renormalized
-  // toolpath grid (a thin band) 2. plate_holes at 0.002 in with SLC layers in tiles took 3.8
-  // bytes per band voxel for the eroded field.
-  const double part = 6, field = 4.5, renormalized = 2;
-  if (o.keepGrids) return part + field + field + renormalized;
+  // .vdb: the part, the compensation field, the eroded field and its renormalized copy.
+  const double part = kPartGridBytesPerBandVoxel, field = kFieldBytesPerBandVoxel;
+  if (o.keepGrids) return part + field + field + kRenormalizedBytesPerBandVoxel;
   return (o.keepPart ? part : 0) + (o.keepToolpathField ? field : 0);
 }
 

@@ -25,6 +25,13 @@ constexpr double kTiledPeakBytesPerBandVoxel = 40.0;
 /// triangles).
 constexpr double kMeshPhaseBytesPerBandVoxel = 5.0;
 constexpr double kWrittenMeshBytesPerTriangle = 200.0;
+/// Bytes per part band voxel of each grid a run keeps for its caller (whole-part runs hand
+/// them back; tiled runs assemble them from the tiles): the part's level set; the eroded
+/// field (on the part's leaves, whose topology the erosion keeps: plate_holes at 0.002 in
+/// took 3.8) and the compensation field; the renormalized toolpath grid (a thin band).
+constexpr double kPartGridBytesPerBandVoxel = 6.0;
+constexpr double kFieldBytesPerBandVoxel = 4.5;
+constexpr double kRenormalizedBytesPerBandVoxel = 2.0;
 /// The process itself, counted in every estimate: code, OpenVDB's and TBB's set-up and the
 /// input mesh of a usual part (about 0.15 GB resident before the first grid).
 constexpr double kProcessBytes = 128e6;
