@@ -95,7 +95,8 @@ TEST(CliMpi, TwoRanksShareTheTilesOfAPartOverTheBudgetByteForByte) {
                           " 2>" + d + "/mpi.err"),
             0)
       << checks::slurp(d + "/mpi.err");
-  for (const char* name : {"frame.stl", "frame.vdb", "cube_1in.stl", "cube_1in.vdb", "platform.cli"})
+  for (const char* name :
+       {"frame.stl", "frame.vdb", "cube_1in.stl", "cube_1in.vdb", "platform.cli"})
     EXPECT_TRUE(checks::slurp(one + "/" + name) == checks::slurp(two + "/" + name)) << name;
   EXPECT_EQ(checks::stlSlicerDefects(two + "/frame.stl"), "");
   const auto rep = nlohmann::json::parse(checks::slurp(two + "/job_report.json"));

@@ -57,8 +57,8 @@ TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
   // layers, the grids held for them. The estimate the budget is checked against must not be
   // below what the run then takes (it was: 0.89 and 0.65 of the peak), nor far above it.
   const std::string d = checks::demoFolder("cli_estimate");
-  for (const std::string extra : {std::string(), " --vdb " + d + "/c.vdb --layers " + d +
-                                          "/c.slc --layer-thickness 0.01"}) {
+  for (const std::string& extra :
+       {std::string(), " --vdb " + d + "/c.vdb --layers " + d + "/c.slc --layer-thickness 0.01"}) {
     ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q compensate " + d +
                     "/cube_1in.stl --at 0,0 --voxel 0.0025 -o " + d + "/c.stl --report " + d +
                     "/c.json" + extra),

@@ -21,8 +21,8 @@ TEST(MakePlateWithHoles, IsClosedOutwardWithTheAnalyticCountAndVolume) {
   };
   for (const Case& k : {Case{{24, 20, 0.5}, 8, 5, 16, 0.5}, Case{{3, 1, 0.25}, 3, 1, 1, 0.2},
                         Case{{2, 3, 1}, 1, 2, 5, 0.7}}) {
-    const TriangleMesh m = makePlateWithHoles({1.5, -2, 0.25}, k.size, k.cols, k.rows, k.radius,
-                                              k.perSide);
+    const TriangleMesh m =
+        makePlateWithHoles({1.5, -2, 0.25}, k.size, k.cols, k.rows, k.radius, k.perSide);
     const int holes = k.cols * k.rows, n = k.perSide;
     EXPECT_EQ(m.triangles.size(), size_t(24 * n * holes + 4 * n * (k.cols + k.rows)));
     EXPECT_EQ(checks::watertightOutward(m, 1), "");

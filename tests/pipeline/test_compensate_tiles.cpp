@@ -190,9 +190,10 @@ TEST(CompensateTiles, TilesSharedByThreeProcessesGiveTheOneProcessResult) {
   ASSERT_TRUE(r.deviation && want.deviation);
   EXPECT_EQ(r.deviation->max, want.deviation->max);
   EXPECT_EQ(r.deviation->rms, want.deviation->rms);
-  for (const auto& [a, b] : {std::pair{r.part, want.part}, std::pair{r.compensation, want.compensation},
-                             std::pair{r.toolpathField, want.toolpathField},
-                             std::pair{r.toolpathGrid, want.toolpathGrid}}) {
+  for (const auto& [a, b] :
+       {std::pair{r.part, want.part}, std::pair{r.compensation, want.compensation},
+        std::pair{r.toolpathField, want.toolpathField},
+        std::pair{r.toolpathGrid, want.toolpathGrid}}) {
     ASSERT_TRUE(a && b);
     EXPECT_EQ(a->getName(), b->getName());
     EXPECT_EQ(a->tree().leafCount(), b->tree().leafCount()) << a->getName();

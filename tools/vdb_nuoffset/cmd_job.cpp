@@ -268,9 +268,8 @@ class JobRun {
       else
         order.push_back(i);
     }
-    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-      return wholeEstimates_[a] > wholeEstimates_[b];
-    });
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return wholeEstimates_[a] > wholeEstimates_[b]; });
     for (size_t i : order) {
       const int r = int(std::min_element(load.begin(), load.end()) - load.begin());
       owner_[i] = r;
@@ -618,10 +617,10 @@ class JobRun {
   const JobFlags& f_;
   const GlobalFlags& g_;
   const Ranks& ranks_ = Ranks::world();
-  std::vector<int> owner_;      ///< the rank that compensates (shared: writes) each part
-  std::vector<bool> shared_;    ///< parts whose tiles every rank computes (MPI)
+  std::vector<int> owner_;               ///< the rank that compensates (shared: writes) each part
+  std::vector<bool> shared_;             ///< parts whose tiles every rank computes (MPI)
   nuoffset::TileExchange tileExchange_;  ///< for shared parts: tiles to rank 0
-  bool quietProgress_ = false;  ///< ranks other than 0 draw no progress
+  bool quietProgress_ = false;           ///< ranks other than 0 draw no progress
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   nuoffset::JobSpec job_;
   LayerFlags layers_;

@@ -49,8 +49,8 @@ TriangleMesh makeFrame(const Vec3& c, const Vec3& s, double hole) {
   return m;
 }
 
-TriangleMesh makePlateWithHoles(const Vec3& c, const Vec3& s, int cols, int rows,
-                                double holeRadius, int perSide) {
+TriangleMesh makePlateWithHoles(const Vec3& c, const Vec3& s, int cols, int rows, double holeRadius,
+                                int perSide) {
   if (cols < 1 || rows < 1 || perSide < 1)
     throw std::invalid_argument("makePlateWithHoles: cols, rows and perSide must be >= 1");
   const double w = s.x / cols, h = s.y / rows;  // cell sides, world units
@@ -107,7 +107,7 @@ TriangleMesh makePlateWithHoles(const Vec3& c, const Vec3& s, int cols, int rows
       for (int k = 0; k < ring; ++k) {
         quad(outer[1][k], outer[1][k + 1], hole[1][k + 1], hole[1][k]);  // top, faces up
         quad(hole[0][k], hole[0][k + 1], outer[0][k + 1], outer[0][k]);  // bottom, faces down
-        quad(hole[0][k + 1], hole[0][k], hole[1][k], hole[1][k + 1]);    // hole wall, faces its axis
+        quad(hole[0][k + 1], hole[0][k], hole[1][k], hole[1][k + 1]);  // hole wall, faces its axis
       }
     }
   const int nx = cols * n, ny = rows * n;

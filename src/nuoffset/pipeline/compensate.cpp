@@ -98,8 +98,7 @@ Resolved resolve(const TriangleMesh& part, const CureShape& shape, const Compens
   r.halfWidth = erosionHalfWidth(o.halfWidth);
   r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
-  r.estimatedPeakBytes =
-      estimatePeakBytes(part, r.voxelSize, r.partBand, heldBytesPerBandVoxel(o));
+  r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand, heldBytesPerBandVoxel(o));
   if (o.tileSize > 0 ||
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
     // The erosion reads the part within its reach: the interior band (partBandFor).

@@ -219,7 +219,11 @@ class TiledRun {
  public:
   TiledRun(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
            const TilePlan& plan, CompensateResult& r)
-      : part_(part), shape_(shape), o_(o), plan_(plan), r_(r),
+      : part_(part),
+        shape_(shape),
+        o_(o),
+        plan_(plan),
+        r_(r),
         count_(size_t(plan.nx) * size_t(plan.ny)) {}
 
   void run() {
@@ -237,8 +241,8 @@ class TiledRun {
             x->send(k, detail::tileWorkBytes(work));
         } else if (self == 0) {
           detail::TileWork work = detail::tileWorkFromBytes(
-              x->receive(k, computer), "tile " + std::to_string(k) + " from process " +
-                                           std::to_string(computer));
+              x->receive(k, computer),
+              "tile " + std::to_string(k) + " from process " + std::to_string(computer));
           takeTile(work, ix, iy);
         }
       }
@@ -349,7 +353,8 @@ void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const C
     throw BadInput(
         "--sharp-features is not available with tiles yet (its untangling pass "
         "reads the whole mesh); leave it off or give the part room in --memory-budget");
-  if (o.tileExchange && (o.tileExchange->self < 0 || o.tileExchange->self >= o.tileExchange->processes))
+  if (o.tileExchange &&
+      (o.tileExchange->self < 0 || o.tileExchange->self >= o.tileExchange->processes))
     throw std::invalid_argument("TileExchange: self must lie in [0, processes)");
   r.tileVoxels = plan.side;
   r.tileHaloVoxels = plan.halo;

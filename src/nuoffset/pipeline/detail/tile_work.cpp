@@ -100,8 +100,8 @@ std::string tileWorkBytes(const TileWork& w) {
   // Named, in this order; absent grids are left out.
   openvdb::GridPtrVec grids;
   std::string names;
-  for (const auto& [name, grid] : {std::pair{'p', w.part}, std::pair{'e', w.eroded},
-                                   std::pair{'c', w.compensation}})
+  for (const auto& [name, grid] :
+       {std::pair{'p', w.part}, std::pair{'e', w.eroded}, std::pair{'c', w.compensation}})
     if (grid) {
       names += name;
       grids.push_back(grid);
@@ -115,7 +115,7 @@ std::string tileWorkBytes(const TileWork& w) {
     // inactive values per leaf, and the eroded field's matter (the renormalization reads
     // them). Blosc is lossless.
     stream.setCompression(openvdb::io::Archive::hasBloscCompression() ? openvdb::io::COMPRESS_BLOSC
-                                                                     : openvdb::io::COMPRESS_NONE);
+                                                                      : openvdb::io::COMPRESS_NONE);
     stream.write(grids);
     gridBytes = os.str();
   }
@@ -159,7 +159,7 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
     if (!grid) in.fail("a grid that is not a float grid");
     // Reading adds file_* metadata; the grid is the tile's as it was computed.
     for (const char* key : {"file_bbox_min", "file_bbox_max", "file_compression",
-                                   "file_delayed_load", "file_mem_bytes", "file_voxel_count"})
+                            "file_delayed_load", "file_mem_bytes", "file_voxel_count"})
       grid->removeMeta(key);
     (names[i] == 'p' ? w.part : names[i] == 'e' ? w.eroded : w.compensation) = grid;
   }
