@@ -153,10 +153,9 @@ TEST(Cli, SharedRealPartsRunAndBadOnesAreRefused) {
     EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.err;
     if (r.code == 0) {
       // What a slicer checks, read independently of the library: closed, manifold (edges and
-      // vertices), oriented; and outward. (Zero-area triangles the repair could not remove
-      // are reported, not refused: a few remain on some parts, see the README.)
+      // vertices), oriented, no zero-area triangle; and outward.
       size_t n = 0;
-      EXPECT_EQ(checks::stlSlicerDefects(d + "/tp.stl", &n, /*zeroArea=*/false), "") << e.path();
+      EXPECT_EQ(checks::stlSlicerDefects(d + "/tp.stl", &n), "") << e.path();
       EXPECT_GT(readMesh(d + "/tp.stl").signedVolume(), 0) << e.path();
       std::printf("%-45s %8zu triangles, valid\n", e.path().filename().c_str(), n);
     }
@@ -185,6 +184,9 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
        {Case{"thingi10k_99865.stl", "--units mm --at -12,-10 --voxel 0.005"},
         Case{"thingi10k_99865.stl", "--units mm --at 10,8 --rotate 30 --voxel 0.004"},
         Case{"prusa_M3x10_screw.stl", "--units mm --at 13,-11 --voxel 0.002"},
+        // Wrote 5 zero-area triangles (tiny triangles and a needle, edges down to 1e-7 mm)
+        // when the repair only split caps' neighbours, each split making a new needle.
+        Case{"3dbenchy_gunwale.stl", "--units mm --at 9,2 --voxel 0.002"},
         Case{"xyz_calibration_cube_20mm.stl", "--units mm --at -13,11 --rotate 17 --voxel 0.004"},
         // The opt-in mesher: sharp features and the bounded adaptive mesh.
         Case{"thingi10k_99865.stl",

@@ -1,6 +1,9 @@
 // Meshes with the defects a level-set mesher leaves, built by hand for the repair tests.
 #pragma once
 
+#include <array>
+#include <cstdint>
+
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/triangle_mesh.h"
 
@@ -18,6 +21,40 @@ inline nuoffset::TriangleMesh boxWithZeroAreaCap() {
   m.triangles[0] = {a, mid, c};
   m.triangles.push_back({mid, b, c});
   m.triangles.push_back({a, b, mid});
+  return m;
+}
+
+/// A unit box centred at the origin whose first triangle (a, b, c) holds, around its
+/// centroid g, @a rings nested triangles similar to it, the k-th (k = 1 .. rings, inmost
+/// last) scaled by @a size * (rings + 1 - k) about g, joined ring to ring by quadrilaterals
+/// of two triangles and closed by the inmost one. With @a size below 1e-6 (the box's
+/// zero-area tolerance is 3e-12 for twice the area) but above float's precision there
+/// (3e-8: an STL writer's rounding would weld the rings), every triangle inside the first ring is
+/// zero-area: 3 * 2 * (rings - 1) + 1 of them, a cluster like the one volumeToMesh left on
+/// 3dbenchy_gunwale. Volume 1; closed, manifold and oriented.
+inline nuoffset::TriangleMesh boxWithTinyTriangles(int rings, double size) {
+  using nuoffset::Vec3;
+  nuoffset::TriangleMesh m = nuoffset::makeBox({0, 0, 0}, {1, 1, 1});
+  const auto t = m.triangles[0];
+  const Vec3 g = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0;
+  std::array<uint32_t, 3> outer = t;
+  m.triangles.erase(m.triangles.begin());
+  for (int k = 1; k <= rings; ++k) {
+    const double s = size * (rings + 1 - k);
+    std::array<uint32_t, 3> inner;
+    for (int i = 0; i < 3; ++i) {
+      inner[i] = uint32_t(m.vertices.size());
+      m.vertices.push_back(g + (m.vertices[t[i]] - g) * s);
+    }
+    for (int i = 0; i < 3; ++i) {
+      const uint32_t u = outer[i], v = outer[(i + 1) % 3];
+      const uint32_t u2 = inner[i], v2 = inner[(i + 1) % 3];
+      m.triangles.push_back({u, v, v2});
+      m.triangles.push_back({u, v2, u2});
+    }
+    outer = inner;
+  }
+  m.triangles.push_back(outer);
   return m;
 }
 

@@ -119,6 +119,28 @@ TEST(RepairMesh, ATriangleWithACollapsedEdgeIsDropped) {
   EXPECT_NEAR(r.signedVolume(), 1.0, 1e-12);
 }
 
+TEST(RepairMesh, AClusterOfTinyTrianglesIsCollapsedMovingTheSurfaceByLessThanTheirSize) {
+  // 13 zero-area triangles, none of them a cap: splitting a neighbour at a middle vertex
+  // only makes new tiny ones (the repair before edge collapses left 5 such on
+  // 3dbenchy_gunwale at its own size).
+  const TriangleMesh m0 = checks::boxWithTinyTriangles(3, 1e-7);
+  const MeshDefects d = findDefects(m0);
+  ASSERT_EQ(d.zeroAreaTriangles, 13u);
+  ASSERT_FALSE(d.topological()) << d.describe();
+  TriangleMesh m = m0;
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_GE(r.collapsedEdges, 1u);
+  EXPECT_EQ(r.splitVertices, 0u);
+  EXPECT_EQ(largestMove(m0, m), 0.0);   // every vertex is one of the old ones
+  EXPECT_LE(largestMove(m, m0), 5e-7);  // and every old one is near one left
+  EXPECT_NEAR(m.signedVolume(), 1.0, 1e-12);
+  // And through the writer, read back independently.
+  const std::string dir = checks::scratchDir("repair_tiny");
+  writeValidStl(m0, dir + "/tiny.stl", 1.0, "tiny", 1e-3);
+  EXPECT_EQ(checks::stlSlicerDefects(dir + "/tiny.stl"), "");
+}
+
 TEST(RepairMesh, AMeshWithAHoleIsNotWrittenAndTheDefectIsNamed) {
   TriangleMesh m = makeBox({0, 0, 0}, {1, 1, 1});
   m.triangles.pop_back();

@@ -183,6 +183,22 @@ TEST(ValidStlStream, AZeroAreaCapOnASeamIsRemovedWithItsNeighbourSplit) {
   EXPECT_EQ(n, m.triangles.size());
 }
 
+TEST(ValidStlStream, AClusterOfTinyTrianglesIsCollapsedAsTheWholeMeshWriterDoes) {
+  const TriangleMesh m = checks::boxWithTinyTriangles(3, 1e-7);
+  const std::string dir = checks::scratchDir("stl_stream_tiny");
+  const MeshRepair r = streamInTiles(m, {{-0.5, -0.5, 0}, 0.5, 2}, dir + "/tiles.stl", 1e-3);
+  const MeshRepair w = writeValidStl(m, dir + "/whole.stl", 1.0, "whole", 1e-3);
+  EXPECT_EQ(r.before.zeroAreaTriangles, 13u);
+  EXPECT_GE(r.collapsedEdges, 1u);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_EQ(r.collapsedEdges, w.collapsedEdges);
+  EXPECT_EQ(r.removedTriangles, w.removedTriangles);
+  size_t n = 0, nw = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(dir + "/tiles.stl", &n), "");
+  EXPECT_EQ(checks::stlSlicerDefects(dir + "/whole.stl", &nw), "");
+  EXPECT_EQ(n, nw);
+}
+
 TEST(ValidStlStream, AnOpenMeshIsNotWrittenAndTheDefectIsNamed) {
   TriangleMesh m = makeSphere({0, 0, 0}, 1.0, 3);
   m.triangles.erase(m.triangles.begin() + 7);

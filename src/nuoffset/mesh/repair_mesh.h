@@ -49,12 +49,17 @@ struct MeshRepair {
   size_t removedTriangles = 0;  ///< zero-area triangles dropped
   size_t splitTriangles = 0;    ///< neighbours split at a zero-area triangle's middle vertex
   size_t mergedVertices = 0;    ///< coincident vertices of zero-length edges merged
+  size_t collapsedEdges = 0;    ///< short edges of tiny triangles and needles collapsed
   size_t splitVertices = 0;     ///< copies made so that each sheet keeps its own vertex
 };
 
-/// Repair @a mesh in place, moving no point of its surface:
+/// Repair @a mesh in place, moving no point of its surface by more than sqrt(tol) (tol =
+/// zeroAreaTolerance of its bounds: 1e-6 of the bounds' diagonal) or the sheet separation:
 /// - drop zero-area triangles: one with a repeated or coincident vertex is removed (its
-///   coincident vertices merged); one whose vertices are collinear is removed after its
+///   coincident vertices merged); a tiny one or a needle, whose shortest edge is at most
+///   sqrt(tol) long, is removed with its neighbour across that edge, the edge collapsed onto
+///   one end (where the surface stays a 2-manifold and no triangle turns over); a cap, whose
+///   edges are all longer (its height is then below sqrt(tol)), is removed after its
 ///   neighbour across the long edge is split at the middle vertex;
 /// - split pinched vertices and edges: where sheets touch at a vertex or along an edge, each
 ///   sheet gets its own copy of the vertex (the triangles around a non-manifold edge are

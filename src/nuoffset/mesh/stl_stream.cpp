@@ -68,6 +68,7 @@ void addRepairs(MeshRepair& total, const MeshRepair& r) {
   total.removedTriangles += r.removedTriangles;
   total.splitTriangles += r.splitTriangles;
   total.mergedVertices += r.mergedVertices;
+  total.collapsedEdges += r.collapsedEdges;
   total.splitVertices += r.splitVertices;
 }
 
@@ -92,7 +93,7 @@ class ValidStlStream::Impl {
 
   MeshRepair finish() {
     settle({});
-    if (total_.after.topological())
+    if (total_.after.repairable())
       throw DefectiveOutput(
           file_.path() + ": not written: the mesh has " + total_.after.describe() +
           " that the repair could not remove (before it: " + total_.before.describe() + ")");

@@ -19,9 +19,10 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale = 
 /// Write @a mesh as writeStl does, but only as a closed, oriented 2-manifold, as a slicer
 /// checks it: the mesh is rounded as the file stores it (roundedAsWritten), repaired
 /// (repairMesh; split copies parted by @a separation, in the file's unit), rounded again and
-/// checked once more. Zero-area triangles the repair could not remove and self-intersections
-/// (counted with @a countSelfIntersections) are reported, not refused.
-/// \return the defects found before the repair and those of the file (no topological one).
+/// checked once more: a topological defect or a zero-area triangle left refuses the mesh;
+/// self-intersections (counted with @a countSelfIntersections) are reported, not refused.
+/// \return the defects found before the repair and those of the file (none but
+///         self-intersections).
 /// \throw DefectiveOutput naming @a path and the defects left, with nothing written; IoError.
 /// With @a threeMf, the valid mesh is written as 3MF (write3mf) with that unit and metadata
 /// instead of STL.

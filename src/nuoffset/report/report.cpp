@@ -138,6 +138,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
            {{"zero_area_triangles_removed", r.meshRepair.removedTriangles},
             {"neighbours_split", r.meshRepair.splitTriangles},
             {"coincident_vertices_merged", r.meshRepair.mergedVertices},
+            {"short_edges_collapsed", r.meshRepair.collapsedEdges},
             {"vertex_copies_for_sheets", r.meshRepair.splitVertices}}}}}}},
       {"layers", layersJson(r.layers)},
   };
