@@ -17,6 +17,7 @@
 #include "helpers/oracle.h"
 #include "helpers/toolpath_stats.h"
 #include "nuoffset/errors.h"
+#include "nuoffset/layers/slice_layers.h"
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/pipeline/compensate.h"
@@ -257,4 +258,69 @@ TEST(CompensateTiles, RefusesWhenNotEvenOneTileFits) {
     EXPECT_NE(m.find("held whole: the toolpath mesh"), std::string::npos) << m;
     EXPECT_NE(m.find("--memory-budget"), std::string::npos) << m;
   }
+}
+
+TEST(CompensateTiles, LayersSlicedTileByTileAreTheAssembledFieldsLayers) {
+  // layersByTile: each tile's own eroded field goes to onTile and a TiledSlicer, and no
+  // field is assembled; its layers must be those of the assembled field (the run without
+  // it), every point bit for bit, with the part's sections as the reference.
+  const TriangleMesh part = cornerFrame();
+  auto shape = makeCureShape(viperPro(), false);
+  CompensateOptions o;
+  o.voxelSize = 0.004;
+  o.keepGrids = false;
+  o.keepToolpathField = true;
+  o.keepPart = true;
+  o.tileSize = 0.2;
+  SliceOptions so;
+  so.layerThickness = 0.004;
+  const CompensateResult assembled = compensate(part, *shape, o);
+  ASSERT_TRUE(assembled.toolpathField && assembled.part);
+  so.reference = assembled.part.get();
+  const std::vector<Layer> expected = sliceLayers(*assembled.toolpathField, so);
+  ASSERT_GT(expected.size(), 50u);
+
+  so.reference = nullptr;
+  TiledSlicer slicer(so);
+  o.keepPart = false;
+  o.layersByTile = so.layerThickness;
+  o.layersWithReference = true;
+  size_t tiles = 0;
+  o.onTile = [&](const TileOutput& t) {
+    ASSERT_NE(t.toolpathField, nullptr);
+    slicer.addTile(*t.toolpathField, t.cells, &t.part);
+    ++tiles;
+  };
+  const CompensateResult byTile = compensate(part, *shape, o);
+  EXPECT_FALSE(byTile.toolpathField) << "a field was assembled";
+  EXPECT_FALSE(byTile.part);
+  EXPECT_EQ(tiles, byTile.tiles);
+  EXPECT_GE(tiles, 9u);
+  LayerCollector got;
+  slicer.finish(got);
+  ASSERT_EQ(got.layers.size(), expected.size());
+  size_t points = 0;
+  for (size_t l = 0; l < expected.size(); ++l) {
+    const Layer &a = expected[l], &b = got.layers[l];
+    ASSERT_EQ(a.z, b.z);
+    for (const auto& [x, y] :
+         {std::pair{&a.contours, &b.contours}, std::pair{&a.reference, &b.reference}}) {
+      ASSERT_EQ(x->size(), y->size()) << "layer " << l;
+      for (size_t c = 0; c < x->size(); ++c) {
+        ASSERT_EQ((*x)[c].points.size(), (*y)[c].points.size()) << "layer " << l;
+        for (size_t p = 0; p < (*x)[c].points.size(); ++p) {
+          ASSERT_EQ((*x)[c].points[p].x, (*y)[c].points[p].x) << "layer " << l << " contour " << c;
+          ASSERT_EQ((*x)[c].points[p].y, (*y)[c].points[p].y) << "layer " << l << " contour " << c;
+        }
+        points += (*x)[c].points.size();
+      }
+    }
+  }
+  // The plan counts the pieces instead of the whole field.
+  EXPECT_LT(byTile.estimatedPeakBytes, assembled.estimatedPeakBytes);
+  std::printf(
+      "%zu tiles: %zu layers, %zu points equal to the assembled field's; pieces held "
+      "%zu bytes (estimated %zu)\n",
+      tiles, expected.size(), points, slicer.heldBytes(),
+      estimateSectionBytes(part, 0.004, 0.004) * 2);
 }

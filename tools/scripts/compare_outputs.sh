@@ -53,6 +53,10 @@ add cube_table "compensate $D/cube_1in.stl --machine viper-pro-like-table --at 9
 add cube_refract "compensate $D/cube_1in.stl --at -9,-7 --voxel 0.004 --refraction-index 1.5 -o @O@/tp.stl"
 add cube_tolerance "compensate $D/cube_1in.stl --machine viper-hr-like --at 3,3 --tolerance 0.003 -o @O@/tp.stl"
 add block_mm "compensate $D/cube_4x4x1in.stl --units mm --at 2,2 --voxel 0.002 -o @O@/tp.stl --vdb @O@/tp.vdb"
+# Tiled runs: the streamed STL and the layers sliced tile by tile (with the part's sections
+# for the SVGs; hatched).
+add frame_tiles "compensate $D/frame.stl --machine viper-pro-like --at 13,10.5 --voxel 0.004 --tile-size 0.25 -o @O@/tp.stl --vdb @O@/tp.vdb --report @O@/report.json --layers @O@/layers.slc --layer-thickness 0.004 --svg @O@/svg"
+add cube_tiles_hatch "compensate $D/cube_1in.stl --at -12,9 --rotate 17 --voxel 0.004 --tile-size 0.3 -o @O@/tp.stl --layers @O@/layers.cli --layer-thickness 0.004 --hatch-spacing 0.01 --borders 1"
 add demo_job "job assets/jobs/demo_platform.json -o @O@/job"
 add demo_job_dry "job assets/jobs/demo_platform.json -o @O@/dry --dry-run"
 add evaluate_cubes "evaluate $D/cube_1in.stl $D/cube_1in.stl --at 12,9 --at 0,0 --rotate 0,20 --voxel 0.004 --report @O@/eval.json --png @O@/eval.png --vdb @O@/eval.vdb"

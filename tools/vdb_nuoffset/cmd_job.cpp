@@ -386,7 +386,8 @@ class JobRun {
           o.tileWhenNeeded = true;
           o.keepGrids = job_.vdb;  // what the tiles assemble counts (run() asks the same)
           o.keepToolpathField = layers_.wanted();
-          o.keepPart = !layers_.svgDir.empty();
+          if (layers_.wanted()) o.layersByTile = layers_.thickness;  // as compensateAndWrite
+          o.layersWithReference = !layers_.svgDir.empty();
           o.streamToolpath = job_.meshFormat != "3mf";  // as compensateAndWrite writes it
           estimates_[i] = nuoffset::estimateCompensateBytes(parts_[i].mesh, *shape_, o);
         }

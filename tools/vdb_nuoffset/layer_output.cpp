@@ -135,10 +135,9 @@ void LayerOutputs::finish() {
   scaled_->finish();
 }
 
-nuoffset::SliceStats sliceToolpath(const openvdb::FloatGrid& toolpath, const LayerFlags& f,
-                                   int part, const openvdb::FloatGrid* reference,
-                                   const nuoffset::ProgressFn& progress,
-                                   nuoffset::LayerSink& sink) {
+nuoffset::SliceOptions sliceOptions(const LayerFlags& f, int part,
+                                    const openvdb::FloatGrid* reference,
+                                    const nuoffset::ProgressFn& progress) {
   nuoffset::SliceOptions o;
   o.layerThickness = f.thickness;
   o.firstLayer = f.firstLayer;
@@ -147,7 +146,14 @@ nuoffset::SliceStats sliceToolpath(const openvdb::FloatGrid& toolpath, const Lay
   o.hatch = f.hatch();
   o.reference = reference;
   o.progress = progress;
-  return nuoffset::sliceLayers(toolpath, o, sink);
+  return o;
+}
+
+nuoffset::SliceStats sliceToolpath(const openvdb::FloatGrid& toolpath, const LayerFlags& f,
+                                   int part, const openvdb::FloatGrid* reference,
+                                   const nuoffset::ProgressFn& progress,
+                                   nuoffset::LayerSink& sink) {
+  return nuoffset::sliceLayers(toolpath, sliceOptions(f, part, reference, progress), sink);
 }
 
 nuoffset::LayerReport layerReport(const LayerFlags& f, const std::string& file,

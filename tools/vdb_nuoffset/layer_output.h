@@ -64,6 +64,11 @@ class LayerOutputs {
   std::unique_ptr<nuoffset::ScaledLayerSink> scaled_;
 };
 
+/// The slicer's options for @a flags, label id @a part; @a reference as SliceOptions'.
+nuoffset::SliceOptions sliceOptions(const LayerFlags& flags, int part,
+                                    const openvdb::FloatGrid* reference,
+                                    const nuoffset::ProgressFn& progress);
+
 /// Slice @a toolpath (profile units) with @a flags into @a sink, label id @a part; with
 /// @a reference, each layer carries that level set's section too (previews).
 nuoffset::SliceStats sliceToolpath(const openvdb::FloatGrid& toolpath, const LayerFlags& flags,

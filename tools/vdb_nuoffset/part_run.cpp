@@ -114,8 +114,21 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
   OffsetStats offsets;
   std::unique_ptr<ValidStlStream> stream;
   o.streamToolpath = !isThreeMfPath(run.stl);
+  // Its layers are sliced as the tiles come too: no whole field is assembled. (Set from
+  // the options, not the sinks, so that every MPI rank plans the same tiles.)
+  std::unique_ptr<TiledSlicer> slicer;
+  if (o.keepToolpathField && run.layers) {
+    o.layersByTile = run.layers->thickness;
+    o.layersWithReference = run.layerReference;
+  }
   o.onTile = [&](const TileOutput& tile) {
     if (run.report) addOffsets(offsets, tile.owned, tile.part);
+    if (run.layerSink && tile.toolpathField) {
+      if (!slicer)
+        slicer = std::make_unique<TiledSlicer>(
+            sliceOptions(*run.layers, run.labelId, nullptr, layerProgress));
+      slicer->addTile(*tile.toolpathField, tile.cells, run.layerReference ? &tile.part : nullptr);
+    }
     if (!o.streamToolpath) return;
     if (!stream) {
       ValidStlStream::Options so;
@@ -132,7 +145,6 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
     }
     stream->add(tile.owned, tile.pending);
   };
-  o.keepPart = run.layerReference;
   out.result = compensate(part.mesh, shape, o);
   // A process that only computed tiles for process 0 (TileExchange) has nothing to write.
   if (o.tileExchange && o.tileExchange->self != 0) return out;
@@ -167,7 +179,9 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
     if (!run.name.empty()) meta["part_name"] = run.name;
     writeCompensationVdb(run.vdb, r, meta, back);
   }
-  if (run.layerSink)
+  if (run.layerSink && slicer)
+    out.layers = slicer->finish(*run.layerSink);
+  else if (run.layerSink && r.toolpathField)
     out.layers =
         sliceToolpath(*r.toolpathField, *run.layers, run.labelId,
                       run.layerReference ? r.part.get() : nullptr, layerProgress, *run.layerSink);

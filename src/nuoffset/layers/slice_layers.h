@@ -3,6 +3,7 @@
 /// asked, their fill, streamed to a LayerSink in ascending z.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -52,5 +53,38 @@ SliceStats sliceLayers(const openvdb::FloatGrid& toolpath, const SliceOptions& o
 
 /// The same, collected in memory (small outputs, tests).
 std::vector<Layer> sliceLayers(const openvdb::FloatGrid& toolpath, const SliceOptions& options);
+
+/// sliceLayers for a level set that exists only a tile at a time (a tiled compensate()):
+/// each tile's section pieces are cut from its own cells as it comes, held (32 bytes per
+/// cell a contour crosses, over all layers), and linked across the seams at the end. The
+/// layers are those sliceLayers makes from the assembled grid, byte for byte.
+class TiledSlicer {
+ public:
+  /// SliceOptions::reference is not read: each tile's reference comes with addTile.
+  /// \throw BadInput as sliceLayers (bad thickness or hatch options).
+  explicit TiledSlicer(const SliceOptions& options);
+  ~TiledSlicer();
+  TiledSlicer(const TiledSlicer&) = delete;
+  TiledSlicer& operator=(const TiledSlicer&) = delete;
+
+  /// Take the tile of @a toolpath whose leaves have their origin in @a cells (index space,
+  /// x and y; z unbounded), and the same tile of the reference level set (@a reference;
+  /// given with every tile or none: each layer's `reference` is then its section).
+  /// \pre the tiles are leaf-aligned, disjoint and given in order of increasing y, then x
+  /// (any order of whole rows works too: only the pieces' set matters); @a toolpath holds
+  /// the assembled grid's values, bit for bit, in @a cells and one voxel beyond in +x and +y.
+  void addTile(const openvdb::FloatGrid& toolpath, const openvdb::CoordBBox& cells,
+               const openvdb::FloatGrid* reference = nullptr);
+
+  /// Link, simplify, fill and pass the layers to @a sink in ascending z, as sliceLayers.
+  /// Does not call sink.finish(). \throw Cancelled, and what the sink throws.
+  SliceStats finish(LayerSink& sink);
+
+  size_t heldBytes() const;  ///< the pieces held now
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace nuoffset

@@ -6,12 +6,15 @@
 #include <set>
 #include <unordered_map>
 
+#include "nuoffset/layers/detail/section_segments.h"
+
 namespace nuoffset {
+
+namespace detail {
 
 namespace {
 
-// Edge ids: the horizontal edge (x, y)-(x+1, y) is (x, y, 0); the vertical edge
-// (x, y)-(x, y+1) is (x, y, 1). Packed into 64 bits (coordinates within +-2^30).
+// Coordinates within +-2^30.
 uint64_t edgeKey(int x, int y, int vertical) {
   return (uint64_t(uint32_t(x + (1 << 30))) << 33) | (uint64_t(uint32_t(y + (1 << 30))) << 1) |
          uint64_t(vertical);
@@ -29,9 +32,10 @@ struct Plane {
 
 }  // namespace
 
-std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
+void appendSectionSegments(const openvdb::FloatGrid& grid, double zi,
+                           const openvdb::CoordBBox* cells, std::vector<SectionSegment>& out,
+                           std::vector<SeamCrossing>* seam) {
   const openvdb::math::Transform& xform = grid.transform();
-  const double zi = xform.worldToIndex(openvdb::Vec3d(0, 0, z)).z();
   const int k0 = int(std::floor(zi));
   Plane plane{grid.getConstAccessor(), k0, zi - k0};
 
@@ -39,14 +43,17 @@ std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
   std::set<std::pair<int, int>> footprints;
   for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
     const openvdb::Coord o = leaf->origin();
+    if (cells && (o.x() < cells->min().x() || o.x() > cells->max().x() ||
+                  o.y() < cells->min().y() || o.y() > cells->max().y()))
+      continue;
     if ((k0 >= o.z() && k0 < o.z() + 8) || (k0 + 1 >= o.z() && k0 + 1 < o.z() + 8))
       footprints.insert({o.x(), o.y()});
   }
 
-  // Segments: entry edge -> exit edge, and the crossing point of every edge involved.
-  std::unordered_map<uint64_t, uint64_t> next;
+  // Segments: entry edge -> exit edge, and the crossing point of every edge involved (the
+  // first cell to reach an edge places it).
   std::unordered_map<uint64_t, Point2> point;
-  std::vector<uint64_t> starts;
+  const size_t first = out.size();
   auto crossing = [&](uint64_t key, int ax, int ay, double fa, int bx, int by, double fb) {
     if (point.count(key)) return;
     const double s = fa / (fa - fb);
@@ -80,10 +87,13 @@ std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
             entries[ne++] = i;
           else
             exits[nx++] = i;
+          // The top and right edges of a tile's last row and column: its neighbours' cells
+          // across them come later in the whole grid's order.
+          if (seam && ((i == 2 && y == cells->max().y()) || (i == 1 && x == cells->max().x())))
+            seam->push_back({keys[i], point[keys[i]]});
         }
         if (ne == 1) {
-          next[keys[entries[0]]] = keys[exits[0]];
-          starts.push_back(keys[entries[0]]);
+          out.push_back({keys[entries[0]], keys[exits[0]], {}});
           continue;
         }
         // Saddle: centre inside joins the inside corners, so each entry leaves by the next
@@ -96,30 +106,50 @@ std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
             const int cand = centreInside ? (from + step) & 3 : (from - step + 4) & 3;
             if (cand == exits[0] || cand == exits[1]) to = cand;
           }
-          next[keys[from]] = keys[to];
-          starts.push_back(keys[from]);
+          out.push_back({keys[from], keys[to], {}});
         }
       }
   }
+  for (size_t i = first; i < out.size(); ++i) out[i].at = point.at(out[i].from);
+}
 
-  // Link segments into loops; start each loop at its smallest key for determinism.
-  std::sort(starts.begin(), starts.end());
-  std::unordered_map<uint64_t, bool> used;
+std::vector<Contour> linkSectionSegments(std::vector<SectionSegment>& segments,
+                                         const std::vector<SeamCrossing>& seam) {
+  std::sort(segments.begin(), segments.end(),
+            [](const SectionSegment& a, const SectionSegment& b) { return a.from < b.from; });
+  std::unordered_map<uint64_t, size_t> index;  // edge key -> the segment starting there
+  index.reserve(segments.size());
+  for (size_t i = 0; i < segments.size(); ++i) index.emplace(segments[i].from, i);
+  for (const SeamCrossing& s : seam) {
+    auto it = index.find(s.key);
+    if (it != index.end()) segments[it->second].at = s.at;
+  }
+  // Each loop starts at its smallest key: the first of its segments in sorted order.
+  std::vector<char> used(segments.size(), 0);
   std::vector<Contour> out;
-  for (uint64_t s : starts) {
+  for (size_t s = 0; s < segments.size(); ++s) {
     if (used[s]) continue;
     Contour c;
-    uint64_t k = s;
-    while (!used[k]) {
-      used[k] = true;
-      c.points.push_back(point.at(k));
-      auto it = next.find(k);
-      if (it == next.end()) break;  // open at the band's edge (cannot happen for a level set)
-      k = it->second;
+    size_t i = s;
+    while (!used[i]) {
+      used[i] = 1;
+      c.points.push_back(segments[i].at);
+      auto it = index.find(segments[i].to);
+      if (it == index.end()) break;  // open at the band's edge (cannot happen for a level set)
+      i = it->second;
     }
     if (c.points.size() >= 3) out.push_back(std::move(c));
   }
   return out;
+}
+
+}  // namespace detail
+
+std::vector<Contour> sliceLevelSet(const openvdb::FloatGrid& grid, double z) {
+  const double zi = grid.transform().worldToIndex(openvdb::Vec3d(0, 0, z)).z();
+  std::vector<detail::SectionSegment> segments;
+  detail::appendSectionSegments(grid, zi, nullptr, segments);
+  return detail::linkSectionSegments(segments);
 }
 
 }  // namespace nuoffset

@@ -75,6 +75,13 @@ double heldBytesPerBandVoxel(const CompensateOptions& o) {
          (o.keepToolpathField ? kFieldBytesPerBandVoxel : 0);
 }
 
+/// The pieces a tiled run's TiledSlicer holds (CompensateOptions::layersByTile), for the
+/// toolpath and, with layersWithReference, the part.
+size_t tiledSectionBytes(const TriangleMesh& part, double voxelSize, const CompensateOptions& o) {
+  if (!(o.layersByTile > 0)) return 0;
+  return estimateSectionBytes(part, voxelSize, o.layersByTile) * (o.layersWithReference ? 2 : 1);
+}
+
 /// compensate()'s checks and resolved figures before any grid: voxel, bands, the estimate
 /// and, when it tiles, the plan.
 struct Resolved {
@@ -103,7 +110,8 @@ Resolved resolve(const TriangleMesh& part, const CureShape& shape, const Compens
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
     // The erosion reads the part within its reach: the interior band (partBandFor).
     r.tiles = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior, o.memoryBudget,
-                        o.tileSize, assembledBytesPerVoxel(o), o.streamToolpath);
+                        o.tileSize, assembledBytesPerVoxel(o), o.streamToolpath,
+                        tiledSectionBytes(part, r.voxelSize, o));
     r.estimatedPeakBytes = r.tiles->estimatedPeakBytes;
   }
   return r;

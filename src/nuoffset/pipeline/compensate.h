@@ -45,6 +45,11 @@ struct TileOutput {
   std::vector<Box3> pending;
   /// How far (world units) a triangle's vertices may lie from its owner's tile.
   double reach = 0;
+  /// With CompensateOptions::layersByTile: the tile's eroded field (world units, zero set =
+  /// the toolpath; bit for bit the assembled field's in @a cells and its ring), else null.
+  const openvdb::FloatGrid* toolpathField = nullptr;
+  /// The tile's own cells (index space; leaf-aligned in x and y, the part's z range).
+  openvdb::CoordBBox cells;
 };
 
 /// Called once per tile of a tiled compensate() (CompensateOptions::tileSize), in tile
@@ -106,6 +111,14 @@ struct CompensateOptions {
   /// Tiled runs: also assemble the part's level set (CompensateResult::part; a whole-part
   /// run always returns it). keepGrids implies it.
   bool keepPart = false;
+  /// Tiled runs whose layers are sliced tile by tile (TiledSlicer), at this layer thickness
+  /// (world units; 0 = none): onTile gets each tile's eroded field (TileOutput::
+  /// toolpathField) and keepToolpathField assembles nothing; the plan counts the layers'
+  /// pieces held until the end (estimateSectionBytes) instead of the whole field. With
+  /// layersWithReference, the part's sections too (the slicer's reference; keepPart is then
+  /// not needed for them).
+  double layersByTile = 0;
+  bool layersWithReference = false;
   /// Refuse (ResourceLimit) when the estimated peak memory exceeds this many bytes;
   /// 0 = 90% of the memory available now.
   size_t memoryBudget = 0;

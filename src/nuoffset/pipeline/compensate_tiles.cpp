@@ -160,12 +160,14 @@ double assembledBytesPerVoxel(const CompensateOptions& o) {
   // .vdb: the part, the compensation field, the eroded field and its renormalized copy.
   const double part = kPartGridBytesPerBandVoxel, field = kFieldBytesPerBandVoxel;
   if (o.keepGrids) return part + field + field + kRenormalizedBytesPerBandVoxel;
-  return (o.keepPart ? part : 0) + (o.keepToolpathField ? field : 0);
+  // Layers sliced tile by tile need no whole field.
+  const bool field0 = o.keepToolpathField && !(o.layersByTile > 0);
+  return (o.keepPart ? part : 0) + (field0 ? field : 0);
 }
 
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
                    double reachVoxels, size_t budget, double tileSize,
-                   double assembledBytesPerVoxel, bool streamToolpath) {
+                   double assembledBytesPerVoxel, bool streamToolpath, size_t sectionBytes) {
   TilePlan plan;
   plan.box = levelSetBox(part, voxelSize, band);
   // The erosion reads the part's level set within its reach of a voxel, plus the trilinear
@@ -176,7 +178,7 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   const double bandVoxels = estimateBandVoxels(part, voxelSize, band);
   const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
   const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
-  const size_t heldWhole = (streamToolpath ? 0 : meshBytes) + assembled;
+  const size_t heldWhole = (streamToolpath ? 0 : meshBytes) + assembled + sectionBytes;
   const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
   auto estimate = [&](int side) {
     // A tile's region (ring and halo included), as a share of the whole part's band.
@@ -199,7 +201,8 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
          << double(estimate(plan.side)) / double(1 << 30) << " GiB at voxel " << voxelSize
          << " (held whole: the toolpath mesh "
          << (streamToolpath ? 0.0 : double(meshBytes) / double(1 << 30))
-         << " GiB and the grids asked for " << double(assembled) / double(1 << 30)
+         << " GiB, the grids asked for " << double(assembled) / double(1 << 30)
+         << " GiB and the layers' pieces " << double(sectionBytes) / double(1 << 30)
          << " GiB) but the memory budget is " << double(budget) / double(1 << 30)
          << " GiB; use a larger --voxel or raise --memory-budget";
       throw ResourceLimit(os.str());
@@ -305,7 +308,7 @@ class TiledRun {
       clock.stop("measure");
     }
     if (o_.keepGrids) w.compensation = compensationField(*partTile, shape_, r_.halfWidth);
-    if (o_.keepGrids || o_.keepToolpathField) w.eroded = eroded;
+    if (o_.keepGrids || o_.keepToolpathField || o_.layersByTile > 0) w.eroded = eroded;
     if (keepsPartTile()) w.part = partTile;
     clock.stop("grids");
     return w;
@@ -325,12 +328,14 @@ class TiledRun {
       if (!o_.streamToolpath) append(r_.toolpath, w.owned);
       r_.toolpathActiveVoxels += w.toolpathVoxels;
       if (w.deviation) addDeviation(deviation, *w.deviation);
+      const bool byTile = o_.layersByTile > 0;
       if (o_.onTile)
         o_.onTile({w.owned, *w.part, pendingBoxes(plan_, ix, iy, r_.voxelSize),
-                   kOwnerReachVoxels * r_.voxelSize});
+                   kOwnerReachVoxels * r_.voxelSize, byTile ? w.eroded.get() : nullptr, tile});
       if (o_.keepGrids || o_.keepPart) mergeTile(r_.part, *w.part, tile);
       if (o_.keepGrids) mergeTile(r_.compensation, *w.compensation, tile);
-      if (o_.keepGrids || o_.keepToolpathField) mergeTile(r_.toolpathField, *w.eroded, tile);
+      if (o_.keepGrids || (o_.keepToolpathField && !byTile))
+        mergeTile(r_.toolpathField, *w.eroded, tile);
       clock.stop("grids");
       addTimings(seconds, timings);
     }

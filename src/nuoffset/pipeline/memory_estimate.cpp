@@ -37,6 +37,17 @@ size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize) {
   return size_t(meshBytes(mesh.area() / (voxelSize * voxelSize)) + 64e6);
 }
 
+size_t estimateSectionBytes(const TriangleMesh& mesh, double voxelSize, double layerThickness) {
+  if (!(layerThickness > 0) || !(voxelSize > 0)) return 0;
+  double walls = 0;  // world units^2
+  for (const auto& t : mesh.triangles) {
+    const Vec3 n = cross(mesh.vertices[t[1]] - mesh.vertices[t[0]],
+                         mesh.vertices[t[2]] - mesh.vertices[t[0]]);  // twice the area
+    walls += 0.5 * std::sqrt(n.x * n.x + n.y * n.y);
+  }
+  return size_t(walls / (layerThickness * voxelSize) * 1.5 * 48.0);
+}
+
 size_t estimateWidenedBytes(const openvdb::FloatGrid& toolpath, const BandWidths& band) {
   const double given = std::max(1.0, 2 * toolpath.background() / toolpath.voxelSize()[0]);
   return size_t(double(toolpath.activeVoxelCount()) * (band.exterior + band.interior) / given *
