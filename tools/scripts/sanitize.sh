@@ -14,7 +14,7 @@ cd build-asan/tests
 ./test_shape
 ./test_machine
 ./test_mesh
-./test_layers --gtest_filter='CliFile*:Layers.Frame*'
+./test_layers --gtest_filter='CliFile*:Layers.Frame*:TiledSlicer.*'
 ./test_volume --gtest_filter='*DilateOracle*corner:DilateLayered*:CoverBalls*:VoxelizeMesh.EqualsMeshToVolumeForABoxWithATrimmedBand:ErodeBruteForce.*:Extract.AdaptivityOverride*:Extract.PredictedBox*'
 ./test_pipeline --gtest_filter='Evaluate.UniformErrorAtCornerIsSupportDifference:CompensateTiles.TilesGive*:CompensateTiles.TilesShared*:CompensateTiles.Refuses*'
 ./test_volume --gtest_filter='VoxelizeRegion.ACut*'
