@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "helpers/layer_checks.h"
 #include "helpers/mesh_checks.h"
 #include "helpers/oracle.h"
 #include "layers/layer_fixtures.h"
@@ -363,42 +364,6 @@ TEST(CliFile, MalformedFilesAreRefusedWithTheFileNamed) {
 
 }  // namespace
 
-namespace {
-
-/// Every coordinate of every contour, hatch and reference contour of two layer lists, in
-/// order, compared exactly: what a build file's bytes follow.
-std::string firstDifference(const std::vector<Layer>& a, const std::vector<Layer>& b) {
-  if (a.size() != b.size())
-    return std::to_string(a.size()) + " layers against " + std::to_string(b.size());
-  auto same = [](const std::vector<Contour>& x, const std::vector<Contour>& y) {
-    if (x.size() != y.size()) return false;
-    for (size_t i = 0; i < x.size(); ++i) {
-      if (x[i].points.size() != y[i].points.size() || x[i].part != y[i].part) return false;
-      for (size_t j = 0; j < x[i].points.size(); ++j)
-        if (x[i].points[j].x != y[i].points[j].x || x[i].points[j].y != y[i].points[j].y)
-          return false;
-    }
-    return true;
-  };
-  for (size_t l = 0; l < a.size(); ++l) {
-    const std::string at = "layer " + std::to_string(l) + " (z " + std::to_string(a[l].z) + ")";
-    if (a[l].z != b[l].z) return at + ": z differs";
-    if (!same(a[l].contours, b[l].contours)) return at + ": contours differ";
-    if (!same(a[l].borders, b[l].borders)) return at + ": borders differ";
-    if (!same(a[l].reference, b[l].reference)) return at + ": reference differs";
-    if (a[l].hatches.size() != b[l].hatches.size()) return at + ": hatch count differs";
-    for (size_t h = 0; h < a[l].hatches.size(); ++h)
-      if (a[l].hatches[h].start.x != b[l].hatches[h].start.x ||
-          a[l].hatches[h].start.y != b[l].hatches[h].start.y ||
-          a[l].hatches[h].end.x != b[l].hatches[h].end.x ||
-          a[l].hatches[h].end.y != b[l].hatches[h].end.y)
-        return at + ": hatch " + std::to_string(h) + " differs";
-  }
-  return "";
-}
-
-}  // namespace
-
 TEST(TiledSlicer, AGridCutIntoTilesGivesTheWholeGridsLayersBitForBit) {
   // The plate with holes' toolpath, given whole as every tile's grid but cut by cell boxes
   // of 24 voxels (3 leaves): seams cross every hole and the outer walls, and the tiles'
@@ -438,7 +403,7 @@ TEST(TiledSlicer, AGridCutIntoTilesGivesTheWholeGridsLayersBitForBit) {
   LayerCollector tiled;
   const SliceStats stats = slicer.finish(tiled);
   EXPECT_EQ(stats.layers, whole.size());
-  EXPECT_EQ(firstDifference(whole, tiled.layers), "");
+  EXPECT_EQ(checks::firstLayerDifference(whole, tiled.layers), "");
   std::printf("%zu tiles of %d voxels: %zu layers equal to the whole grid's; %zu bytes of pieces\n",
               tiles, side, whole.size(), slicer.heldBytes());
 }

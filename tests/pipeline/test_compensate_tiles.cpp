@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "helpers/layer_checks.h"
 #include "helpers/mesh_checks.h"
 #include "helpers/oracle.h"
 #include "helpers/toolpath_stats.h"
@@ -298,24 +299,11 @@ TEST(CompensateTiles, LayersSlicedTileByTileAreTheAssembledFieldsLayers) {
   EXPECT_GE(tiles, 9u);
   LayerCollector got;
   slicer.finish(got);
-  ASSERT_EQ(got.layers.size(), expected.size());
+  EXPECT_EQ(checks::firstLayerDifference(expected, got.layers), "");
   size_t points = 0;
-  for (size_t l = 0; l < expected.size(); ++l) {
-    const Layer &a = expected[l], &b = got.layers[l];
-    ASSERT_EQ(a.z, b.z);
-    for (const auto& [x, y] :
-         {std::pair{&a.contours, &b.contours}, std::pair{&a.reference, &b.reference}}) {
-      ASSERT_EQ(x->size(), y->size()) << "layer " << l;
-      for (size_t c = 0; c < x->size(); ++c) {
-        ASSERT_EQ((*x)[c].points.size(), (*y)[c].points.size()) << "layer " << l;
-        for (size_t p = 0; p < (*x)[c].points.size(); ++p) {
-          ASSERT_EQ((*x)[c].points[p].x, (*y)[c].points[p].x) << "layer " << l << " contour " << c;
-          ASSERT_EQ((*x)[c].points[p].y, (*y)[c].points[p].y) << "layer " << l << " contour " << c;
-        }
-        points += (*x)[c].points.size();
-      }
-    }
-  }
+  for (const Layer& l : expected)
+    for (const auto* cs : {&l.contours, &l.reference})
+      for (const Contour& c : *cs) points += c.points.size();
   // The plan counts the pieces instead of the whole field.
   EXPECT_LT(byTile.estimatedPeakBytes, assembled.estimatedPeakBytes);
   std::printf(

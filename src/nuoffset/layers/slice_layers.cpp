@@ -30,11 +30,11 @@ void checkSliceOptions(const SliceOptions& o) {
 
 /// The planes k0 .. k1 (k >= 1) within the index z range [zmin, zmax] of a grid's active
 /// voxels; k1 < k0 when none.
-std::pair<long, long> planeRange(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box,
-                                 const SliceOptions& o) {
+std::pair<long, long> planeRange(const openvdb::math::Transform& xform,
+                                 const openvdb::CoordBBox& box, const SliceOptions& o) {
   const double T = o.layerThickness;
-  const double zmin = grid.transform().indexToWorld(box.min()).z();
-  const double zmax = grid.transform().indexToWorld(box.max()).z();
+  const double zmin = xform.indexToWorld(box.min()).z();
+  const double zmax = xform.indexToWorld(box.max()).z();
   const long k0 = std::max(1L, long(std::ceil((zmin - o.firstLayer) / T)));
   const long k1 = long(std::floor((zmax - o.firstLayer) / T));
   if (k1 - k0 > 10'000'000) throw BadInput("more than 10 million layers; check the thickness");
@@ -97,7 +97,7 @@ SliceStats sliceLayers(const openvdb::FloatGrid& grid, const SliceOptions& o, La
   checkSliceOptions(o);
   const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
   if (box.empty()) return {};
-  const auto [k0, k1] = planeRange(grid, box, o);
+  const auto [k0, k1] = planeRange(grid.transform(), box, o);
   SectionFn reference;
   if (o.reference) reference = [&](long, double z) { return sliceLevelSet(*o.reference, z); };
   return emitLayers(
@@ -118,12 +118,8 @@ namespace {
 openvdb::CoordBBox activeBoxOfTile(const openvdb::FloatGrid& grid,
                                    const openvdb::CoordBBox& cells) {
   openvdb::CoordBBox box;
-  auto inXY = [&](const openvdb::Coord& c) {
-    return c.x() >= cells.min().x() && c.x() <= cells.max().x() && c.y() >= cells.min().y() &&
-           c.y() <= cells.max().y();
-  };
   for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
-    if (!inXY(leaf->origin()) || leaf->isEmpty()) continue;
+    if (!detail::inColumns(cells, leaf->origin()) || leaf->isEmpty()) continue;
     openvdb::CoordBBox b;
     leaf->evalActiveBoundingBox(b, /*visitVoxels=*/true);
     box.expand(b);
@@ -148,9 +144,7 @@ std::pair<int, int> leafRowsOfTile(const openvdb::FloatGrid& grid,
   int lo = INT32_MAX, hi = INT32_MIN;
   for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
     const openvdb::Coord o = leaf->origin();
-    if (o.x() < cells.min().x() || o.x() > cells.max().x() || o.y() < cells.min().y() ||
-        o.y() > cells.max().y())
-      continue;
+    if (!detail::inColumns(cells, o)) continue;
     lo = std::min(lo, o.z());
     hi = std::max(hi, o.z() + 7);
   }
@@ -223,8 +217,7 @@ class TiledSlicer::Impl {
 
   void addTile(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& cells,
                const openvdb::FloatGrid* reference) {
-    if (!voxelSize_) {
-      voxelSize_ = grid.voxelSize()[0];
+    if (!transform_) {
       transform_ = grid.transform().copy();
     }
     const openvdb::CoordBBox b = activeBoxOfTile(grid, cells);
@@ -238,21 +231,19 @@ class TiledSlicer::Impl {
 
   SliceStats finish(LayerSink& sink) {
     if (active_.empty() || !transform_) return {};
-    openvdb::FloatGrid::Ptr frame = openvdb::FloatGrid::create();
-    frame->setTransform(transform_);
-    const auto [k0, k1] = planeRange(*frame, active_, o_);
+    const auto [k0, k1] = planeRange(*transform_, active_, o_);
     SectionFn reference;
     if (withReference_) reference = [&](long k, double) { return reference_.take(k); };
     return emitLayers(
-        k0, k1, voxelSize_, o_, [&](long k, double) { return toolpath_.take(k); }, reference, sink);
+        k0, k1, transform_->voxelSize()[0], o_, [&](long k, double) { return toolpath_.take(k); },
+        reference, sink);
   }
 
   size_t heldBytes() const { return toolpath_.bytes() + reference_.bytes(); }
 
  private:
   SliceOptions o_;
-  double voxelSize_ = 0;
-  openvdb::math::Transform::Ptr transform_;
+  openvdb::math::Transform::Ptr transform_;  ///< the first tile's (all tiles share it)
   openvdb::CoordBBox active_;
   PieceStore toolpath_, reference_;
   bool withReference_ = false;

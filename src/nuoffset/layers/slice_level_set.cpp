@@ -43,9 +43,7 @@ void appendSectionSegments(const openvdb::FloatGrid& grid, double zi,
   std::set<std::pair<int, int>> footprints;
   for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
     const openvdb::Coord o = leaf->origin();
-    if (cells && (o.x() < cells->min().x() || o.x() > cells->max().x() ||
-                  o.y() < cells->min().y() || o.y() > cells->max().y()))
-      continue;
+    if (cells && !inColumns(*cells, o)) continue;
     if ((k0 >= o.z() && k0 < o.z() + 8) || (k0 + 1 >= o.z() && k0 + 1 < o.z() + 8))
       footprints.insert({o.x(), o.y()});
   }

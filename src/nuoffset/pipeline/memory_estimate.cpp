@@ -45,7 +45,8 @@ size_t estimateSectionBytes(const TriangleMesh& mesh, double voxelSize, double l
                          mesh.vertices[t[2]] - mesh.vertices[t[0]]);  // twice the area
     walls += 0.5 * std::sqrt(n.x * n.x + n.y * n.y);
   }
-  return size_t(walls / (layerThickness * voxelSize) * 1.5 * 48.0);
+  return size_t(walls / (layerThickness * voxelSize) * kSectionPiecesPerVoxelLength *
+                kSectionBytesPerPiece);
 }
 
 size_t estimateWidenedBytes(const openvdb::FloatGrid& toolpath, const BandWidths& band) {

@@ -55,11 +55,16 @@ size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandW
 /// two triangles per voxel face, with their vertices (held, not checked or written).
 size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize);
 
+/// A TiledSlicer's pieces: about 1.5 per voxel of contour length (marching squares crosses
+/// between 1 and sqrt(2) cells per voxel, diagonals most), 32 bytes each and 48 with the
+/// growth of the vectors that hold them.
+constexpr double kSectionPiecesPerVoxelLength = 1.5;
+constexpr double kSectionBytesPerPiece = 48.0;
+
 /// Bytes a TiledSlicer holds for @a mesh's sections (world units) at @a voxelSize, every
-/// @a layerThickness (world units): one 32-byte piece (48 with its vector's growth) per
-/// cell a contour crosses, about 1.5 per voxel of contour length; the contours' length
-/// over all layers is the walls' area (each triangle's area times its normal's horizontal
-/// part) over the thickness.
+/// @a layerThickness (world units): one piece per cell a contour crosses; the contours'
+/// length over all layers is the walls' area (each triangle's area times its normal's
+/// horizontal part) over the thickness.
 size_t estimateSectionBytes(const TriangleMesh& mesh, double voxelSize, double layerThickness);
 
 /// Peak bytes of widening @a toolpath (a level set) to @a band (voxels) and dilating it:

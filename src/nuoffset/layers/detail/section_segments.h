@@ -26,6 +26,12 @@ struct SeamCrossing {
   Point2 at;
 };
 
+/// Whether @a c lies within @a cells in x and y (a tile's columns; z is not looked at).
+inline bool inColumns(const openvdb::CoordBBox& cells, const openvdb::Coord& c) {
+  return c.x() >= cells.min().x() && c.x() <= cells.max().x() && c.y() >= cells.min().y() &&
+         c.y() <= cells.max().y();
+}
+
 /// Append to @a out the segments of @a grid's zero contour (negative inside) in the plane at
 /// index height @a zi, over every cell of the leaf footprints (x, y) holding voxel row
 /// floor(zi) or the next; with @a cells, only the footprints whose origin lies in @a cells'
