@@ -19,6 +19,7 @@ add_library(nuoffset STATIC
   nuoffset/mesh/read_off.cpp
   nuoffset/mesh/validate_mesh.cpp
   nuoffset/mesh/repair_mesh.cpp
+  nuoffset/mesh/detail/repair_zero_area.cpp
   nuoffset/mesh/write_stl.cpp
   nuoffset/mesh/stl_stream.cpp
   nuoffset/mesh/write_3mf.cpp
