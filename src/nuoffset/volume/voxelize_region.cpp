@@ -90,15 +90,25 @@ class NearestTriangleRelaxation {
       std::vector<BoolLeaf*> leaves;
       candidates.getNodes(leaves);
       if (leaves.empty()) break;
-      std::vector<float> value(leaves.size() * BoolLeaf::SIZE);
-      std::vector<int32_t> tri(leaves.size() * BoolLeaf::SIZE, -1);
+      // One slot per candidate voxel (leaf by leaf, in its iteration order), not per leaf
+      // voxel: a front is a sheet one voxel thick.
+      std::vector<size_t> start(leaves.size() + 1, 0);
+      for (size_t n = 0; n < leaves.size(); ++n)
+        start[n + 1] = start[n] + leaves[n]->onVoxelCount();
+      struct Grown {
+        float value;
+        int32_t triangle;  ///< -1: stays out of the band
+      };
+      std::vector<Grown> grown(start.back());
+      std::vector<char> grew(leaves.size(), 0);  // a voxel of the leaf joins the band
       tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 4),
                         [&](const tbb::blocked_range<size_t>& r) {
                           openvdb::tree::ValueAccessor<const openvdb::Int32Tree> idx(index_);
                           std::vector<int32_t> block(1000);
                           for (size_t n = r.begin(); n != r.end(); ++n) {
                             fillIndexBlock(idx, leaves[n]->origin(), block.data());
-                            for (auto it = leaves[n]->cbeginValueOn(); it; ++it) {
+                            Grown* out = &grown[start[n]];
+                            for (auto it = leaves[n]->cbeginValueOn(); it; ++it, ++out) {
                               const openvdb::Coord c = it.getCoord();
                               const int centre = blockCentre(it.pos());
                               const openvdb::Vec3d p(c.x(), c.y(), c.z());
@@ -106,10 +116,11 @@ class NearestTriangleRelaxation {
                               const double width = (in ? interiorVoxels : exteriorVoxels) + 1;
                               Best best{float(width) * voxelSize_, -1};
                               tryNeighbours(block.data(), centre, p, best);
+                              *out = {0.0f, -1};
                               if (best.triangle < 0) continue;
                               walk(p, best);
-                              value[n * BoolLeaf::SIZE + it.pos()] = best.value;
-                              tri[n * BoolLeaf::SIZE + it.pos()] = best.triangle;
+                              *out = {best.value, best.triangle};
+                              grew[n] = 1;
                             }
                           }
                         });
@@ -117,8 +128,7 @@ class NearestTriangleRelaxation {
       auto next = std::make_unique<openvdb::BoolTree>(false);
       std::vector<std::array<void*, 3>> into(leaves.size(), {nullptr, nullptr, nullptr});
       for (size_t n = 0; n < leaves.size(); ++n) {
-        const int32_t* t = &tri[n * BoolLeaf::SIZE];
-        if (std::all_of(t, t + BoolLeaf::SIZE, [](int32_t x) { return x < 0; })) continue;
+        if (!grew[n]) continue;
         const openvdb::Coord o = leaves[n]->origin();
         into[n] = {dist_.touchLeaf(o), index_.touchLeaf(o), next->touchLeaf(o)};
       }
@@ -129,12 +139,12 @@ class NearestTriangleRelaxation {
                             auto* d = static_cast<FloatLeaf*>(into[n][0]);
                             auto* x = static_cast<IndexLeaf*>(into[n][1]);
                             auto* f = static_cast<BoolLeaf*>(into[n][2]);
-                            for (openvdb::Index i = 0; i < BoolLeaf::SIZE; ++i) {
-                              const int32_t t = tri[n * BoolLeaf::SIZE + i];
-                              if (t < 0) continue;
-                              d->setValueOn(i, value[n * BoolLeaf::SIZE + i]);
-                              x->setValueOn(i, t);
-                              f->setValueOn(i, true);
+                            const Grown* in = &grown[start[n]];
+                            for (auto it = leaves[n]->cbeginValueOn(); it; ++it, ++in) {
+                              if (in->triangle < 0) continue;
+                              d->setValueOn(it.pos(), in->value);
+                              x->setValueOn(it.pos(), in->triangle);
+                              f->setValueOn(it.pos(), true);
                             }
                           }
                         });
@@ -261,15 +271,24 @@ class NearestTriangleRelaxation {
       near[i] = idx.probeConstLeaf(q);
       tile[i] = near[i] ? 0 : idx.getValue(q);
     }
+    // Rows along z: the middle eight values of a row are one leaf's contiguous run.
+    const int32_t* data[27];
+    for (int i = 0; i < 27; ++i) data[i] = near[i] ? near[i]->buffer().data() : nullptr;
     auto part = [](int v) { return v < 0 ? 0 : v < 8 ? 1 : 2; };
+    auto at = [&](int i, int x, int y, int z) {
+      return data[i] ? data[i][((x & 7) << 6) | ((y & 7) << 3) | (z & 7)] : tile[i];
+    };
     for (int x = -1; x <= 8; ++x)
-      for (int y = -1; y <= 8; ++y)
-        for (int z = -1; z <= 8; ++z) {
-          const int i = part(x) * 9 + part(y) * 3 + part(z);
-          block[(x + 1) * 100 + (y + 1) * 10 + z + 1] =
-              near[i] ? near[i]->getValue(openvdb::Index(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)))
-                      : tile[i];
-        }
+      for (int y = -1; y <= 8; ++y) {
+        const int i = part(x) * 9 + part(y) * 3;
+        int32_t* row = block + (x + 1) * 100 + (y + 1) * 10;
+        row[0] = at(i, x, y, -1);
+        if (data[i + 1])
+          std::copy_n(data[i + 1] + (((x & 7) << 6) | ((y & 7) << 3)), 8, row + 1);
+        else
+          std::fill_n(row + 1, 8, tile[i + 1]);
+        row[9] = at(i + 2, x, y, 8);
+      }
   }
 
   /// The place of leaf offset @a i in fillIndexBlock's block.
@@ -305,11 +324,9 @@ class NearestTriangleRelaxation {
                           float* value = &nextValue_[n * FloatLeaf::SIZE];
                           int32_t* tri = &nextIndex_[n * FloatLeaf::SIZE];
                           const IndexLeaf* own = indexLeaves_[n];
-                          for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) {
-                            value[i] = leaf.getValue(i);
-                            tri[i] = own ? own->getValue(i) : int32_t(openvdb::util::INVALID_IDX);
-                          }
-                          if (!dirty[n] || !own) continue;
+                          if (!dirty[n] || !own) continue;  // unchanged: never committed
+                          std::copy_n(leaf.buffer().data(), FloatLeaf::SIZE, value);
+                          std::copy_n(own->buffer().data(), FloatLeaf::SIZE, tri);
                           fillIndexBlock(idx, own->origin(), block.data());
                           for (auto it = leaf.cbeginValueOn(); it; ++it) {
                             const openvdb::Index i = it.pos();
