@@ -119,7 +119,7 @@ class NearestTriangleRelaxation {
                               *out = {0.0f, -1};
                               if (best.triangle < 0) continue;
                               walk(p, best);
-                              *out = {best.value, best.triangle};
+                              *out = {marked(best), best.triangle};
                               grew[n] = 1;
                             }
                           }
@@ -222,6 +222,15 @@ class NearestTriangleRelaxation {
     bool onBoundary = false;
   };
 
+  /// A value as stored while the relaxation runs: its magnitude is the distance (world
+  /// units), and its sign bit says "settled": the exact distance to the stored triangle, whose
+  /// nearest point lies inside that triangle (so the walk would not leave it). Unsigned
+  /// distances are never negative, so the bit is free until the parity sign replaces it.
+  static float marked(const Best& best) {
+    return best.triangle >= 0 && !best.onBoundary ? -best.value : best.value;
+  }
+  static bool isSettled(float stored) { return std::signbit(stored); }
+
   static bool onBoundary(const openvdb::Vec3d& uvw) {
     return std::min({uvw[0], uvw[1], uvw[2]}) <= 1e-9;
   }
@@ -314,6 +323,18 @@ class NearestTriangleRelaxation {
         }
   }
 
+  /// True when every triangle of the 26 neighbours of the block's voxel @a centre is
+  /// @a t or none.
+  static bool neighboursShare(const int32_t* block, int centre, int32_t t) {
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int32_t u = block[size_t(centre + dx * 100 + dy * 10 + dz)];
+          if (u >= 0 && u != t) return false;
+        }
+    return true;
+  }
+
   void relaxLeaves(const std::vector<char>& dirty, std::vector<char>& changed) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves_.size(), 8),
                       [&](const tbb::blocked_range<size_t>& r) {
@@ -331,16 +352,21 @@ class NearestTriangleRelaxation {
                           for (auto it = leaf.cbeginValueOn(); it; ++it) {
                             const openvdb::Index i = it.pos();
                             const openvdb::Coord c = it.getCoord();
+                            const int centre = blockCentre(i);
+                            // Settled, and its neighbours offer no other triangle: the
+                            // recomputation below would give the same value and triangle.
+                            if (isSettled(value[i]) && tri[i] >= 0 &&
+                                neighboursShare(block.data(), centre, tri[i]))
+                              continue;
+                            const float stored = std::fabs(value[i]);
                             const openvdb::Vec3d p(c.x(), c.y(), c.z());
-                            Best best{value[i], tri[i] >= 0 ? tri[i] : -1};
+                            Best best{stored, tri[i] >= 0 ? tri[i] : -1};
                             if (best.triangle >= 0) ownTriangle(p, best);
-                            tryNeighbours(block.data(), blockCentre(i), p, best);
+                            tryNeighbours(block.data(), centre, p, best);
                             if (best.triangle >= 0) walk(p, best);
-                            if (best.value != value[i] || best.triangle != tri[i]) {
-                              if (best.value != value[i]) changed[n] = 1;
-                              value[i] = best.value;
-                              tri[i] = best.triangle;
-                            }
+                            if (best.value != stored) changed[n] = 1;
+                            value[i] = marked(best);
+                            tri[i] = best.triangle;
                           }
                         }
                       });
