@@ -36,6 +36,7 @@
 #include "nuoffset/volume/erode.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/voxelize.h"
+#include "nuoffset/volume/voxelize_region.h"
 
 using namespace nuoffset;
 using Clock = std::chrono::steady_clock;
@@ -137,6 +138,11 @@ int main(int argc, char** argv) {
   auto grid = voxelizeMesh(part, voxel, band);
   const double tOurVox = since(t);
   const double active = double(grid->activeVoxelCount());
+  // The tiles' voxelizer over the whole part (exact distances, parity signs): what a
+  // whole-part run would cost on it.
+  t = Clock::now();
+  voxelizeRegion(part, voxel, band, levelSetBox(part, voxel, band));
+  const double tRegionVox = since(t);
   t = Clock::now();
   MorphologyOptions eo;
   eo.halfWidth = erosionHalfWidth(CompensateOptions{}.halfWidth);
@@ -230,6 +236,9 @@ int main(int argc, char** argv) {
               active / tVox);
   std::printf("voxelizeMesh           %7.2f s  (the same values; compensate's first stage)\n",
               tOurVox);
+  std::printf("voxelizeRegion         %7.2f s  (the whole part as one tile: exact distances)\n",
+              tRegionVox);
+  std::printf("ratio voxelizeRegion / voxelizeMesh              %.3f\n", tRegionVox / tOurVox);
   std::printf(
       "erosion                %7.2f s  (%.3g voxels/s; %zu exact, %.2f samples each, %zu/%zu "
       "leaves kink-free)\n",
