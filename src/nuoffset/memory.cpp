@@ -1,6 +1,9 @@
 #include "nuoffset/memory.h"
 
 #include <sys/resource.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <unistd.h>
 
 #include <fstream>
@@ -51,6 +54,12 @@ void checkMemoryBudget(size_t estimate, size_t budget, double voxelSize) {
      << " but the memory budget is " << gib(budget)
      << "; use a larger --voxel (memory grows as 1/voxel^2) or raise --memory-budget";
   throw ResourceLimit(os.str());
+}
+
+void releaseFreedMemory() {
+#if defined(__GLIBC__)
+  ::malloc_trim(0);
+#endif
 }
 
 }  // namespace nuoffset

@@ -18,6 +18,11 @@ size_t memoryBudgetOrDefault(size_t budget);
 /// Peak resident memory of this process so far (bytes).
 size_t peakRssBytes();
 
+/// Give the heap's free pages back to the system (glibc's malloc_trim; nothing elsewhere).
+/// A finished run frees its grids into the allocator's arenas, which keep them resident:
+/// without this, the next run's estimate lands on top of the last one's leftovers.
+void releaseFreedMemory();
+
 /// \throw ResourceLimit, with both figures and a remedy in the message, when @a estimate
 /// (bytes) exceeds @a budget (bytes; 0 = memoryBudgetOrDefault). @a voxelSize (world units)
 /// is named in the message.

@@ -1,9 +1,12 @@
 // Job files: every bad job names the JSON path of its problem; the memory-budget scheduler.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <stdexcept>
@@ -217,4 +220,43 @@ TEST(Schedule, ATaskLargerThanTheBudgetRunsAloneAndErrorsPropagate) {
                                      }),
                BadInput);
   EXPECT_EQ(ran.load(), 2);  // no task starts after a failure
+}
+
+/// This process's resident memory now (bytes), from /proc/self/statm.
+static size_t residentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  size_t pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * size_t(::sysconf(_SC_PAGE_SIZE));
+}
+
+TEST(Schedule, AFinishedTasksFreedHeapIsGivenBackBeforeTheNextStarts) {
+#if defined(__SANITIZE_ADDRESS__) || !defined(__GLIBC__)
+  GTEST_SKIP() << "needs glibc's allocator (AddressSanitizer keeps its own heap)";
+#else
+  // Task 0 touches 256 MB in 2 KB blocks (an OpenVDB leaf's size) and frees all but the last,
+  // which pins the heap's top so free() alone cannot shrink it. Task 1 runs after it (one
+  // worker) and sees what stayed resident.
+  constexpr size_t kBlock = 2048, kBlocks = (size_t(256) << 20) / kBlock;
+  std::vector<char*> blocks;
+  size_t before = 0, during = 0, after = 0;
+  runWithinMemoryBudget({1, 1}, 2, 1, [&](size_t i) {
+    if (i == 0) {
+      before = residentBytes();
+      blocks.reserve(kBlocks);
+      for (size_t k = 0; k < kBlocks; ++k) {
+        blocks.push_back(static_cast<char*>(std::malloc(kBlock)));
+        std::memset(blocks.back(), int(k), kBlock);
+      }
+      during = residentBytes();
+      for (size_t k = 0; k + 1 < kBlocks; ++k) std::free(blocks[k]);
+    } else {
+      after = residentBytes();
+    }
+  });
+  std::free(blocks.back());
+  ASSERT_GT(during, before + (size_t(200) << 20));  // the blocks were resident
+  EXPECT_LT(after, before + (size_t(64) << 20))
+      << "resident before " << before << ", with the blocks " << during << ", after " << after;
+#endif
 }

@@ -6,6 +6,8 @@
 #include <mutex>
 #include <thread>
 
+#include "nuoffset/memory.h"
+
 namespace nuoffset {
 
 ScheduleStats runWithinMemoryBudget(const std::vector<size_t>& bytes, size_t budget, int workers,
@@ -48,6 +50,7 @@ ScheduleStats runWithinMemoryBudget(const std::vector<size_t>& bytes, size_t bud
       } catch (...) {
         error = std::current_exception();
       }
+      releaseFreedMemory();  // before its estimate is returned to the budget
       lock.lock();
       --running;
       reserved -= bytes[i];

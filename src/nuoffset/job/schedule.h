@@ -19,7 +19,9 @@ struct ScheduleStats {
 /// plus its own would exceed @a budget. A task whose estimate alone exceeds the budget runs
 /// when nothing else does (callers refuse those beforehand). The first task that fits starts
 /// next, in index order. After a task throws, no new task starts; the running ones finish and
-/// the first exception is rethrown.
+/// the first exception is rethrown. A finished task's freed heap is given back to the system
+/// (releaseFreedMemory) before its estimate is: the estimates count a task's own memory, not
+/// what the allocator keeps of the last one.
 ScheduleStats runWithinMemoryBudget(const std::vector<size_t>& bytes, size_t budget, int workers,
                                     const std::function<void(size_t)>& task);
 
