@@ -107,7 +107,7 @@ class NearestTriangleRelaxation {
                           std::vector<int32_t> block(1000);
                           for (size_t n = r.begin(); n != r.end(); ++n) {
                             fillIndexBlock(idx, leaves[n]->origin(), block.data());
-                            Grown* out = &grown[start[n]];
+                            Grown* out = grown.data() + start[n];  // a leaf may have no candidates
                             for (auto it = leaves[n]->cbeginValueOn(); it; ++it, ++out) {
                               const openvdb::Coord c = it.getCoord();
                               const int centre = blockCentre(it.pos());
@@ -139,7 +139,7 @@ class NearestTriangleRelaxation {
                             auto* d = static_cast<FloatLeaf*>(into[n][0]);
                             auto* x = static_cast<IndexLeaf*>(into[n][1]);
                             auto* f = static_cast<BoolLeaf*>(into[n][2]);
-                            const Grown* in = &grown[start[n]];
+                            const Grown* in = grown.data() + start[n];
                             for (auto it = leaves[n]->cbeginValueOn(); it; ++it, ++in) {
                               if (in->triangle < 0) continue;
                               d->setValueOn(it.pos(), in->value);
