@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -269,6 +271,57 @@ TEST(ValidateMesh, SelfIntersectingPairsEqualEveryPairTestedAlone) {
       }
     ASSERT_GT(alone.size(), 20u);
     EXPECT_EQ(selfIntersectingPairs(m), alone);
+  }
+}
+
+namespace {
+/// Two triangles, as float STL stores them (coordinates rounded to float).
+TriangleMesh twoFloatTriangles(const std::array<Vec3, 6>& v) {
+  TriangleMesh m;
+  for (const Vec3& p : v)
+    m.vertices.push_back({double(float(p.x)), double(float(p.y)), double(float(p.z))});
+  m.triangles = {{0, 1, 2}, {3, 4, 5}};
+  return m;
+}
+}  // namespace
+
+// Rounding to float moves a vertex by up to half a unit in its last place, so nearly coplanar
+// neighbours that do not touch must not be found crossing, while a true crossing at a small
+// angle still is. The first two are toolpaths' triangles. The demo frame at -7, 0 turned 45
+// degrees at 0.004 in (inches) had 1,599 such pairs found crossing without a rounding
+// tolerance; thingi10k_99865 (mm) had 309 with a plane tolerance alone, no check that the
+// two segments lie on one line.
+TEST(ValidateMesh, SelfIntersectionsIgnoreFloatRoundingButNotSmallAngleCrossings) {
+  const double h = 0.004;
+  // Their xy projections are disjoint (a voxel apart at y = -21.5 h): they cannot cross.
+  const TriangleMesh gap =
+      twoFloatTriangles({Vec3{-1899.500012 * h, -21.500001 * h, 3.651463 * h},
+                         Vec3{-1898.499966 * h, -22.500001 * h, 3.651561 * h},
+                         Vec3{-1899.500012 * h, -22.500001 * h, 3.651462 * h},
+                         Vec3{-1899.500012 * h, -20.500001 * h, 3.651464 * h},
+                         Vec3{-1898.499966 * h, -20.500001 * h, 3.651563 * h},
+                         Vec3{-1898.499966 * h, -21.500001 * h, 3.651562 * h}});
+  EXPECT_EQ(countSelfIntersections(gap), 0u);
+  // Nearly parallel (0.1 degree), a voxel apart: points near both planes fill a slab.
+  const double mm = 0.005;
+  const TriangleMesh slab =
+      twoFloatTriangles({Vec3{-65263.580322 * mm, -53892.218018 * mm, 446.225214 * mm},
+                         Vec3{-65285.430908 * mm, -53876.129150 * mm, 424.412489 * mm},
+                         Vec3{-65267.187500 * mm, -53880.169678 * mm, 417.207766 * mm},
+                         Vec3{-65270.898438 * mm, -53896.191406 * mm, 464.290094 * mm},
+                         Vec3{-65288.983154 * mm, -53892.242432 * mm, 471.613169 * mm},
+                         Vec3{-65292.620850 * mm, -53880.206299 * mm, 442.576408 * mm}});
+  EXPECT_EQ(countSelfIntersections(slab), 0u);
+  // A triangle in the plane z = c, and one in the plane z = c + t (y - y0), turned 0.5 degree
+  // about the line y = y0 of the first, which crosses both (a segment a size long): at the
+  // platform's far corner, a few voxels and half an inch wide.
+  const double c = 0.5, x0 = 14.0, y0 = 12.0, t = std::tan(0.5 * M_PI / 180);
+  for (const double size : {4 * h, 0.5}) {
+    const TriangleMesh crossing = twoFloatTriangles(
+        {Vec3{x0 - size, y0 - size, c}, Vec3{x0 + size, y0 - size, c}, Vec3{x0, y0 + size, c},
+         Vec3{x0 - size, y0 - 0.5 * size, c - 0.5 * t * size},
+         Vec3{x0 + size, y0 - 0.5 * size, c - 0.5 * t * size}, Vec3{x0, y0 + size, c + t * size}});
+    EXPECT_EQ(countSelfIntersections(crossing), 1u) << "size " << size;
   }
 }
 

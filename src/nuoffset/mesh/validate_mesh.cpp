@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
@@ -19,16 +20,22 @@ namespace {
 
 // ---- Triangle-triangle intersection (Moller 1997, with coplanar handling by edge tests) ----
 
-bool edgeEdge2d(const double* a0, const double* a1, const double* b0, const double* b1) {
-  auto orient = [](const double* p, const double* q, const double* r) {
-    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+/// Whether segments a and b cross properly (each one's ends strictly on both sides of the
+/// other's line, by more than @a tol: mesh units).
+bool edgeEdge2d(const double* a0, const double* a1, const double* b0, const double* b1,
+                double tol) {
+  // Twice the area of (p, q, r) over |q - p|: r's distance from the line pq, signed.
+  auto side = [tol](const double* p, const double* q, const double* r) {
+    const double len = std::hypot(q[0] - p[0], q[1] - p[1]);
+    const double d = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+    return std::fabs(d) <= tol * len ? 0 : d;
   };
-  const double d1 = orient(a0, a1, b0), d2 = orient(a0, a1, b1);
-  const double d3 = orient(b0, b1, a0), d4 = orient(b0, b1, a1);
+  const double d1 = side(a0, a1, b0), d2 = side(a0, a1, b1);
+  const double d3 = side(b0, b1, a0), d4 = side(b0, b1, a1);
   return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
 }
 
-bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
   // Project onto the plane most perpendicular to n. Overlaps of coplanar faces are not
   // counted as self-intersections (they are common in CAD exports and harmless here), only
   // proper crossings of their edges.
@@ -45,58 +52,76 @@ bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   }
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      if (edgeEdge2d(p[i], p[(i + 1) % 3], q[j], q[(j + 1) % 3])) return true;
+      if (edgeEdge2d(p[i], p[(i + 1) % 3], q[j], q[(j + 1) % 3], tol)) return true;
   return false;
 }
 
-/// True when the two triangles' interiors cross (shared vertices excluded by the caller).
-bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+/// The signed distances (times |n|) of @a t's vertices from the plane through @a o with
+/// normal @a n, those within @a tol (mesh units) of it set to 0. \return whether all
+/// three lie strictly on one side.
+bool onOneSide(const Vec3& n, const Vec3& o, const Vec3 (&t)[3], double tol, double (&d)[3]) {
+  const double limit = tol * length(n);
+  for (int i = 0; i < 3; ++i) {
+    d[i] = dot(n, t[i] - o);
+    if (std::fabs(d[i]) <= limit) d[i] = 0;
+  }
+  return (d[0] > 0 && d[1] > 0 && d[2] > 0) || (d[0] < 0 && d[1] < 0 && d[2] < 0);
+}
+
+/// Four units in the last place of a float at the largest coordinate of @a t1 and @a t2:
+/// how far rounding them to float (STL) may move a vertex off the other's plane.
+double floatRoundingTolerance(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+  double largest = 0;
+  for (const auto* t : {&t1, &t2})
+    for (const Vec3& v : *t)
+      largest = std::max({largest, std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  return 4.0 * double(std::numeric_limits<float>::epsilon()) * largest;
+}
+
+/// True when the two triangles' interiors cross (shared vertices excluded by the caller). A
+/// vertex within @a tol (mesh units) of the other triangle's plane counts as on it, and a
+/// point within @a tol of an edge's line as on that line: a float STL file moves every
+/// vertex by up to half a unit in the last place, so two nearly coplanar neighbours that
+/// only touch would otherwise be found crossing after rounding.
+bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
   const Vec3 n2 = cross(t2[1] - t2[0], t2[2] - t2[0]);
-  const double d2 = -dot(n2, t2[0]);
-  double du[3];
-  for (int i = 0; i < 3; ++i) du[i] = dot(n2, t1[i]) + d2;
-  const double eps2 = 1e-12 * dot(n2, n2);
-  for (double& d : du)
-    if (d * d < eps2 * 1e-6) d = 0;
-  if ((du[0] > 0 && du[1] > 0 && du[2] > 0) || (du[0] < 0 && du[1] < 0 && du[2] < 0)) return false;
   const Vec3 n1 = cross(t1[1] - t1[0], t1[2] - t1[0]);
-  const double d1 = -dot(n1, t1[0]);
-  double dv[3];
-  for (int i = 0; i < 3; ++i) dv[i] = dot(n1, t2[i]) + d1;
-  const double eps1 = 1e-12 * dot(n1, n1);
-  for (double& d : dv)
-    if (d * d < eps1 * 1e-6) d = 0;
-  if ((dv[0] > 0 && dv[1] > 0 && dv[2] > 0) || (dv[0] < 0 && dv[1] < 0 && dv[2] < 0)) return false;
-  if (du[0] == 0 && du[1] == 0 && du[2] == 0) return coplanarOverlap(n1, t1, t2);
-  const Vec3 D = cross(n1, n2);
-  int idx = 0;
-  double mx = std::fabs(D.x);
-  if (std::fabs(D.y) > mx) mx = std::fabs(D.y), idx = 1;
-  if (std::fabs(D.z) > mx) idx = 2;
-  // The segment where a triangle meets the other's plane, as an interval on the line D:
-  // vertices on the plane plus crossings of edges whose ends lie strictly on opposite sides.
-  auto interval = [&](const Vec3(&t)[3], const double(&d)[3], double& lo, double& hi) -> bool {
-    lo = HUGE_VAL;
-    hi = -HUGE_VAL;
+  if (!(dot(n1, n1) > 0) || !(dot(n2, n2) > 0)) return false;  // zero-area: counted apart
+  double du[3], dv[3];
+  if (onOneSide(n2, t2[0], t1, tol, du) || onOneSide(n1, t1[0], t2, tol, dv)) return false;
+  if (du[0] == 0 && du[1] == 0 && du[2] == 0) return coplanarOverlap(n1, t1, t2, tol);
+  const Vec3 u = normalize(cross(n1, n2));
+  // The segment where a triangle meets the other's plane (its vertices on that plane and the
+  // crossings of its edges whose ends lie strictly on opposite sides), as its two ends
+  // farthest apart along u, the planes' common direction.
+  auto segment = [&](const Vec3(&t)[3], const double(&d)[3], Vec3& lo, Vec3& hi) -> bool {
+    double a = HUGE_VAL, b = -HUGE_VAL;
+    auto take = [&](const Vec3& p) {
+      const double s = dot(u, p);
+      if (s < a) a = s, lo = p;
+      if (s > b) b = s, hi = p;
+    };
     for (int i = 0; i < 3; ++i) {
       const int j = (i + 1) % 3;
-      if (d[i] == 0) {
-        lo = std::min(lo, t[i][idx]);
-        hi = std::max(hi, t[i][idx]);
-      }
-      if ((d[i] > 0 && d[j] < 0) || (d[i] < 0 && d[j] > 0)) {
-        const double x = t[i][idx] + (t[j][idx] - t[i][idx]) * d[i] / (d[i] - d[j]);
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
+      if (d[i] == 0) take(t[i]);
+      if ((d[i] > 0 && d[j] < 0) || (d[i] < 0 && d[j] > 0))
+        take(t[i] + (t[j] - t[i]) * (d[i] / (d[i] - d[j])));
     }
-    return lo <= hi;
+    return a <= b;
   };
-  double a0, a1, b0, b1;
-  if (!interval(t1, du, a0, a1) || !interval(t2, dv, b0, b1)) return false;
-  const double tol =
-      1e-12 * (std::fabs(a0) + std::fabs(a1) + std::fabs(b0) + std::fabs(b1) + 1e-300);
-  return a1 > b0 + tol && b1 > a0 + tol;
+  Vec3 p0, p1, q0, q1;
+  if (!segment(t1, du, p0, p1) || !segment(t2, dv, q0, q1)) return false;
+  // The two segments overlap along u by more than the rounding, and lie on one line: when
+  // the planes are nearly parallel, points within tol of both fill a slab, not a line.
+  const double a0 = dot(u, p0), a1 = dot(u, p1), b0 = dot(u, q0), b1 = dot(u, q1);
+  const double lo = std::max(a0, b0), hi = std::min(a1, b1);
+  if (!(hi > lo + tol)) return false;
+  auto at = [&](const Vec3& e0, const Vec3& e1, double a, double b, double s) {
+    return b > a ? e0 + (e1 - e0) * ((s - a) / (b - a)) : e0;
+  };
+  for (const double s : {lo, hi})
+    if (length(at(p0, p1, a0, a1, s) - at(q0, q1, b0, b1, s)) > 2 * tol) return false;
+  return true;
 }
 
 }  // namespace
@@ -216,7 +241,7 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
               if (shares) continue;
               const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
               const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
-              if (trianglesIntersect(t1, t2))
+              if (trianglesIntersect(t1, t2, floatRoundingTolerance(t1, t2)))
                 pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
             }
       });
