@@ -323,6 +323,19 @@ TEST(ValidateMesh, SelfIntersectionsIgnoreFloatRoundingButNotSmallAngleCrossings
          Vec3{x0 + size, y0 - 0.5 * size, c - 0.5 * t * size}, Vec3{x0, y0 + size, c + t * size}});
     EXPECT_EQ(countSelfIntersections(crossing), 1u) << "size " << size;
   }
+  // Two faces of a crease, 90 degrees apart, whose edges lie along the crease and overlap
+  // there without a shared vertex: they touch, each on one side of the other's plane, and do
+  // not cross. The same pair with the second face carried on through the first does.
+  const double z = 0.25;
+  const TriangleMesh crease = twoFloatTriangles(
+      {Vec3{x0, y0, z}, Vec3{x0 + 0.01, y0, z}, Vec3{x0 + 0.005, y0 + 0.01, z},
+       Vec3{x0 + 0.004, y0, z}, Vec3{x0 + 0.014, y0, z + 0.01}, Vec3{x0 + 0.009, y0, z}});
+  EXPECT_EQ(countSelfIntersections(crease), 0u);
+  const TriangleMesh through = twoFloatTriangles(
+      {Vec3{x0, y0, z}, Vec3{x0 + 0.01, y0, z}, Vec3{x0 + 0.005, y0 + 0.01, z},
+       Vec3{x0 + 0.004, y0 + 0.002, z - 0.005}, Vec3{x0 + 0.014, y0 + 0.002, z + 0.01},
+       Vec3{x0 + 0.009, y0 + 0.002, z - 0.005}});
+  EXPECT_EQ(countSelfIntersections(through), 1u);
 }
 
 TEST(ValidateMesh, SharedBadModels) {
@@ -356,6 +369,8 @@ TEST(ValidateMesh, SharedBadModels) {
   const auto flipped = validateMesh(readMesh(models + "/bad/cube_flipped_facets.stl"), "f");
   EXPECT_GT(flipped.topology.misorientedEdges, 0u);
   const auto si = validateMesh(readMesh(models + "/bad/self_intersecting_A.stl"), "s");
+  // 288: the manifest's 338 less 50 pairs that only touch where an edge of each meets the
+  // other's, their common segment shorter than float rounding (1e-6 of an edge).
   std::printf("self_intersecting_A: %zu pairs (MANIFEST: 338)\n", si.selfIntersections);
   EXPECT_GT(si.selfIntersections, 250u);
   EXPECT_LT(si.selfIntersections, 450u);

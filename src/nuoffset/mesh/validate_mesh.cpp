@@ -90,6 +90,12 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
   double du[3], dv[3];
   if (onOneSide(n2, t2[0], t1, tol, du) || onOneSide(n1, t1[0], t2, tol, dv)) return false;
   if (du[0] == 0 && du[1] == 0 && du[2] == 0) return coplanarOverlap(n1, t1, t2, tol);
+  // Each on one side of the other's plane (touching it at a vertex or along an edge): they
+  // meet only on both boundaries, like two faces along a crease, and do not cross.
+  auto straddles = [](const double(&d)[3]) {
+    return (d[0] > 0 || d[1] > 0 || d[2] > 0) && (d[0] < 0 || d[1] < 0 || d[2] < 0);
+  };
+  if (!straddles(du) && !straddles(dv)) return false;
   const Vec3 u = normalize(cross(n1, n2));
   // The segment where a triangle meets the other's plane (its vertices on that plane and the
   // crossings of its edges whose ends lie strictly on opposite sides), as its two ends
