@@ -11,6 +11,7 @@
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/repair_mesh.h"
+#include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/pipeline/simulate.h"
 
@@ -105,6 +106,9 @@ TEST(Extract, RotatedCornerBoxKeepsItsEdgesWithFewTriangles) {
   EXPECT_LE(en.beyond, 20u);
   EXPECT_LE(en.max, 0.45);
   EXPECT_FALSE(d.topological()) << d.describe();
+  // Untangled: no triangle crosses another, here or on today's mesh.
+  EXPECT_EQ(d.selfIntersections, 0u);
+  EXPECT_EQ(countSelfIntersections(before.toolpath), 0u);
   EXPECT_EQ(checks::watertightOutward(now.toolpath), "");
 }
 

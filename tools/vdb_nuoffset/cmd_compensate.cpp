@@ -66,6 +66,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   if (!std::isnan(f.adaptivity)) o.adaptivity = f.adaptivity;
   o.maxDeviation = f.maxDeviation;
   o.sharpFeatures = f.sharpFeatures;
+  o.untangle = !f.skipSelfIntersections;
   o.measureDeviation = !f.report.empty();
   o.keepGrids = !f.vdb.empty();
   o.keepToolpathField = f.layers.wanted();
@@ -123,9 +124,9 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
       ->check(CLI::PositiveNumber);
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
-  sub->add_flag(
-      "--no-self-intersection-check", flags->skipSelfIntersections,
-      "Skip counting self-intersections of the input and the toolpath (faster on large meshes)");
+  sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
+                "Skip finding self-intersections of the input and the toolpath, and untangling the "
+                "toolpath's (faster on large meshes)");
   flags->layers.add(*sub, "--layers");
   return [flags, &global] { return runCompensate(*flags, global); };
 }

@@ -56,50 +56,57 @@ bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3], do
   return false;
 }
 
-/// The signed distances (times |n|) of @a t's vertices from the plane through @a o with
-/// normal @a n, those within @a tol (mesh units) of it set to 0. \return whether all
-/// three lie strictly on one side.
-bool onOneSide(const Vec3& n, const Vec3& o, const Vec3 (&t)[3], double tol, double (&d)[3]) {
+/// How a triangle lies against a plane, beyond a tolerance: within it, on one side, or
+/// across (vertices beyond it on both sides).
+enum class Side { within, one, across };
+
+/// The signed distances (times |n|) @a d of @a t's vertices from the plane through @a o with
+/// normal @a n, and how @a t lies against it beyond @a tol (mesh units).
+Side sideOf(const Vec3& n, const Vec3& o, const Vec3 (&t)[3], double tol, double (&d)[3]) {
   const double limit = tol * length(n);
+  bool above = false, below = false;
   for (int i = 0; i < 3; ++i) {
     d[i] = dot(n, t[i] - o);
-    if (std::fabs(d[i]) <= limit) d[i] = 0;
+    above |= d[i] > limit;
+    below |= d[i] < -limit;
   }
-  return (d[0] > 0 && d[1] > 0 && d[2] > 0) || (d[0] < 0 && d[1] < 0 && d[2] < 0);
+  return above && below ? Side::across : above || below ? Side::one : Side::within;
 }
 
-/// Four units in the last place of a float at the largest coordinate of @a t1 and @a t2:
-/// how far rounding them to float (STL) may move a vertex off the other's plane.
-double floatRoundingTolerance(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
+/// @a ulps units in the last place of a float at the largest coordinate of @a t1 and @a t2
+/// (mesh units): how far rounding them to float (STL) may move a vertex off the other's
+/// plane, with a margin.
+double floatRoundingTolerance(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double ulps) {
   double largest = 0;
   for (const auto* t : {&t1, &t2})
     for (const Vec3& v : *t)
       largest = std::max({largest, std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
-  return 4.0 * double(std::numeric_limits<float>::epsilon()) * largest;
+  return ulps * double(std::numeric_limits<float>::epsilon()) * largest;
 }
 
-/// True when the two triangles' interiors cross (shared vertices excluded by the caller). A
-/// vertex within @a tol (mesh units) of the other triangle's plane counts as on it, and a
-/// point within @a tol of an edge's line as on that line: a float STL file moves every
-/// vertex by up to half a unit in the last place, so two nearly coplanar neighbours that
-/// only touch would otherwise be found crossing after rounding.
+/// True when the two triangles' interiors cross (shared vertices excluded by the caller), by
+/// more than @a tol (mesh units): each has a vertex farther than it on both sides of the
+/// other's plane, and the two segments where each meets the other's plane overlap by more
+/// than it. A triangle within @a tol of the other's plane is tested as coplanar, a point
+/// within @a tol of an edge's line counting as on it. A float STL file moves every vertex by
+/// up to half a unit in the last place: nearly coplanar neighbours that only touch would
+/// otherwise be found crossing after rounding.
 bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
   const Vec3 n2 = cross(t2[1] - t2[0], t2[2] - t2[0]);
   const Vec3 n1 = cross(t1[1] - t1[0], t1[2] - t1[0]);
   if (!(dot(n1, n1) > 0) || !(dot(n2, n2) > 0)) return false;  // zero-area: counted apart
   double du[3], dv[3];
-  if (onOneSide(n2, t2[0], t1, tol, du) || onOneSide(n1, t1[0], t2, tol, dv)) return false;
-  if (du[0] == 0 && du[1] == 0 && du[2] == 0) return coplanarOverlap(n1, t1, t2, tol);
-  // Each on one side of the other's plane (touching it at a vertex or along an edge): they
-  // meet only on both boundaries, like two faces along a crease, and do not cross.
-  auto straddles = [](const double(&d)[3]) {
-    return (d[0] > 0 || d[1] > 0 || d[2] > 0) && (d[0] < 0 || d[1] < 0 || d[2] < 0);
-  };
-  if (!straddles(du) && !straddles(dv)) return false;
+  const Side s1 = sideOf(n2, t2[0], t1, tol, du), s2 = sideOf(n1, t1[0], t2, tol, dv);
+  if (s1 == Side::within || s2 == Side::within) return coplanarOverlap(n1, t1, t2, tol);
+  // They cross only where the planes' common line runs through both interiors, and then each
+  // has vertices beyond the tolerance on both sides of the other's plane. One on one side
+  // (touching the plane at a vertex or along an edge, like the two faces of a crease, or a
+  // flap resting on a face) only touches the other.
+  if (s1 != Side::across || s2 != Side::across) return false;
   const Vec3 u = normalize(cross(n1, n2));
   // The segment where a triangle meets the other's plane (its vertices on that plane and the
-  // crossings of its edges whose ends lie strictly on opposite sides), as its two ends
-  // farthest apart along u, the planes' common direction.
+  // crossings of its edges whose ends lie on opposite sides, from the distances as they
+  // are), as its two ends farthest apart along u, the planes' common direction.
   auto segment = [&](const Vec3(&t)[3], const double(&d)[3], Vec3& lo, Vec3& hi) -> bool {
     double a = HUGE_VAL, b = -HUGE_VAL;
     auto take = [&](const Vec3& p) {
@@ -137,7 +144,8 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
 }
 
 std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& mesh,
-                                                           const std::vector<uint32_t>* among) {
+                                                           const std::vector<uint32_t>* among,
+                                                           double roundingUlps) {
   std::vector<uint32_t> all;
   if (!among) {
     all.resize(mesh.triangles.size());
@@ -247,7 +255,7 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
               if (shares) continue;
               const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
               const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
-              if (trianglesIntersect(t1, t2, floatRoundingTolerance(t1, t2)))
+              if (trianglesIntersect(t1, t2, floatRoundingTolerance(t1, t2, roundingUlps)))
                 pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
             }
       });

@@ -39,9 +39,21 @@ MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
 /// Count intersecting pairs of triangles that share no vertex (grid-accelerated).
 size_t countSelfIntersections(const TriangleMesh& mesh);
 
+/// The crossing test's tolerance, in units in the last place of a float at the pair's
+/// largest coordinate: a vertex that close to the other triangle's plane counts as on it, a
+/// point that close to an edge's line as on the line, so that rounding to float STL does not
+/// make touching neighbours cross. Written meshes and inputs are checked with
+/// kCrossingUlps. A mesh still in double (untangling) is checked with
+/// kUnroundedCrossingUlps, half as much: rounding moves a vertex at most about 2.6 ulps
+/// against another triangle's plane, so a pair it finds touching does not cross once written.
+constexpr double kCrossingUlps = 8;
+constexpr double kUnroundedCrossingUlps = 4;
+
 /// The intersecting pairs of triangles that share no vertex (triangle indices, lower first,
-/// sorted), among all triangles or only those listed in @a among.
+/// sorted), among all triangles or only those listed in @a among. Two triangles each on
+/// one side of the other's plane only touch and are not counted.
 std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(
-    const TriangleMesh& mesh, const std::vector<uint32_t>* among = nullptr);
+    const TriangleMesh& mesh, const std::vector<uint32_t>* among = nullptr,
+    double roundingUlps = kCrossingUlps);
 
 }  // namespace nuoffset

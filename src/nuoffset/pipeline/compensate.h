@@ -88,10 +88,14 @@ struct CompensateOptions {
   std::optional<double> adaptivity;
   /// Place vertices on sharp edges and corners of the toolpath by the quadratic-error point
   /// of the erosion's Hermite normals (DESIGN section 7), instead of the mean of crossings.
-  /// With it or a bound, the mesh is also untangled (ExtractOptions::untangle): vertices of
-  /// crossing triangles step back toward the mesher's own points. Off by default: see the
-  /// README (its cost on parts made of voxel-sized features).
+  /// Off by default: see the README (its cost on parts made of voxel-sized features).
   bool sharpFeatures = false;
+  /// Untangle the toolpath mesh (ExtractOptions::untangle): find its crossing triangles and
+  /// move their vertices back toward the mesher's own points (a sharp vertex first to its
+  /// projected position). In tiles, vertices within kOwnerReach of a seam between tiles stay
+  /// where they are (the neighbour places them too). Always done with sharpFeatures or a
+  /// bound.
+  bool untangle = true;
   /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion
   /// itself computes erosionHalfWidth(halfWidth) voxels, all the mesher needs.
   double halfWidth = 3;

@@ -258,6 +258,30 @@ class TiledRun {
   /// The grids a tile hands over: what onTile reads and what the result assembles.
   bool keepsPartTile() const { return bool(o_.onTile) || o_.keepGrids || o_.keepPart; }
 
+  /// World boxes around the seams tile (ix, iy) shares with its neighbours, full height,
+  /// kOwnerReachVoxels + 1 voxels on either side: a vertex there may belong to a triangle
+  /// the neighbour owns, which places it from the same bits, so untangling leaves it.
+  std::vector<Box3> seamStrips(int ix, int iy) const {
+    const openvdb::CoordBBox tile = plan_.tile(ix, iy);
+    const double h = r_.voxelSize, reach = (kOwnerReachVoxels + 1) * h;
+    std::vector<Box3> out;
+    auto strip = [&](int axis, double at) {
+      Box3 b;
+      b.min = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+      b.max = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
+      b.min[axis] = at - reach;
+      b.max[axis] = at + reach;
+      out.push_back(b);
+    };
+    // Column i holds x in [i h, (i + 1) h) (ownedTriangles), so a seam lies at a column's
+    // lower edge.
+    if (ix > 0) strip(0, tile.min().x() * h);
+    if (ix + 1 < plan_.nx) strip(0, (tile.max().x() + 1) * h);
+    if (iy > 0) strip(1, tile.min().y() * h);
+    if (iy + 1 < plan_.ny) strip(1, (tile.max().y() + 1) * h);
+    return out;
+  }
+
   /// Voxelize, erode, mesh and measure tile (ix, iy), the @a k-th.
   detail::TileWork computeTile(int ix, int iy, size_t k) const {
     const openvdb::CoordBBox tile = plan_.tile(ix, iy);
@@ -297,10 +321,16 @@ class TiledRun {
       seams = seamVoxels(tile, ring);
       xo.unmerged = seams.get();
     }
+    xo.untangle = o_.untangle;
+    if (xo.untangle) xo.pinned = seamStrips(ix, iy);
     ExtractStats xs;
     w.owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r_.voxelSize);
     w.meshings = xs.meshings;
     w.refinedCells = xs.refinedCells;
+    w.unprojectedVertices = xs.unprojectedVertices;
+    w.foldTriangles = xs.foldTriangles;
+    w.crossingPairsFound = xs.crossingPairsFound;
+    w.crossingPairsLeft = xs.crossingPairsLeft;
     w.toolpathVoxels = activeVoxelsIn(*eroded, tile);
     clock.stop("mesh");
     if (o_.measureDeviation || r_.maxDeviation > 0) {
@@ -325,6 +355,10 @@ class TiledRun {
       r_.erode.merge(w.erode);
       r_.mesh.meshings = std::max(r_.mesh.meshings, w.meshings);
       r_.mesh.refinedCells += w.refinedCells;
+      r_.mesh.unprojectedVertices += w.unprojectedVertices;
+      r_.mesh.foldTriangles += w.foldTriangles;
+      r_.mesh.crossingPairsFound += w.crossingPairsFound;
+      r_.mesh.crossingPairsLeft += w.crossingPairsLeft;
       if (!o_.streamToolpath) append(r_.toolpath, w.owned);
       r_.toolpathActiveVoxels += w.toolpathVoxels;
       if (w.deviation) addDeviation(deviation, *w.deviation);

@@ -46,7 +46,7 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
     ExtractOptions xo;
     xo.adaptivity = o.adaptivity;
     xo.normals = normals.get();
-    xo.untangle = normals != nullptr;
+    xo.untangle = o.untangle || normals != nullptr;
     xo.projectionSteps = o.projectionSteps;
     xo.progress = o.progress;
     r.predicted = extractSurface(*r.predictedGrid, xo);

@@ -33,6 +33,8 @@ struct SimulateOptions {
   /// Place the predicted mesh's vertices on sharp edges and corners by the dilation's Hermite
   /// normals (continuous dilation only; the layered prediction has none).
   bool sharpFeatures = false;
+  /// Untangle the predicted mesh (ExtractOptions::untangle; always done with sharpFeatures).
+  bool untangle = true;
   int projectionSteps = 3;
   bool extractMesh = true;  ///< also mesh the prediction
   size_t memoryBudget = 0;  ///< bytes; 0 = 90% of the memory available now

@@ -175,54 +175,113 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
   }
 }
 
+/// Whether @a p (world units) lies in one of @a boxes.
+bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
+  for (const Box3& b : boxes)
+    if (p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y && p.z >= b.min.z &&
+        p.z <= b.max.z)
+      return true;
+  return false;
+}
+
+/// What untangleVertices did.
+struct Untangled {
+  size_t undone = 0;       ///< moved back from a sharp position
+  size_t unprojected = 0;  ///< moved back to the mesher's point
+  size_t checked = 0;      ///< triangles checked first (near large moves)
+  size_t found = 0;        ///< crossing pairs among them
+  size_t left = 0;         ///< crossing pairs left among those rechecked
+};
+
 /// Untangle folds: the vertices of triangles that cross another step back, a sharp vertex to
 /// its projected position, a projected one to the mesher's own point (volumeToMesh's
 /// polygons around its own points do not cross within a cell), and the triangles around the
 /// moved vertices are checked again, up to kUntanglePasses times. The first check covers
-/// the whole mesh; later ones the two rings around what moved.
-/// \return the vertices moved back from a sharp position, and (@a unprojected) those moved
-/// back to the mesher's point.
+/// the triangles near a vertex placed far from the mesher's point (a fold needs one); later
+/// ones the two rings around what moved, and the pairs no vertex of which could move (at
+/// the mesher's point already, or in @a pinned: world boxes).
 constexpr int kUntanglePasses = 6;
-size_t untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
-                        size_t& unprojected) {
-  unprojected = 0;
-  size_t undone = 0;
-  std::vector<uint8_t> atRaw(mesh.vertices.size(), 0);
-  std::vector<std::array<uint32_t, 2>> pairs = selfIntersectingPairs(mesh);
+constexpr double kFoldMoveVoxels = 0.1;
+constexpr int kFoldRings = 2;
+Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
+                           double voxelSize, const std::vector<Box3>& pinned) {
+  Untangled u;
+  // At the mesher's point already (1), or pinned where it is (2).
+  std::vector<uint8_t> fixed(mesh.vertices.size(), 0);
+  if (!pinned.empty())
+    tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
+      if (insideAny(mesh.vertices[v], pinned)) fixed[v] = 2;
+    });
+  // Where folds can be: the triangles within kFoldRings of a vertex placed farther than
+  // kFoldMoveVoxels from the mesher's own point (elsewhere the mesh is the mesher's, up to
+  // that move).
+  std::vector<uint8_t> near(mesh.vertices.size(), 0);
+  const double far2 = std::pow(kFoldMoveVoxels * voxelSize, 2);
+  tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
+    const openvdb::Vec3s& p = raw.points[v];
+    const Vec3 d = mesh.vertices[v] - Vec3{p.x(), p.y(), p.z()};
+    near[v] = dot(d, d) > far2;
+  });
+  for (int ring = 0; ring < kFoldRings; ++ring) {
+    std::vector<uint8_t> grown = near;
+    for (const auto& t : mesh.triangles)
+      if (near[t[0]] || near[t[1]] || near[t[2]]) grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
+    near.swap(grown);
+  }
+  std::vector<uint32_t> folds;
+  for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    if (near[tri[0]] || near[tri[1]] || near[tri[2]]) folds.push_back(t);
+  }
+  u.checked = folds.size();
+  std::vector<std::array<uint32_t, 2>> pairs =
+      selfIntersectingPairs(mesh, &folds, kUnroundedCrossingUlps);
+  u.found = pairs.size();
   for (int pass = 0; pass < kUntanglePasses && !pairs.empty(); ++pass) {
     std::vector<uint8_t> moved(mesh.vertices.size(), 0);
-    bool any = false;
-    for (const auto& pair : pairs)
+    std::vector<std::array<uint32_t, 2>> stuck;
+    for (const auto& pair : pairs) {
+      bool any = false;
       for (uint32_t t : pair)
         for (uint32_t v : mesh.triangles[t]) {
-          if (moved[v]) continue;
-          if (!placed.sharp.empty() && placed.sharp[v]) {
+          if (moved[v]) {
+            any = true;
+            continue;
+          }
+          if (!placed.sharp.empty() && placed.sharp[v] && fixed[v] != 2) {
             mesh.vertices[v] = placed.smooth[v];
             placed.sharp[v] = 0;
-            ++undone;
-          } else if (!atRaw[v]) {
+            ++u.undone;
+          } else if (!fixed[v]) {
             mesh.vertices[v] = {raw.points[v].x(), raw.points[v].y(), raw.points[v].z()};
-            atRaw[v] = 1;
-            ++unprojected;
+            fixed[v] = 1;
+            ++u.unprojected;
           } else {
             continue;
           }
           moved[v] = any = true;
         }
-    if (!any) break;
-    // The two rings around the moved vertices.
+      if (!any) stuck.push_back(pair);
+    }
+    if (stuck.size() == pairs.size()) break;
+    // The two rings around the moved vertices, and the stuck pairs' triangles.
     std::vector<uint8_t> near(mesh.vertices.size(), 0);
     for (const auto& t : mesh.triangles)
       if (moved[t[0]] || moved[t[1]] || moved[t[2]])
         for (uint32_t v : t) near[v] = 1;
-    std::vector<uint32_t> among;
+    std::vector<uint8_t> among(mesh.triangles.size(), 0);
     for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& tri = mesh.triangles[t];
-      if (near[tri[0]] || near[tri[1]] || near[tri[2]]) among.push_back(t);
+      among[t] = near[tri[0]] || near[tri[1]] || near[tri[2]];
     }
-    pairs = selfIntersectingPairs(mesh, &among);
+    for (const auto& pair : stuck) among[pair[0]] = among[pair[1]] = 1;
+    std::vector<uint32_t> list;
+    for (uint32_t t = 0; t < among.size(); ++t)
+      if (among[t]) list.push_back(t);
+    pairs = selfIntersectingPairs(mesh, &list, kUnroundedCrossingUlps);
   }
-  return undone;
+  u.left = pairs.size();
+  return u;
 }
 
 /// The triangles of @a raw, outward (STL's winding), quads split along the shorter diagonal.
@@ -311,8 +370,16 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     if (!options.untangle && options.maxDeviation <= 0)
       std::vector<openvdb::Vec3s>().swap(raw.points);
     out.triangles = triangulate(raw, out.vertices);
-    if (options.untangle)
-      st.untangledVertices = untangleVertices(out, placed, raw, st.unprojectedVertices);
+    std::vector<openvdb::Vec3I>().swap(raw.tris);
+    std::vector<openvdb::Vec4I>().swap(raw.quads);
+    if (options.untangle) {
+      const Untangled u = untangleVertices(out, placed, raw, grid.voxelSize()[0], options.pinned);
+      st.untangledVertices = u.undone;
+      st.unprojectedVertices = u.unprojected;
+      st.foldTriangles = u.checked;
+      st.crossingPairsFound = u.found;
+      st.crossingPairsLeft = u.left;
+    }
     st.sharpVertices = placed.sharpCount();
     if (options.maxDeviation <= 0) break;
     std::vector<float> perTriangle;

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <optional>
+#include <vector>
 
+#include "nuoffset/geometry.h"
 #include "nuoffset/mesh/triangle_mesh.h"
 #include "nuoffset/progress.h"
 #include "nuoffset/volume/level_set.h"
@@ -28,6 +30,11 @@ struct ExtractOptions {
   /// crossing triangles back step by step (a sharp vertex to its projection, a projected one
   /// to the mesher's own point) until none cross or kUntanglePasses are done.
   bool untangle = false;
+  /// World-space boxes whose vertices untangling leaves where they are: a tile's seams,
+  /// where the neighbouring tile places the same vertices and both copies must stay
+  /// bit-identical. A vertex is judged by its position before untangling. Empty: every
+  /// vertex may move.
+  std::vector<Box3> pinned;
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
@@ -48,6 +55,13 @@ struct ExtractStats {
   size_t untangledVertices = 0;
   /// Moved back to the mesher's own point (unprojected) for the same reason.
   size_t unprojectedVertices = 0;
+  /// Triangles checked for crossings: those within two rings of a vertex placed more than
+  /// a tenth of a voxel from the mesher's own point (a fold needs one).
+  size_t foldTriangles = 0;
+  /// Crossing triangle pairs found among them before untangling, and left after it (pinned
+  /// vertices, or folds the mesher's own points keep).
+  size_t crossingPairsFound = 0;
+  size_t crossingPairsLeft = 0;
   int meshings = 0;  ///< 1 + refinements
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
   /// bound.

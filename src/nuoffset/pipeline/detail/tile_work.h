@@ -26,6 +26,10 @@ struct TileWork {
   MorphologyStats erode;
   int meshings = 0;
   size_t refinedCells = 0;
+  size_t unprojectedVertices = 0;  ///< untangling's counters (ExtractStats)
+  size_t foldTriangles = 0;
+  size_t crossingPairsFound = 0;
+  size_t crossingPairsLeft = 0;
   TriangleMesh owned;
   std::optional<MeshDeviation> deviation;  ///< when measured
   std::vector<StageTiming> timings;
