@@ -207,12 +207,9 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
     for (const char* k : {"boundary_edges", "non_manifold_edges", "misoriented_edges",
                           "non_manifold_vertices", "zero_area_triangles"})
       EXPECT_EQ(written[k].get<size_t>(), 0u) << c.file << " " << k;
-    // And no crossing triangles with the default mesher, which is untangled before it is
-    // written (the library's count, checked against constructed crossings in
-    // ValidateMesh.*). The opt-in sharp placement can still leave a few (2 on the cube:
-    // untangling rechecks only the rings around what it moved; see the README).
-    if (std::string(c.flags).find("--sharp-features") == std::string::npos)
-      EXPECT_EQ(written["self_intersections"].get<size_t>(), 0u) << c.file << " " << c.flags;
+    // And no crossing triangles: the mesh is untangled before it is written (the library's
+    // count, checked against constructed crossings in ValidateMesh.*).
+    EXPECT_EQ(written["self_intersections"].get<size_t>(), 0u) << c.file << " " << c.flags;
     std::printf(
         "%-32s %-50s %8zu triangles; before repair: %s; self-intersecting pairs "
         "written: %s\n",

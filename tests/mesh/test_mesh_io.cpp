@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "helpers/mesh_checks.h"
 #include "nuoffset/errors.h"
@@ -336,6 +337,21 @@ TEST(ValidateMesh, SelfIntersectionsIgnoreFloatRoundingButNotSmallAngleCrossings
        Vec3{x0 + 0.004, y0 + 0.002, z - 0.005}, Vec3{x0 + 0.014, y0 + 0.002, z + 0.01},
        Vec3{x0 + 0.009, y0 + 0.002, z - 0.005}});
   EXPECT_EQ(countSelfIntersections(through), 1u);
+  // A fold: a face turned over onto another, 6 ulps above it, their edges crossing. Written,
+  // it lies within the coplanar tolerance (8 ulps) and counts; the untangling test (4 ulps
+  // across) must find it too, or a pair it passed would be refused once written.
+  const double ulp = double(std::numeric_limits<float>::epsilon()) * (x0 + 0.02);
+  const double above = z + 6 * ulp;
+  TriangleMesh fold;
+  fold.vertices = {{x0, y0, z},
+                   {x0 + 0.01, y0, z},
+                   {x0 + 0.005, y0 + 0.01, z},
+                   {x0 + 0.005, y0 - 0.004, above},
+                   {x0 + 0.002, y0 + 0.006, above},
+                   {x0 + 0.012, y0 + 0.006, above}};
+  fold.triangles = {{0, 1, 2}, {3, 4, 5}};
+  EXPECT_EQ(selfIntersectingPairs(fold).size(), 1u);
+  EXPECT_EQ(selfIntersectingPairs(fold, nullptr, kUnroundedCrossing).size(), 1u);
 }
 
 TEST(ValidateMesh, SharedBadModels) {

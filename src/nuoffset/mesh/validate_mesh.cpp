@@ -73,31 +73,37 @@ Side sideOf(const Vec3& n, const Vec3& o, const Vec3 (&t)[3], double tol, double
   return above && below ? Side::across : above || below ? Side::one : Side::within;
 }
 
-/// @a ulps units in the last place of a float at the largest coordinate of @a t1 and @a t2
-/// (mesh units): how far rounding them to float (STL) may move a vertex off the other's
-/// plane, with a margin.
-double floatRoundingTolerance(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double ulps) {
+/// A unit in the last place of a float at the largest coordinate of @a t1 and @a t2 (mesh
+/// units): rounding them to float (STL) moves each coordinate by up to half of it.
+double floatUlp(const Vec3 (&t1)[3], const Vec3 (&t2)[3]) {
   double largest = 0;
   for (const auto* t : {&t1, &t2})
     for (const Vec3& v : *t)
       largest = std::max({largest, std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
-  return ulps * double(std::numeric_limits<float>::epsilon()) * largest;
+  return double(std::numeric_limits<float>::epsilon()) * largest;
 }
 
 /// True when the two triangles' interiors cross (shared vertices excluded by the caller), by
 /// more than @a tol (mesh units): each has a vertex farther than it on both sides of the
 /// other's plane, and the two segments where each meets the other's plane overlap by more
-/// than it. A triangle within @a tol of the other's plane is tested as coplanar, a point
-/// within @a tol of an edge's line counting as on it. A float STL file moves every vertex by
-/// up to half a unit in the last place: nearly coplanar neighbours that only touch would
-/// otherwise be found crossing after rounding.
-bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
+/// than it; or one lies within @a coplanarTol of the other's plane and their edges cross in
+/// it (a point within @a tol of an edge's line counting as on it). A float STL file moves
+/// every vertex by up to half a unit in the last place: nearly coplanar neighbours that only
+/// touch would otherwise be found crossing after rounding.
+bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol, double coplanarTol) {
   const Vec3 n2 = cross(t2[1] - t2[0], t2[2] - t2[0]);
   const Vec3 n1 = cross(t1[1] - t1[0], t1[2] - t1[0]);
   if (!(dot(n1, n1) > 0) || !(dot(n2, n2) > 0)) return false;  // zero-area: counted apart
   double du[3], dv[3];
   const Side s1 = sideOf(n2, t2[0], t1, tol, du), s2 = sideOf(n1, t1[0], t2, tol, dv);
-  if (s1 == Side::within || s2 == Side::within) return coplanarOverlap(n1, t1, t2, tol);
+  auto within = [&](const double(&d)[3], const Vec3& n) {
+    const double limit = coplanarTol * length(n);
+    return std::fabs(d[0]) <= limit && std::fabs(d[1]) <= limit && std::fabs(d[2]) <= limit;
+  };
+  if (within(du, n2) || within(dv, n1)) {
+    if (coplanarOverlap(n1, t1, t2, tol)) return true;
+  }
+  if (s1 == Side::within || s2 == Side::within) return false;
   // They cross only where the planes' common line runs through both interiors, and then each
   // has vertices beyond the tolerance on both sides of the other's plane. One on one side
   // (touching the plane at a vertex or along an edge, like the two faces of a crease, or a
@@ -145,7 +151,7 @@ size_t countSelfIntersections(const TriangleMesh& mesh) {
 
 std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& mesh,
                                                            const std::vector<uint32_t>* among,
-                                                           double roundingUlps) {
+                                                           const CrossingTolerance& tolerance) {
   std::vector<uint32_t> all;
   if (!among) {
     all.resize(mesh.triangles.size());
@@ -154,13 +160,23 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   const std::vector<uint32_t>& tri = among ? *among : all;
   const size_t nt = tri.size();
   if (nt < 2) return {};
-  // Every triangle's box, once.
+  // Every triangle's box, once, grown by the larger tolerance at its largest coordinate (a
+  // pair within it of touching is tested).
+  const double grow = std::max(tolerance.acrossUlps, tolerance.coplanarUlps) *
+                      double(std::numeric_limits<float>::epsilon());
   std::vector<Box3> boxes(nt);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      for (size_t ti = r.begin(); ti != r.end(); ++ti)
-                        for (auto vi : mesh.triangles[tri[ti]]) boxes[ti].expand(mesh.vertices[vi]);
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t ti = r.begin(); ti != r.end(); ++ti) {
+          Box3& b = boxes[ti];
+          for (auto vi : mesh.triangles[tri[ti]]) b.expand(mesh.vertices[vi]);
+          const double g =
+              grow * std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
+                               std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)});
+          b.min = b.min - Vec3{g, g, g};
+          b.max = b.max + Vec3{g, g, g};
+        }
+      });
   Box3 box;
   for (const Box3& b : boxes) {
     box.expand(b.min);
@@ -255,7 +271,9 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
               if (shares) continue;
               const Vec3 t1[3] = {mesh.vertices[A[0]], mesh.vertices[A[1]], mesh.vertices[A[2]]};
               const Vec3 t2[3] = {mesh.vertices[B[0]], mesh.vertices[B[1]], mesh.vertices[B[2]]};
-              if (trianglesIntersect(t1, t2, floatRoundingTolerance(t1, t2, roundingUlps)))
+              const double ulp = floatUlp(t1, t2);
+              if (trianglesIntersect(t1, t2, tolerance.acrossUlps * ulp,
+                                     tolerance.coplanarUlps * ulp))
                 pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
             }
       });

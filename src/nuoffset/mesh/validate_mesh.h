@@ -39,21 +39,27 @@ MeshValidation validateMesh(const TriangleMesh& mesh, const std::string& origin,
 /// Count intersecting pairs of triangles that share no vertex (grid-accelerated).
 size_t countSelfIntersections(const TriangleMesh& mesh);
 
-/// The crossing test's tolerance, in units in the last place of a float at the pair's
-/// largest coordinate: a vertex that close to the other triangle's plane counts as on it, a
-/// point that close to an edge's line as on the line, so that rounding to float STL does not
-/// make touching neighbours cross. Written meshes and inputs are checked with
-/// kCrossingUlps. A mesh still in double (untangling) is checked with
-/// kUnroundedCrossingUlps, half as much: rounding moves a vertex at most about 2.6 ulps
-/// against another triangle's plane, so a pair it finds touching does not cross once written.
-constexpr double kCrossingUlps = 8;
-constexpr double kUnroundedCrossingUlps = 4;
+/// The crossing test's tolerances, in units in the last place of a float at the pair's
+/// largest coordinate. Two triangles cross when each has vertices farther than acrossUlps
+/// on both sides of the other's plane and the segments where they meet the planes overlap
+/// on one line by more than that; or when one lies within coplanarUlps of the other's plane
+/// and their edges cross in it. Written meshes and inputs: kWrittenCrossing, so that
+/// rounding to float STL does not make touching neighbours cross. A mesh still in double
+/// (untangling): kUnroundedCrossing, wider on both counts, because rounding moves a vertex at
+/// most about 2.6 ulps against another triangle's plane: what the written test finds, this
+/// one finds first.
+struct CrossingTolerance {
+  double acrossUlps = 8;
+  double coplanarUlps = 8;
+};
+constexpr CrossingTolerance kWrittenCrossing{8, 8};
+constexpr CrossingTolerance kUnroundedCrossing{4, 12};
 
 /// The intersecting pairs of triangles that share no vertex (triangle indices, lower first,
-/// sorted), among all triangles or only those listed in @a among. Two triangles each on
-/// one side of the other's plane only touch and are not counted.
+/// sorted), among all triangles or only those listed in @a among (CrossingTolerance). Two
+/// triangles each on one side of the other's plane only touch and are not counted.
 std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(
     const TriangleMesh& mesh, const std::vector<uint32_t>* among = nullptr,
-    double roundingUlps = kCrossingUlps);
+    const CrossingTolerance& tolerance = kWrittenCrossing);
 
 }  // namespace nuoffset

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <unordered_set>
 #include <vector>
 
 #include "nuoffset/detail/trilinear.h"
@@ -184,6 +185,58 @@ bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
   return false;
 }
 
+/// The triangles of @a mesh whose bounding box meets that of one of @a seeds (the seeds
+/// included, sorted): every triangle a seed can cross.
+std::vector<uint32_t> trianglesMeeting(const TriangleMesh& mesh,
+                                       const std::vector<uint32_t>& seeds) {
+  if (seeds.empty()) return {};
+  auto boxOf = [&](uint32_t t) {
+    Box3 b;
+    for (uint32_t v : mesh.triangles[t]) b.expand(mesh.vertices[v]);
+    return b;
+  };
+  // The cells (side: the largest seed box's, so a seed touches at most 8) of the seeds.
+  Box3 all;
+  double side = 0;
+  for (uint32_t t : seeds) {
+    const Box3 b = boxOf(t);
+    all.expand(b.min);
+    all.expand(b.max);
+    const Vec3 e = b.size();
+    side = std::max({side, e.x, e.y, e.z});
+  }
+  side = std::max(side, 1e-9 * length(all.size()) + 1e-300);
+  auto span = [&](const Box3& b, int axis) {
+    return std::array<int64_t, 2>{int64_t(std::floor((b.min[axis] - all.min[axis]) / side)),
+                                  int64_t(std::floor((b.max[axis] - all.min[axis]) / side))};
+  };
+  auto key = [](int64_t i, int64_t j, int64_t k) {
+    return (uint64_t(i & 0x1fffff) << 42) | (uint64_t(j & 0x1fffff) << 21) | uint64_t(k & 0x1fffff);
+  };
+  std::unordered_set<uint64_t> cells;
+  for (uint32_t t : seeds) {
+    const Box3 b = boxOf(t);
+    const auto x = span(b, 0), y = span(b, 1), z = span(b, 2);
+    for (int64_t i = x[0]; i <= x[1]; ++i)
+      for (int64_t j = y[0]; j <= y[1]; ++j)
+        for (int64_t k = z[0]; k <= z[1]; ++k) cells.insert(key(i, j, k));
+  }
+  std::vector<uint32_t> out;
+  for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Box3 b = boxOf(t);
+    if (b.max.x < all.min.x || b.min.x > all.max.x || b.max.y < all.min.y || b.min.y > all.max.y ||
+        b.max.z < all.min.z || b.min.z > all.max.z)
+      continue;
+    const auto x = span(b, 0), y = span(b, 1), z = span(b, 2);
+    bool meets = false;
+    for (int64_t i = x[0]; i <= x[1] && !meets; ++i)
+      for (int64_t j = y[0]; j <= y[1] && !meets; ++j)
+        for (int64_t k = z[0]; k <= z[1] && !meets; ++k) meets = cells.count(key(i, j, k)) != 0;
+    if (meets) out.push_back(t);
+  }
+  return out;
+}
+
 /// What untangleVertices did.
 struct Untangled {
   size_t undone = 0;       ///< moved back from a sharp position
@@ -198,8 +251,8 @@ struct Untangled {
 /// polygons around its own points do not cross within a cell), and the triangles around the
 /// moved vertices are checked again, up to kUntanglePasses times. The first check covers
 /// the triangles near a vertex placed far from the mesher's point (a fold needs one); later
-/// ones the two rings around what moved, and the pairs no vertex of which could move (at
-/// the mesher's point already, or in @a pinned: world boxes).
+/// ones every triangle whose box meets a moved triangle's, and the pairs no vertex of which
+/// could move (at the mesher's point already, or in @a pinned: world boxes).
 constexpr int kUntanglePasses = 6;
 constexpr double kFoldMoveVoxels = 0.1;
 constexpr int kFoldRings = 2;
@@ -235,7 +288,7 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
   }
   u.checked = folds.size();
   std::vector<std::array<uint32_t, 2>> pairs =
-      selfIntersectingPairs(mesh, &folds, kUnroundedCrossingUlps);
+      selfIntersectingPairs(mesh, &folds, kUnroundedCrossing);
   u.found = pairs.size();
   for (int pass = 0; pass < kUntanglePasses && !pairs.empty(); ++pass) {
     std::vector<uint8_t> moved(mesh.vertices.size(), 0);
@@ -264,21 +317,17 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
       if (!any) stuck.push_back(pair);
     }
     if (stuck.size() == pairs.size()) break;
-    // The two rings around the moved vertices, and the stuck pairs' triangles.
-    std::vector<uint8_t> near(mesh.vertices.size(), 0);
-    for (const auto& t : mesh.triangles)
-      if (moved[t[0]] || moved[t[1]] || moved[t[2]])
-        for (uint32_t v : t) near[v] = 1;
-    std::vector<uint8_t> among(mesh.triangles.size(), 0);
+    // Every triangle a moved one can now cross (boxes that meet), and the stuck pairs'.
+    std::vector<uint32_t> seeds;
     for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& tri = mesh.triangles[t];
-      among[t] = near[tri[0]] || near[tri[1]] || near[tri[2]];
+      if (moved[tri[0]] || moved[tri[1]] || moved[tri[2]]) seeds.push_back(t);
     }
-    for (const auto& pair : stuck) among[pair[0]] = among[pair[1]] = 1;
-    std::vector<uint32_t> list;
-    for (uint32_t t = 0; t < among.size(); ++t)
-      if (among[t]) list.push_back(t);
-    pairs = selfIntersectingPairs(mesh, &list, kUnroundedCrossingUlps);
+    std::vector<uint32_t> list = trianglesMeeting(mesh, seeds);
+    for (const auto& pair : stuck) list.insert(list.end(), {pair[0], pair[1]});
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+    pairs = selfIntersectingPairs(mesh, &list, kUnroundedCrossing);
   }
   u.left = pairs.size();
   return u;
