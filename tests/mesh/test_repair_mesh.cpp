@@ -74,12 +74,13 @@ TEST(RepairMesh, TwoBoxesTouchingAtACornerGetACornerEach) {
 
 TEST(RepairMesh, CoincidentCopiesAreWeldedAgainByAnStlReader) {
   // Without separation the split is right by vertex index (an indexed format; the sheets
-  // still touch, which a geometric self-intersection test reports) but a reader of STL, which
-  // welds equal coordinates, sees the pinch again: the writer must part the copies.
+  // still touch along the edge, which is not a crossing: each box lies on one side of the
+  // other's faces) but a reader of STL, which welds equal coordinates, sees the pinch again:
+  // the writer must part the copies.
   TriangleMesh m = joined(makeBox({0.5, 0.5, 0.5}, {1, 1, 1}), makeBox({1.5, 1.5, 0.5}, {1, 1, 1}));
   const MeshRepair r = repairMesh(m, 0.0, /*countSelfIntersections=*/false);
   EXPECT_FALSE(r.after.any()) << r.after.describe();
-  EXPECT_GT(findDefects(m).selfIntersections, 0u);
+  EXPECT_EQ(findDefects(m).selfIntersections, 0u);
   const std::string dir = checks::scratchDir("repair_coincident");
   writeStl(m, dir + "/coincident.stl");
   EXPECT_NE(checks::stlSlicerDefects(dir + "/coincident.stl"), "");

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <unordered_set>
 #include <vector>
@@ -196,10 +197,22 @@ std::vector<uint32_t> trianglesMeeting(const TriangleMesh& mesh,
     return b;
   };
   // The cells (side: the largest seed box's, so a seed touches at most 8) of the seeds.
+  // Seeds' boxes grown by the untangling test's coplanar tolerance, as selfIntersectingPairs
+  // grows them.
+  auto seedBox = [&](uint32_t t) {
+    Box3 b = boxOf(t);
+    const double g = kUnroundedCrossing.coplanarUlps *
+                     double(std::numeric_limits<float>::epsilon()) *
+                     std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
+                               std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)});
+    b.min = b.min - Vec3{g, g, g};
+    b.max = b.max + Vec3{g, g, g};
+    return b;
+  };
   Box3 all;
   double side = 0;
   for (uint32_t t : seeds) {
-    const Box3 b = boxOf(t);
+    const Box3 b = seedBox(t);
     all.expand(b.min);
     all.expand(b.max);
     const Vec3 e = b.size();
@@ -215,7 +228,7 @@ std::vector<uint32_t> trianglesMeeting(const TriangleMesh& mesh,
   };
   std::unordered_set<uint64_t> cells;
   for (uint32_t t : seeds) {
-    const Box3 b = boxOf(t);
+    const Box3 b = seedBox(t);
     const auto x = span(b, 0), y = span(b, 1), z = span(b, 2);
     for (int64_t i = x[0]; i <= x[1]; ++i)
       for (int64_t j = y[0]; j <= y[1]; ++j)

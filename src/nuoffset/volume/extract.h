@@ -26,9 +26,10 @@ struct ExtractOptions {
   /// sharp-feature cells go to their cell's quadratic-error point, on the edge or corner,
   /// instead of the mean of the crossings, which bevels it. Null: no sharp features.
   const openvdb::Vec3SGrid* normals = nullptr;
-  /// Check the mesh for crossing triangles (a whole-mesh pass) and move the vertices of
-  /// crossing triangles back step by step (a sharp vertex to its projection, a projected one
-  /// to the mesher's own point) until none cross or kUntanglePasses are done.
+  /// Check the mesh for crossing triangles where a fold can be (near a vertex placed more
+  /// than 0.1 voxel from the mesher's own point) and move the vertices of crossing triangles
+  /// back step by step (a sharp vertex to its projection, a projected one to the mesher's
+  /// own point), rechecking what their boxes meet, until none cross or six passes are done.
   bool untangle = false;
   /// World-space boxes whose vertices untangling leaves where they are: a tile's seams,
   /// where the neighbouring tile places the same vertices and both copies must stay
