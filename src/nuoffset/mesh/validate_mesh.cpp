@@ -103,7 +103,6 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol, do
   if (within(du, n2) || within(dv, n1)) {
     if (coplanarOverlap(n1, t1, t2, tol)) return true;
   }
-  if (s1 == Side::within || s2 == Side::within) return false;
   // They cross only where the planes' common line runs through both interiors, and then each
   // has vertices beyond the tolerance on both sides of the other's plane. One on one side
   // (touching the plane at a vertex or along an edge, like the two faces of a crease, or a
@@ -145,6 +144,18 @@ bool trianglesIntersect(const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol, do
 
 }  // namespace
 
+Box3 crossingTestBox(const TriangleMesh& mesh, uint32_t t, const CrossingTolerance& tolerance) {
+  Box3 b;
+  for (auto vi : mesh.triangles[t]) b.expand(mesh.vertices[vi]);
+  const double g = std::max(tolerance.acrossUlps, tolerance.coplanarUlps) *
+                   double(std::numeric_limits<float>::epsilon()) *
+                   std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
+                             std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)});
+  b.min = b.min - Vec3{g, g, g};
+  b.max = b.max + Vec3{g, g, g};
+  return b;
+}
+
 size_t countSelfIntersections(const TriangleMesh& mesh) {
   return selfIntersectingPairs(mesh).size();
 }
@@ -160,23 +171,13 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
   const std::vector<uint32_t>& tri = among ? *among : all;
   const size_t nt = tri.size();
   if (nt < 2) return {};
-  // Every triangle's box, once, grown by the larger tolerance at its largest coordinate (a
-  // pair within it of touching is tested).
-  const double grow = std::max(tolerance.acrossUlps, tolerance.coplanarUlps) *
-                      double(std::numeric_limits<float>::epsilon());
+  // Every triangle's box, once.
   std::vector<Box3> boxes(nt);
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t ti = r.begin(); ti != r.end(); ++ti) {
-          Box3& b = boxes[ti];
-          for (auto vi : mesh.triangles[tri[ti]]) b.expand(mesh.vertices[vi]);
-          const double g =
-              grow * std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
-                               std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)});
-          b.min = b.min - Vec3{g, g, g};
-          b.max = b.max + Vec3{g, g, g};
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t ti = r.begin(); ti != r.end(); ++ti)
+                        boxes[ti] = crossingTestBox(mesh, tri[ti], tolerance);
+                    });
   Box3 box;
   for (const Box3& b : boxes) {
     box.expand(b.min);

@@ -55,6 +55,11 @@ struct CrossingTolerance {
 constexpr CrossingTolerance kWrittenCrossing{8, 8};
 constexpr CrossingTolerance kUnroundedCrossing{4, 12};
 
+/// The bounding box of triangle @a t of @a mesh as selfIntersectingPairs tests it: grown on
+/// every side by the larger of @a tolerance's two, in ulps at the box's largest coordinate,
+/// so that a pair within the tolerance of touching is tested.
+Box3 crossingTestBox(const TriangleMesh& mesh, uint32_t t, const CrossingTolerance& tolerance);
+
 /// The intersecting pairs of triangles that share no vertex (triangle indices, lower first,
 /// sorted), among all triangles or only those listed in @a among (CrossingTolerance). Two
 /// triangles each on one side of the other's plane only touch and are not counted.

@@ -92,8 +92,8 @@ struct CompensateOptions {
   bool sharpFeatures = false;
   /// Untangle the toolpath mesh (ExtractOptions::untangle): find its crossing triangles and
   /// move their vertices back toward the mesher's own points (a sharp vertex first to its
-  /// projected position). In tiles, vertices within kOwnerReach of a seam between tiles stay
-  /// where they are (the neighbour places them too). Always done with sharpFeatures or a
+  /// projected position). In tiles, vertices within kOwnerReach + 1 voxels of a seam between
+  /// tiles stay where they are (the neighbour places them too). Always done with sharpFeatures or a
   /// bound.
   bool untangle = true;
   /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion

@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <optional>
 #include <unordered_set>
 #include <vector>
@@ -196,19 +195,9 @@ std::vector<uint32_t> trianglesMeeting(const TriangleMesh& mesh,
     for (uint32_t v : mesh.triangles[t]) b.expand(mesh.vertices[v]);
     return b;
   };
-  // The cells (side: the largest seed box's, so a seed touches at most 8) of the seeds.
-  // Seeds' boxes grown by the untangling test's coplanar tolerance, as selfIntersectingPairs
-  // grows them.
-  auto seedBox = [&](uint32_t t) {
-    Box3 b = boxOf(t);
-    const double g = kUnroundedCrossing.coplanarUlps *
-                     double(std::numeric_limits<float>::epsilon()) *
-                     std::max({std::fabs(b.min.x), std::fabs(b.min.y), std::fabs(b.min.z),
-                               std::fabs(b.max.x), std::fabs(b.max.y), std::fabs(b.max.z)});
-    b.min = b.min - Vec3{g, g, g};
-    b.max = b.max + Vec3{g, g, g};
-    return b;
-  };
+  // The cells (side: the largest seed box's, so a seed touches at most 8) of the seeds,
+  // their boxes grown as the untangling test grows them.
+  auto seedBox = [&](uint32_t t) { return crossingTestBox(mesh, t, kUnroundedCrossing); };
   Box3 all;
   double side = 0;
   for (uint32_t t : seeds) {
