@@ -41,6 +41,15 @@ nuoffset_test(test_layers layers/test_slice.cpp layers/test_slc_file.cpp layers/
   layers/test_layer_sink.cpp)
 nuoffset_test(test_job job/test_job_file.cpp)
 
+# Issue 15's stress test, a sample of it (the benchmark runs the whole matrix): one run per
+# shared part, toolpath and predicted part, each written only if valid; skipped (77) when
+# ../shared/models is absent.
+if(TARGET bench_mesh_validity)
+  add_test(NAME pipeline.mesh_validity_sample
+    COMMAND bench_mesh_validity --sample --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
+  set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
+endif()
+
 # The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME tools.check_architecture

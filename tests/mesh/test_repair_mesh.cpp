@@ -158,6 +158,35 @@ TEST(RepairMesh, AMeshWithAHoleIsNotWrittenAndTheDefectIsNamed) {
   EXPECT_FALSE(fs::exists(path));
 }
 
+TEST(RepairMesh, CrossingTrianglesAreNotWrittenUnlessTheCheckIsOff) {
+  // Two closed boxes, one through the other: every defect count but the crossings is 0, and
+  // the repair moves no geometry, so the writer refuses the mesh; uncounted, it writes it.
+  const TriangleMesh m =
+      joined(makeBox({0, 0, 0}, {1, 1, 1}), makeBox({0.5, 0.3, 0.2}, {1, 1, 1}, 20));
+  const MeshDefects d = findDefects(m);
+  ASSERT_FALSE(d.repairable()) << d.describe();
+  ASSERT_GT(d.selfIntersections, 0u);
+  const std::string dir = checks::scratchDir("repair_crossing");
+  const std::string path = dir + "/crossing.stl";
+  try {
+    writeValidStl(m, path, 1.0, "crossing", 1e-3);
+    FAIL() << "a self-intersecting mesh was written";
+  } catch (const DefectiveOutput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pair"),
+              std::string::npos)
+        << what;
+  }
+  EXPECT_FALSE(fs::exists(path));
+  const MeshRepair w = writeValidStl(m, path, 1.0, "crossing", 1e-3,
+                                     /*countSelfIntersections=*/false);
+  EXPECT_FALSE(w.after.selfIntersectionsCounted);
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(path, &n), "");
+  EXPECT_EQ(n, 24u);
+}
+
 TEST(RepairMesh, DefectsAreDescribedInWords) {
   MeshDefects d;
   EXPECT_EQ(d.describe(), "no defects");

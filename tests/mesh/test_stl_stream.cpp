@@ -76,7 +76,8 @@ std::vector<TriangleMesh> piecesOf(const TriangleMesh& mesh, const Tiling& tilin
 /// Stream @a mesh to @a path tile by tile. \return the stream's repair; @a largest gets its
 /// largest window.
 MeshRepair streamInTiles(const TriangleMesh& mesh, const Tiling& tiling, const std::string& path,
-                         double separation, size_t* largest = nullptr) {
+                         double separation, size_t* largest = nullptr,
+                         bool countSelfIntersections = true) {
   double reach = 0;
   const std::vector<TriangleMesh> pieces = piecesOf(mesh, tiling, reach);
   ValidStlStream::Options o;
@@ -85,6 +86,7 @@ MeshRepair streamInTiles(const TriangleMesh& mesh, const Tiling& tiling, const s
   o.zeroAreaTolerance = zeroAreaTolerance(mesh.bounds());
   o.margin = reach * 1.001 + 1e-9;
   o.volumeOrigin = mesh.bounds().center();
+  o.countSelfIntersections = countSelfIntersections;
   ValidStlStream stream(path, o);
   for (int iy = 0; iy < tiling.n; ++iy)
     for (int ix = 0; ix < tiling.n; ++ix) {
@@ -214,6 +216,39 @@ TEST(ValidStlStream, AnOpenMeshIsNotWrittenAndTheDefectIsNamed) {
   }
   EXPECT_FALSE(fs::exists(path));
   EXPECT_TRUE(fs::is_empty(dir)) << "a temporary was left behind";
+}
+
+TEST(ValidStlStream, SpheresCrossingOnTheSeamsAreNotWrittenUnlessTheCheckIsOff) {
+  // Two closed spheres, one through the other, their crossing curve cut by every seam: the
+  // stream counts what findDefects counts and refuses the file as writeValidStl does.
+  TriangleMesh m = makeSphere({0, 0, 0}, 1.0, 4);
+  const TriangleMesh b = makeSphere({0.4, 0.3, 0.2}, 0.8, 4);
+  const uint32_t n0 = uint32_t(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto t : b.triangles) m.triangles.push_back({t[0] + n0, t[1] + n0, t[2] + n0});
+  const MeshDefects d = findDefects(m);
+  ASSERT_FALSE(d.repairable()) << d.describe();
+  ASSERT_GT(d.selfIntersections, 0u);
+  const std::string dir = checks::scratchDir("stl_stream_crossing");
+  const std::string path = dir + "/crossing.stl";
+  const Tiling tiling{{-1.2, -1.2, 0}, 0.6, 4};
+  try {
+    streamInTiles(m, tiling, path, 1e-3);
+    FAIL() << "a self-intersecting mesh was written";
+  } catch (const DefectiveOutput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pairs"),
+              std::string::npos)
+        << what;
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_TRUE(fs::is_empty(dir)) << "a temporary was left behind";
+  const MeshRepair r = streamInTiles(m, tiling, path, 1e-3, nullptr, /*count=*/false);
+  EXPECT_FALSE(r.after.selfIntersectionsCounted);
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(path, &n), "");
+  EXPECT_EQ(n, m.triangles.size());
 }
 
 TEST(ValidStlStream, APieceReachingASettledVertexIsALogicErrorAndAnUnfinishedStreamWritesNothing) {

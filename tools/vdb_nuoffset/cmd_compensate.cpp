@@ -125,8 +125,9 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
   sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
-                "Skip finding self-intersections of the input and the toolpath, and untangling the "
-                "toolpath's (faster on large meshes)");
+                "Neither look for self-intersecting triangles in the input and the toolpath nor "
+                "refuse a toolpath that has them, and do not untangle it (faster on large "
+                "meshes; --sharp-features and --max-deviation still untangle what they move)");
   flags->layers.add(*sub, "--layers");
   return [flags, &global] { return runCompensate(*flags, global); };
 }

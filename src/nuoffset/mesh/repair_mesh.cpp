@@ -14,6 +14,7 @@
 #include <sstream>
 #include <vector>
 
+#include "nuoffset/errors.h"
 #include "nuoffset/mesh/detail/repair_zero_area.h"
 #include "nuoffset/mesh/validate_mesh.h"
 
@@ -292,6 +293,15 @@ std::string MeshDefects::describe() const {
   item(zeroAreaTriangles, "zero-area triangle", "zero-area triangles");
   item(selfIntersections, "self-intersecting triangle pair", "self-intersecting triangle pairs");
   return os.tellp() > 0 ? os.str() : "no defects";
+}
+
+void requireWritable(const MeshRepair& repair, const std::string& path) {
+  if (!repair.after.any()) return;
+  const char* why = repair.after.repairable()
+                        ? " that the repair could not remove"
+                        : " (the repair moves no geometry, so it does not untangle a fold)";
+  throw DefectiveOutput(path + ": not written: the mesh has " + repair.after.describe() + why +
+                        " (before the repair: " + repair.before.describe() + ")");
 }
 
 namespace {

@@ -72,6 +72,11 @@ struct MeshRepair {
 ///         @a countSelfIntersections) and what was done.
 MeshRepair repairMesh(TriangleMesh& mesh, double separation, bool countSelfIntersections = true);
 
+/// What a writer does with a repaired mesh: nothing when @a repair.after has no defect
+/// (self-intersections included where they were counted), else refuse it.
+/// \throw DefectiveOutput naming @a path, the defects left and those before the repair.
+void requireWritable(const MeshRepair& repair, const std::string& path);
+
 /// The tolerance (mesh units^2) of findDefects' zero-area test for a mesh within @a bounds:
 /// a triangle is zero-area when twice its area is not above 1e-12 * (bounds' diagonal)^2.
 double zeroAreaTolerance(const Box3& bounds);

@@ -93,10 +93,7 @@ class ValidStlStream::Impl {
 
   MeshRepair finish() {
     settle({});
-    if (total_.after.repairable())
-      throw DefectiveOutput(
-          file_.path() + ": not written: the mesh has " + total_.after.describe() +
-          " that the repair could not remove (before it: " + total_.before.describe() + ")");
+    requireWritable(total_, file_.path());
     if (written_ > UINT32_MAX)
       throw IoError(file_.path() + ": " + std::to_string(written_) +
                     " triangles do not fit a binary STL (at most 4294967295)");

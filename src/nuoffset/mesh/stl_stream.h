@@ -20,7 +20,8 @@ namespace nuoffset {
 /// than Options::margin from every box still pending has all its triangles: it settles, is
 /// examined and repaired once (findWindowDefects, repairWindow), and every triangle whose
 /// vertices have all settled is written and leaves the window. Self-intersections are
-/// counted among the window's triangles, pairs with one being written. finish() writes the
+/// counted among the window's triangles, pairs with one being written, and refuse the file as
+/// writeValidStl does (requireWritable). finish() writes the
 /// rest, patches the triangle count into the header and renames the file over its path.
 /// Until then the path is untouched; a stream destroyed unfinished removes its temporary.
 class ValidStlStream {

@@ -48,10 +48,7 @@ MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, doub
     out = roundedAsWritten(out, 1.0);
     repair.after = findDefects(out, countSelfIntersections);
   }
-  if (repair.after.repairable())
-    throw DefectiveOutput(
-        path + ": not written: the mesh has " + repair.after.describe() +
-        " that the repair could not remove (before it: " + repair.before.describe() + ")");
+  requireWritable(repair, path);
   if (threeMf)
     write3mf(out, path, 1.0, *threeMf);
   else

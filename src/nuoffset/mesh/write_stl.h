@@ -19,10 +19,9 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale = 
 /// Write @a mesh as writeStl does, but only as a closed, oriented 2-manifold, as a slicer
 /// checks it: the mesh is rounded as the file stores it (roundedAsWritten), repaired
 /// (repairMesh; split copies parted by @a separation, in the file's unit), rounded again and
-/// checked once more: a topological defect or a zero-area triangle left refuses the mesh;
-/// self-intersections (counted with @a countSelfIntersections) are reported, not refused.
-/// \return the defects found before the repair and those of the file (none but
-///         self-intersections).
+/// checked once more: a topological defect, a zero-area triangle or a self-intersecting pair
+/// (counted only with @a countSelfIntersections) left refuses the mesh (requireWritable).
+/// \return the defects found before the repair and those of the file (none).
 /// \throw DefectiveOutput naming @a path and the defects left, with nothing written; IoError.
 /// With @a threeMf, the valid mesh is written as 3MF (write3mf) with that unit and metadata
 /// instead of STL.
