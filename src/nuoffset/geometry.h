@@ -73,6 +73,17 @@ struct Box3 {
     }
   }
   bool empty() const { return min.x > max.x || min.y > max.y || min.z > max.z; }
+  /// Whether @a p lies in the box, faces included.
+  bool contains(const Vec3& p) const {
+    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y && p.z >= min.z &&
+           p.z <= max.z;
+  }
+  /// Whether @a p lies in the box, its lower faces included and its upper ones not: boxes
+  /// that share faces then hold each point once.
+  bool containsHalfOpen(const Vec3& p) const {
+    return p.x >= min.x && p.x < max.x && p.y >= min.y && p.y < max.y && p.z >= min.z &&
+           p.z < max.z;
+  }
   Vec3 size() const { return max - min; }
   Vec3 center() const { return (min + max) * 0.5; }
 };

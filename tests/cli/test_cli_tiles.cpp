@@ -1,6 +1,5 @@
 // Tiled compensate as a user runs it: --tile-size gives the one-tile run's layers byte for
-// byte and a valid STL; a bad tile size or an option tiles cannot serve exits 2, writing
-// nothing.
+// byte and a valid STL; a bad tile size exits 2, writing nothing.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -43,9 +42,9 @@ TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {
   auto r = checks::runCli(common + "--tile-size -1 -o " + d + "/a.stl");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--tile-size"), std::string::npos) << r.err;
-  r = checks::runCli(common + "--tile-size 0.25 --sharp-features -o " + d + "/b.stl");
+  r = checks::runCli(common + "--tile-size 0 -o " + d + "/b.stl");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--sharp-features"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--tile-size"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d + "/a.stl"));
   EXPECT_FALSE(fs::exists(d + "/b.stl"));
 }

@@ -39,9 +39,13 @@ TriangleMesh cornerFrame() {
 }
 
 CompensateResult run(const TriangleMesh& part, double tileSize, size_t budget = 0,
-                     bool tileWhenNeeded = false) {
+                     bool tileWhenNeeded = false, bool sharpFeatures = false,
+                     double maxDeviation = 0) {
   auto shape = makeCureShape(viperPro(), false);
   CompensateOptions o;
+  o.sharpFeatures = sharpFeatures;
+  o.maxDeviation = maxDeviation;
+  o.measureDeviation = sharpFeatures;  // the sharp-feature samples are compared
   o.voxelSize = 0.004;
   o.keepGrids = false;
   o.keepToolpathField = true;
@@ -103,6 +107,47 @@ TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
   EXPECT_EQ(differingVoxels(*tiled.toolpathField, *one.toolpathField), 0u);
   std::printf("%zu tiles of %d voxels (halo %d): %zu triangles, the same as one tile's\n",
               tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels, tiled.toolpath.triangles.size());
+}
+
+TEST(CompensateTiles, TilesWithSharpFeaturesGiveTheOneTileTriangles) {
+  // Sharp vertices in seam cells are placed by both tiles from the same values and normals:
+  // the tiled mesh is the one tile's, and the tiles count each sharp vertex once (their
+  // rings overlap). With a bound, cells near seams stay unmerged, so the tiled mesh has more
+  // triangles than the one tile's, but the same solid and the same bound.
+  const TriangleMesh parts[] = {cornerFrame(), makeBox({13.1, 10.4, 0.2}, {0.6, 0.5, 0.4}, 17)};
+  for (const TriangleMesh& part : parts) {
+    const CompensateResult one = run(part, 100, 0, false, true);
+    const CompensateResult tiled = run(part, 0.2, 0, false, true);
+    EXPECT_EQ(one.tiles, 1u);
+    EXPECT_GE(tiled.tiles, 9u);
+    EXPECT_GT(one.mesh.sharpVertices, 1000u);
+    EXPECT_EQ(tiled.mesh.sharpVertices, one.mesh.sharpVertices);
+    EXPECT_EQ(tiled.toolpath.triangles.size(), one.toolpath.triangles.size());
+    EXPECT_TRUE(canonicalTriangles(tiled.toolpath) == canonicalTriangles(one.toolpath))
+        << "the tiles' triangles are not the one tile's";
+    EXPECT_EQ(checks::watertightOutward(tiled.toolpath), "");
+    EXPECT_EQ(tiled.mesh.crossingPairsLeft, 0u);
+    ASSERT_TRUE(tiled.deviation && one.deviation);
+    EXPECT_EQ(tiled.deviation->featureSamples, one.deviation->featureSamples);
+    EXPECT_EQ(tiled.deviation->max, one.deviation->max);
+
+    const double bound = 0.1 * 0.004;
+    const CompensateResult oneBounded = run(part, 100, 0, false, true, bound);
+    const CompensateResult tiledBounded = run(part, 0.2, 0, false, true, bound);
+    EXPECT_EQ(checks::watertightOutward(tiledBounded.toolpath), "");
+    EXPECT_EQ(tiledBounded.mesh.crossingPairsLeft, 0u);
+    EXPECT_LT(tiledBounded.toolpath.triangles.size(), tiled.toolpath.triangles.size() / 3);
+    EXPECT_NEAR(tiledBounded.toolpath.signedVolume(), oneBounded.toolpath.signedVolume(),
+                1e-5 * oneBounded.toolpath.signedVolume());
+    ASSERT_TRUE(tiledBounded.deviation && oneBounded.deviation);
+    EXPECT_LE(tiledBounded.deviation->max, std::max(oneBounded.deviation->max, bound) * 1.01);
+    std::printf(
+        "%zu tiles, %zu triangles, %zu sharp vertices, the one tile's; with the bound %zu "
+        "triangles (one tile %zu), measured max %.3f voxel (one tile %.3f)\n",
+        tiled.tiles, tiled.toolpath.triangles.size(), tiled.mesh.sharpVertices,
+        tiledBounded.toolpath.triangles.size(), oneBounded.toolpath.triangles.size(),
+        tiledBounded.deviation->max / 0.004, oneBounded.deviation->max / 0.004);
+  }
 }
 
 /// Process 0's mailbox of a TileExchange between threads: what the others sent, by tile.

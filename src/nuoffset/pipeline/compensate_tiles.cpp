@@ -38,15 +38,21 @@ constexpr double kStreamedMeshFactor = 4.0;
 /// unmerged seam strip (seamVoxels) all stay within two voxels; the rest is slack.
 constexpr double kOwnerReachVoxels = 4.0;
 
+/// The world box (unbounded z) of @a tile's voxel columns, half-open as ownedTriangles
+/// judges a centroid: column i holds x in [i h, (i + 1) h).
+Box3 columnsOf(const openvdb::CoordBBox& tile, double voxelSize) {
+  Box3 b;
+  b.min = {tile.min().x() * voxelSize, tile.min().y() * voxelSize, -HUGE_VAL};
+  b.max = {(tile.max().x() + 1) * voxelSize, (tile.max().y() + 1) * voxelSize, HUGE_VAL};
+  return b;
+}
+
 /// XY boxes (world units, unbounded z) of the tiles of @a plan after tile (ix, iy) in the
 /// loop's order (rows of x within y): the rest of the row and the rows above.
 std::vector<Box3> pendingBoxes(const TilePlan& plan, int ix, int iy, double voxelSize) {
   std::vector<Box3> out;
   auto box = [&](const openvdb::CoordBBox& lo, const openvdb::CoordBBox& hi) {
-    Box3 b;
-    b.min = {lo.min().x() * voxelSize, lo.min().y() * voxelSize, -HUGE_VAL};
-    b.max = {(hi.max().x() + 1) * voxelSize, (hi.max().y() + 1) * voxelSize, HUGE_VAL};
-    out.push_back(b);
+    out.push_back(columnsOf({lo.min(), hi.max()}, voxelSize));
   };
   if (ix + 1 < plan.nx) box(plan.tile(ix + 1, iy), plan.tile(plan.nx - 1, iy));
   if (iy + 1 < plan.ny) box(plan.tile(0, iy + 1), plan.tile(plan.nx - 1, plan.ny - 1));
@@ -140,6 +146,8 @@ void addDeviation(MeshDeviation& total, const MeshDeviation& tile) {
   total.max = std::max(total.max, tile.max);
   total.rms += tile.rms * tile.rms * double(tile.samples);
   total.samples += tile.samples;
+  total.featureMax = std::max(total.featureMax, tile.featureMax);
+  total.featureSamples += tile.featureSamples;
 }
 
 /// Sum per-stage timings into @a total.
@@ -308,7 +316,11 @@ class TiledRun {
     eo.interiorBand = r_.partBand.interior;
     eo.region = ring;
     eo.progress = within(0.45, 0.85);
-    openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*partTile, shape_, eo, &w.erode);
+    // The normals, like the values, are computed on the ring from the same part values on
+    // both sides of a seam, so both tiles place a seam's sharp vertices alike.
+    openvdb::Vec3SGrid::Ptr normals;
+    openvdb::FloatGrid::Ptr eroded =
+        erodeByCureShape(*partTile, shape_, eo, &w.erode, o_.sharpFeatures ? &normals : nullptr);
     clock.stop("erode");
 
     ExtractOptions xo;
@@ -316,17 +328,21 @@ class TiledRun {
     xo.maxDeviation = r_.maxDeviation;
     xo.projectionSteps = o_.projectionSteps;
     xo.progress = within(0.85, 1.0);
+    xo.normals = normals.get();
     openvdb::BoolTree::Ptr seams;
     if (r_.adaptivity > 0) {
       seams = seamVoxels(tile, ring);
       xo.unmerged = seams.get();
     }
-    xo.untangle = o_.untangle;
+    xo.untangle = o_.untangle || o_.sharpFeatures || r_.maxDeviation > 0;
     if (xo.untangle) xo.pinned = seamStrips(ix, iy);
+    xo.countedIn = columnsOf(tile, r_.voxelSize);
     ExtractStats xs;
     w.owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r_.voxelSize);
     w.meshings = xs.meshings;
     w.refinedCells = xs.refinedCells;
+    w.sharpVertices = xs.sharpVertices;
+    w.untangledVertices = xs.untangledVertices;
     w.unprojectedVertices = xs.unprojectedVertices;
     w.foldTriangles = xs.foldTriangles;
     w.crossingPairsFound = xs.crossingPairsFound;
@@ -334,7 +350,7 @@ class TiledRun {
     w.toolpathVoxels = activeVoxelsIn(*eroded, tile);
     clock.stop("mesh");
     if (o_.measureDeviation || r_.maxDeviation > 0) {
-      w.deviation = measureMeshDeviation(w.owned, *eroded);
+      w.deviation = measureMeshDeviation(w.owned, *eroded, normals.get());
       clock.stop("measure");
     }
     if (o_.keepGrids) w.compensation = compensationField(*partTile, shape_, r_.halfWidth);
@@ -355,6 +371,8 @@ class TiledRun {
       r_.erode.merge(w.erode);
       r_.mesh.meshings = std::max(r_.mesh.meshings, w.meshings);
       r_.mesh.refinedCells += w.refinedCells;
+      r_.mesh.sharpVertices += w.sharpVertices;
+      r_.mesh.untangledVertices += w.untangledVertices;
       r_.mesh.unprojectedVertices += w.unprojectedVertices;
       r_.mesh.foldTriangles += w.foldTriangles;
       r_.mesh.crossingPairsFound += w.crossingPairsFound;
@@ -388,10 +406,6 @@ class TiledRun {
 
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
                        const TilePlan& plan, CompensateResult& r) {
-  if (o.sharpFeatures)
-    throw BadInput(
-        "--sharp-features is not available with tiles yet (its untangling pass "
-        "reads the whole mesh); leave it off or give the part room in --memory-budget");
   if (o.tileExchange &&
       (o.tileExchange->self < 0 || o.tileExchange->self >= o.tileExchange->processes))
     throw std::invalid_argument("TileExchange: self must lie in [0, processes)");

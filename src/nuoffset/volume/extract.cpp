@@ -100,7 +100,14 @@ std::vector<openvdb::Coord> sharedCells(const std::vector<openvdb::Vec3s>& point
 struct Placement {
   std::vector<Vec3> smooth;
   std::vector<uint8_t> sharp;
-  size_t sharpCount() const { return size_t(std::count(sharp.begin(), sharp.end(), 1)); }
+  /// Whether each vertex is counted (ExtractOptions::countedIn); empty: all are.
+  std::vector<uint8_t> counted;
+  bool isCounted(size_t v) const { return counted.empty() || counted[v]; }
+  size_t sharpCount() const {
+    size_t n = 0;
+    for (size_t v = 0; v < sharp.size(); ++v) n += sharp[v] && isCounted(v);
+    return n;
+  }
 };
 
 /// Place every vertex (world units): at its cell's quadratic-error point in sharp-feature
@@ -178,11 +185,7 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
 
 /// Whether @a p (world units) lies in one of @a boxes.
 bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
-  for (const Box3& b : boxes)
-    if (p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y && p.z >= b.min.z &&
-        p.z <= b.max.z)
-      return true;
-  return false;
+  return std::any_of(boxes.begin(), boxes.end(), [&](const Box3& b) { return b.contains(p); });
 }
 
 /// The triangles of @a mesh whose bounding box meets that of one of @a seeds (the seeds
@@ -306,11 +309,11 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
           if (!placed.sharp.empty() && placed.sharp[v] && fixed[v] != 2) {
             mesh.vertices[v] = placed.smooth[v];
             placed.sharp[v] = 0;
-            ++u.undone;
+            u.undone += placed.isCounted(v);
           } else if (!fixed[v]) {
             mesh.vertices[v] = {raw.points[v].x(), raw.points[v].y(), raw.points[v].z()};
             fixed[v] = 1;
-            ++u.unprojected;
+            u.unprojected += placed.isCounted(v);
           } else {
             continue;
           }
@@ -416,6 +419,13 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     out = TriangleMesh{};
     Placement placed;
     placeVertices(grid, raw, options, out.vertices, placed);
+    if (options.countedIn) {
+      placed.counted.resize(raw.points.size());
+      tbb::parallel_for(size_t(0), raw.points.size(), [&](size_t v) {
+        const openvdb::Vec3s& p = raw.points[v];
+        placed.counted[v] = options.countedIn->containsHalfOpen({p.x(), p.y(), p.z()});
+      });
+    }
     // Only untangling and refinement read the mesher's points again; otherwise the peak is
     // the triangle list being filled.
     if (!options.untangle && options.maxDeviation <= 0)

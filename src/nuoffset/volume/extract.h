@@ -36,6 +36,10 @@ struct ExtractOptions {
   /// bit-identical. A vertex is judged by its position before untangling. Empty: every
   /// vertex may move.
   std::vector<Box3> pinned;
+  /// World-space box (ExtractStats counts only vertices v with countedIn.containsHalfOpen(v),
+  /// judged where the mesher put them): a tile's own columns, so that tiles whose rings
+  /// overlap count each vertex once. Unset: every vertex.
+  std::optional<Box3> countedIn;
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
@@ -48,7 +52,7 @@ struct ExtractOptions {
 /// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
 constexpr int kMaxRefinements = 1;
 
-/// What extractSurface did.
+/// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
 struct ExtractStats {
   size_t sharpVertices = 0;  ///< placed at a quadratic-error point
   /// Moved back from their quadratic-error point because a triangle around them crossed

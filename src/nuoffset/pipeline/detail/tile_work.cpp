@@ -88,8 +88,8 @@ std::string tileWorkBytes(const TileWork& w) {
   out.pod(w.erode);
   out.pod(int64_t(w.meshings));
   out.pod(uint64_t(w.refinedCells));
-  for (size_t n :
-       {w.unprojectedVertices, w.foldTriangles, w.crossingPairsFound, w.crossingPairsLeft})
+  for (size_t n : {w.sharpVertices, w.untangledVertices, w.unprojectedVertices, w.foldTriangles,
+                   w.crossingPairsFound, w.crossingPairsLeft})
     out.pod(uint64_t(n));
   out.array(w.owned.vertices);
   out.array(w.owned.triangles);
@@ -137,8 +137,8 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   w.erode = in.pod<MorphologyStats>();
   w.meshings = int(in.pod<int64_t>());
   w.refinedCells = in.pod<uint64_t>();
-  for (size_t* n :
-       {&w.unprojectedVertices, &w.foldTriangles, &w.crossingPairsFound, &w.crossingPairsLeft})
+  for (size_t* n : {&w.sharpVertices, &w.untangledVertices, &w.unprojectedVertices,
+                    &w.foldTriangles, &w.crossingPairsFound, &w.crossingPairsLeft})
     *n = in.pod<uint64_t>();
   w.owned.vertices = in.array<Vec3>();
   w.owned.triangles = in.array<std::array<uint32_t, 3>>();

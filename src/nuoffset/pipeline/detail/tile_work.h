@@ -26,7 +26,9 @@ struct TileWork {
   MorphologyStats erode;
   int meshings = 0;
   size_t refinedCells = 0;
-  size_t unprojectedVertices = 0;  ///< untangling's counters (ExtractStats)
+  size_t sharpVertices = 0;        ///< the tile's own (ExtractOptions::countedIn)
+  size_t untangledVertices = 0;    ///< the tile's own
+  size_t unprojectedVertices = 0;  ///< the tile's own; untangling's counters (ExtractStats)
   size_t foldTriangles = 0;
   size_t crossingPairsFound = 0;
   size_t crossingPairsLeft = 0;
