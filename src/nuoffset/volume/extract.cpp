@@ -8,6 +8,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -391,6 +392,17 @@ openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
   return mask;
 }
 
+/// Whether a corner of cell @a c, or of a cell next to it, is a feature voxel (@a features:
+/// featureVoxels).
+bool nearFeature(openvdb::tree::ValueAccessor<const openvdb::BoolTree>& features,
+                 const openvdb::Coord& c) {
+  for (int i = -1; i <= 2; ++i)
+    for (int j = -1; j <= 2; ++j)
+      for (int k = -1; k <= 2; ++k)
+        if (features.isValueOn(c.offsetBy(i, j, k))) return true;
+  return false;
+}
+
 }  // namespace
 
 double adaptivityForDeviation(double maxDeviationVoxels) {
@@ -404,8 +416,11 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   ExtractStats st;
   // Sharp features stay unmerged: their vertices go to quadratic-error points, and a merged
   // region there would bridge the edge with one large triangle.
-  openvdb::BoolTree::Ptr keep;
-  if (options.normals && options.adaptivity > 0) keep = featureVoxels(*options.normals);
+  openvdb::BoolTree::Ptr keep, features;
+  if (options.normals && options.adaptivity > 0) {
+    features = featureVoxels(*options.normals);
+    keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(*features));
+  }
   if (options.unmerged && options.adaptivity > 0) {
     if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
     keep->topologyUnion(*options.unmerged);
@@ -446,13 +461,25 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     std::vector<float> perTriangle;
     st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle);
     if (!bounded || st.deviation->max <= options.maxDeviation || round == kMaxRefinements) break;
-    // Keep the cells of every vertex of a triangle beyond the bound from merging.
+    // Keep the cells of every vertex of a triangle beyond the bound from merging, unless all
+    // of them lie at a sharp feature or next to one: the measure reads the trilinear field,
+    // which is bevelled there, and meshing those cells again did not lower it (on the
+    // 4 x 4 x 1 in block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
     if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
     openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
+    std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
+    if (features) atFeature.emplace(*features);
     const size_t before = keep->activeVoxelCount();
     for (size_t t = 0; t < perTriangle.size(); ++t) {
       if (perTriangle[t] <= options.maxDeviation) continue;
-      for (uint32_t v : out.triangles[t]) acc.setValueOn(cellOf(raw.points[v], grid.transform()));
+      std::array<openvdb::Coord, 3> cells;
+      bool allAtFeatures = bool(atFeature);
+      for (int k = 0; k < 3; ++k) {
+        cells[k] = cellOf(raw.points[out.triangles[t][k]], grid.transform());
+        if (allAtFeatures) allAtFeatures = nearFeature(*atFeature, cells[k]);
+      }
+      if (allAtFeatures) continue;
+      for (const openvdb::Coord& c : cells) acc.setValueOn(c);
     }
     st.refinedCells = keep->activeVoxelCount();
     if (st.refinedCells == before) break;  // nothing left to split: the cells are single
