@@ -3,7 +3,7 @@ include(GoogleTest)
 
 add_library(nuoffset_test_helpers STATIC helpers/oracle.cpp helpers/mesh_checks.cpp)
 target_include_directories(nuoffset_test_helpers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(nuoffset_test_helpers PUBLIC nuoffset)
+target_link_libraries(nuoffset_test_helpers PUBLIC nuoffset GTest::gtest)
 target_compile_definitions(nuoffset_test_helpers PRIVATE
   NUOFFSET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   NUOFFSET_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test_scratch")

@@ -12,6 +12,10 @@
 #include <sstream>
 #include <vector>
 
+#include <gtest/gtest.h>
+
+#include "nuoffset/errors.h"
+
 #ifndef NUOFFSET_SOURCE_DIR
 #define NUOFFSET_SOURCE_DIR "."
 #endif
@@ -138,6 +142,16 @@ std::string sharedModels() {
   namespace fs = std::filesystem;
   const fs::path p = fs::path(NUOFFSET_SOURCE_DIR) / ".." / "shared" / "models";
   return fs::is_directory(p) ? fs::canonical(p).string() : std::string();
+}
+
+std::string refusal(const std::function<void()>& write, const std::string& what) {
+  try {
+    write();
+  } catch (const nuoffset::DefectiveOutput& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << what << " was written";
+  return "";
 }
 
 }  // namespace checks

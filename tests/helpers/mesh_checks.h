@@ -1,11 +1,16 @@
 // Shared invariant checks on meshes, used across the test suite.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "nuoffset/mesh/triangle_mesh.h"
 
 namespace checks {
+
+/// The message of the nuoffset::DefectiveOutput that @a write throws: a writer's refusal.
+/// "" (and a test failure naming @a what) when it returns instead.
+std::string refusal(const std::function<void()>& write, const std::string& what);
 
 /// Closed and 2-manifold (every edge in exactly two triangles), consistently oriented,
 /// with positive signed volume and @a shells edge-connected shells (0: any number; stray

@@ -8,7 +8,6 @@
 
 #include "helpers/defect_fixtures.h"
 #include "helpers/mesh_checks.h"
-#include "nuoffset/errors.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
@@ -147,14 +146,10 @@ TEST(RepairMesh, AMeshWithAHoleIsNotWrittenAndTheDefectIsNamed) {
   m.triangles.pop_back();
   const std::string dir = checks::scratchDir("repair_hole");
   const std::string path = dir + "/open.stl";
-  try {
-    writeValidStl(m, path, 1.0, "open", 1e-3);
-    FAIL() << "an open mesh was written";
-  } catch (const DefectiveOutput& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("3 boundary edges"), std::string::npos) << what;
-  }
+  const std::string what =
+      checks::refusal([&] { writeValidStl(m, path, 1.0, "open", 1e-3); }, "an open mesh");
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  EXPECT_NE(what.find("3 boundary edges"), std::string::npos) << what;
   EXPECT_FALSE(fs::exists(path));
 }
 
@@ -168,16 +163,12 @@ TEST(RepairMesh, CrossingTrianglesAreNotWrittenUnlessTheCheckIsOff) {
   ASSERT_GT(d.selfIntersections, 0u);
   const std::string dir = checks::scratchDir("repair_crossing");
   const std::string path = dir + "/crossing.stl";
-  try {
-    writeValidStl(m, path, 1.0, "crossing", 1e-3);
-    FAIL() << "a self-intersecting mesh was written";
-  } catch (const DefectiveOutput& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pair"),
-              std::string::npos)
-        << what;
-  }
+  const std::string what = checks::refusal([&] { writeValidStl(m, path, 1.0, "crossing", 1e-3); },
+                                           "a self-intersecting mesh");
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pair"),
+            std::string::npos)
+      << what;
   EXPECT_FALSE(fs::exists(path));
   const MeshRepair w = writeValidStl(m, path, 1.0, "crossing", 1e-3,
                                      /*countSelfIntersections=*/false);

@@ -14,7 +14,6 @@
 
 #include "helpers/defect_fixtures.h"
 #include "helpers/mesh_checks.h"
-#include "nuoffset/errors.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/stl_stream.h"
@@ -206,14 +205,13 @@ TEST(ValidStlStream, AnOpenMeshIsNotWrittenAndTheDefectIsNamed) {
   m.triangles.erase(m.triangles.begin() + 7);
   const std::string dir = checks::scratchDir("stl_stream_open");
   const std::string path = dir + "/open.stl";
-  try {
-    streamInTiles(m, {{-1, -1, 0}, 1.0, 2}, path, 1e-3);
-    FAIL() << "an open mesh was written";
-  } catch (const DefectiveOutput& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("3 boundary edges"), std::string::npos) << what;
-  }
+  const std::string what = checks::refusal(
+      [&] {
+        streamInTiles(m, {{-1, -1, 0}, 1.0, 2}, path, 1e-3);
+      },
+      "an open mesh");
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  EXPECT_NE(what.find("3 boundary edges"), std::string::npos) << what;
   EXPECT_FALSE(fs::exists(path));
   EXPECT_TRUE(fs::is_empty(dir)) << "a temporary was left behind";
 }
@@ -232,16 +230,12 @@ TEST(ValidStlStream, SpheresCrossingOnTheSeamsAreNotWrittenUnlessTheCheckIsOff) 
   const std::string dir = checks::scratchDir("stl_stream_crossing");
   const std::string path = dir + "/crossing.stl";
   const Tiling tiling{{-1.2, -1.2, 0}, 0.6, 4};
-  try {
-    streamInTiles(m, tiling, path, 1e-3);
-    FAIL() << "a self-intersecting mesh was written";
-  } catch (const DefectiveOutput& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pairs"),
-              std::string::npos)
-        << what;
-  }
+  const std::string what =
+      checks::refusal([&] { streamInTiles(m, tiling, path, 1e-3); }, "a self-intersecting mesh");
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  EXPECT_NE(what.find(std::to_string(d.selfIntersections) + " self-intersecting triangle pairs"),
+            std::string::npos)
+      << what;
   EXPECT_FALSE(fs::exists(path));
   EXPECT_TRUE(fs::is_empty(dir)) << "a temporary was left behind";
   const MeshRepair r = streamInTiles(m, tiling, path, 1e-3, nullptr, /*count=*/false);
@@ -285,12 +279,8 @@ TEST(ValidStlStream, APieceReachingWrittenTrianglesLeavesBoundaryEdgesAndNoFile)
   o.margin = reach;
   ValidStlStream stream(path, o);
   for (const TriangleMesh& q : quarters) stream.add(q, {});
-  try {
-    stream.finish();
-    FAIL() << "tiles that do not meet were written";
-  } catch (const DefectiveOutput& e) {
-    EXPECT_NE(std::string(e.what()).find("boundary edges"), std::string::npos) << e.what();
-  }
+  const std::string what = checks::refusal([&] { stream.finish(); }, "tiles that do not meet");
+  EXPECT_NE(what.find("boundary edges"), std::string::npos) << what;
   EXPECT_FALSE(fs::exists(path));
 }
 
