@@ -163,7 +163,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   xo.adaptivity = r.adaptivity;
   xo.maxDeviation = r.maxDeviation;
   xo.normals = normals.get();
-  xo.untangle = o.untangle || o.sharpFeatures || r.maxDeviation > 0;
+  xo.untangle = untanglesToolpath(o, r.maxDeviation);
   xo.projectionSteps = o.projectionSteps;
   xo.progress = o.progress;
   r.toolpath = extractSurface(*eroded, xo, &r.mesh);

@@ -334,7 +334,7 @@ class TiledRun {
       seams = seamVoxels(tile, ring);
       xo.unmerged = seams.get();
     }
-    xo.untangle = o_.untangle || o_.sharpFeatures || r_.maxDeviation > 0;
+    xo.untangle = untanglesToolpath(o_, r_.maxDeviation);
     if (xo.untangle) xo.pinned = seamStrips(ix, iy);
     xo.countedIn = columnsOf(tile, r_.voxelSize);
     ExtractStats xs;
@@ -403,6 +403,10 @@ class TiledRun {
 };
 
 }  // namespace
+
+bool untanglesToolpath(const CompensateOptions& options, double maxDeviation) {
+  return options.untangle || options.sharpFeatures || maxDeviation > 0;
+}
 
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape, const CompensateOptions& o,
                        const TilePlan& plan, CompensateResult& r) {

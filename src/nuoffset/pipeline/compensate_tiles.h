@@ -37,6 +37,11 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
 /// Bytes per whole-part band voxel of the grids a tiled run with @a options assembles.
 double assembledBytesPerVoxel(const CompensateOptions& options);
 
+/// Whether a run with @a options untangles its toolpath mesh (ExtractOptions::untangle):
+/// when asked, and always with sharp features or a bound (@a maxDeviation, world units,
+/// > 0), whose moves can fold it. Whole-part and tiled runs alike.
+bool untanglesToolpath(const CompensateOptions& options, double maxDeviation);
+
 /// The body of a tiled compensate(): @a r holds the resolved voxel, bands and bound.
 void compensateInTiles(const TriangleMesh& part, const CureShape& shape,
                        const CompensateOptions& options, const TilePlan& plan, CompensateResult& r);
