@@ -13,6 +13,7 @@
 // --scaling runs compensate at three voxel sizes to show time against active voxels.
 #include <sys/resource.h>
 #include <tbb/global_control.h>
+#include <unistd.h>
 
 #include <openvdb/tools/MeshToVolume.h>
 
@@ -30,6 +31,7 @@
 #include "nuoffset/machine/place_on_platform.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/mesh/read_mesh.h"
+#include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/write_stl.h"
 #include "nuoffset/pipeline/compensate.h"
 #include "nuoffset/pipeline/simulate.h"
@@ -165,6 +167,14 @@ int main(int argc, char** argv) {
   t = Clock::now();
   CompensateResult r = compensate(part, *shape, co);
   const double tEnd = since(t);
+  // What writing the toolpath adds (the CLI's -o): rounding to float, the slicer's checks
+  // (topology, zero-area triangles, crossing pairs), the repair and the STL itself.
+  const std::string scratch = (std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") +
+                              std::string("/bench_compensate_") + std::to_string(getpid()) + ".stl";
+  t = Clock::now();
+  writeValidStl(r.toolpath, scratch, 1.0, "bench", kSheetSeparationVoxels * voxel);
+  const double tWrite = since(t);
+  std::remove(scratch.c_str());
 
   // Tiles (issue 16): the same part as one tile (voxelizeRegion's exact distances, the cost
   // of the tile path itself) and in 4 x 4 tiles (halos and seams on top).
@@ -248,6 +258,9 @@ int main(int argc, char** argv) {
   std::printf("volumeToMesh (toolpath)%7.2f s  (%zu triangles)\n", tMeshH,
               toolpath.triangles.size());
   std::printf("compensate end to end  %7.2f s\n", tEnd);
+  std::printf(
+      "checked STL write      %7.2f s  (%zu triangles; ratio to volumeToMesh (toolpath) %.3f)\n",
+      tWrite, r.toolpath.triangles.size(), tWrite / tMeshH);
   std::printf("compensate, one tile   %7.2f s  (voxelizeRegion: exact distances, parity signs)\n",
               tOneTile);
   std::printf("compensate, %2zu tiles   %7.2f s\n", tileCount, tTiles);

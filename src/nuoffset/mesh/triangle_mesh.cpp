@@ -5,6 +5,10 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 namespace nuoffset {
 
 Box3 TriangleMesh::bounds() const {
@@ -103,37 +107,58 @@ MeshTopology analyzeTopology(const TriangleMesh& mesh) {
 }
 
 size_t weldExactDuplicates(TriangleMesh& mesh) {
-  struct Key {
-    uint64_t x, y, z;
-    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
-  };
-  struct Hash {
-    size_t operator()(const Key& k) const {
-      return size_t(k.x * 0x9E3779B97F4A7C15ull ^ (k.y + 0x632BE59BD9B4E019ull) * 31 ^
-                    k.z * 1315423911ull);
-    }
-  };
+  const size_t n = mesh.vertices.size();
   auto bits = [](double d) {
     if (d == 0.0) d = 0.0;  // fold -0 into +0
     uint64_t u;
     std::memcpy(&u, &d, sizeof u);
     return u;
   };
-  std::unordered_map<Key, uint32_t, Hash> index;
-  index.reserve(mesh.vertices.size());
-  std::vector<uint32_t> remap(mesh.vertices.size());
+  // Every vertex's coordinate bits with its index, sorted: equal points are adjacent, the
+  // first-listed one first.
+  struct Entry {
+    uint64_t x, y, z;
+    uint32_t index;
+    bool samePoint(const Entry& o) const { return x == o.x && y == o.y && z == o.z; }
+    bool operator<(const Entry& o) const {
+      if (x != o.x) return x < o.x;
+      if (y != o.y) return y < o.y;
+      if (z != o.z) return z < o.z;
+      return index < o.index;
+    }
+  };
+  std::vector<Entry> sorted(n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                        const Vec3& v = mesh.vertices[i];
+                        sorted[i] = {bits(v.x), bits(v.y), bits(v.z), uint32_t(i)};
+                      }
+                    });
+  tbb::parallel_sort(sorted.begin(), sorted.end());
+  std::vector<uint32_t> first(n);  // each vertex's first-listed equal
+  for (size_t k = 0; k < n; ++k)
+    first[sorted[k].index] =
+        k && sorted[k].samePoint(sorted[k - 1]) ? first[sorted[k - 1].index] : sorted[k].index;
+  std::vector<Entry>().swap(sorted);
+  // The kept vertices in the order of their first use, as they were listed.
+  std::vector<uint32_t> remap(n);
   std::vector<Vec3> unique;
-  unique.reserve(mesh.vertices.size());
-  for (uint32_t i = 0; i < mesh.vertices.size(); ++i) {
-    const Vec3& v = mesh.vertices[i];
-    auto [it, inserted] =
-        index.try_emplace(Key{bits(v.x), bits(v.y), bits(v.z)}, uint32_t(unique.size()));
-    if (inserted) unique.push_back(v);
-    remap[i] = it->second;
+  unique.reserve(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    if (first[i] == i) {
+      remap[i] = uint32_t(unique.size());
+      unique.push_back(mesh.vertices[i]);
+    } else {
+      remap[i] = remap[first[i]];
+    }
   }
-  const size_t removed = mesh.vertices.size() - unique.size();
-  for (auto& t : mesh.triangles)
-    for (auto& i : t) i = remap[i];
+  const size_t removed = n - unique.size();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.triangles.size(), 1 << 14),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t t = r.begin(); t != r.end(); ++t)
+                        for (auto& i : mesh.triangles[t]) i = remap[i];
+                    });
   mesh.vertices = std::move(unique);
   return removed;
 }

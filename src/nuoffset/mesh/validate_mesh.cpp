@@ -24,15 +24,16 @@ namespace {
 /// other's line, by more than @a tol: mesh units).
 bool edgeEdge2d(const double* a0, const double* a1, const double* b0, const double* b1,
                 double tol) {
-  // Twice the area of (p, q, r) over |q - p|: r's distance from the line pq, signed.
+  // Twice the area of (p, q, r): |q - p| times r's signed distance from the line pq, 0 when
+  // that distance is within tol (compared squared: d^2 <= tol^2 |q - p|^2).
   auto side = [tol](const double* p, const double* q, const double* r) {
-    const double len = std::hypot(q[0] - p[0], q[1] - p[1]);
-    const double d = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
-    return std::fabs(d) <= tol * len ? 0 : d;
+    const double ex = q[0] - p[0], ey = q[1] - p[1];
+    const double d = ex * (r[1] - p[1]) - ey * (r[0] - p[0]);
+    return d * d <= tol * tol * (ex * ex + ey * ey) ? 0 : d;
   };
-  const double d1 = side(a0, a1, b0), d2 = side(a0, a1, b1);
-  const double d3 = side(b0, b1, a0), d4 = side(b0, b1, a1);
-  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+  auto straddles = [](double s, double t) { return (s > 0 && t < 0) || (s < 0 && t > 0); };
+  if (!straddles(side(a0, a1, b0), side(a0, a1, b1))) return false;
+  return straddles(side(b0, b1, a0), side(b0, b1, a1));
 }
 
 bool coplanarOverlap(const Vec3& n, const Vec3 (&t1)[3], const Vec3 (&t2)[3], double tol) {
@@ -249,20 +250,31 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
       tbb::blocked_range<size_t>(0, cellStart.size() - 1, 64),
       [&](const tbb::blocked_range<size_t>& r) {
         std::vector<uint64_t>& pairs = found.local();
-        for (size_t c = r.begin(); c != r.end(); ++c)
-          for (size_t a = cellStart[c]; a < cellStart[c + 1]; ++a)
-            for (size_t b = a + 1; b < cellStart[c + 1]; ++b) {
-              const uint32_t ia = listed[a].second, ib = listed[b].second;
+        std::vector<uint32_t> order;
+        for (size_t c = r.begin(); c != r.end(); ++c) {
+          // The cell's triangles by their boxes' lowest x, swept: a box starting beyond a's
+          // end, and every one after it, misses a's box.
+          order.clear();
+          for (size_t n = cellStart[c]; n < cellStart[c + 1]; ++n)
+            order.push_back(listed[n].second);
+          std::sort(order.begin(), order.end(), [&](uint32_t i, uint32_t j) {
+            return boxes[i].min.x < boxes[j].min.x || (boxes[i].min.x == boxes[j].min.x && i < j);
+          });
+          const uint64_t here = listed[cellStart[c]].first;
+          for (size_t a = 0; a < order.size(); ++a)
+            for (size_t b = a + 1; b < order.size(); ++b) {
+              const uint32_t ia = order[a], ib = order[b];
               const Box3 &ba = boxes[ia], &bb = boxes[ib];
-              if (ba.max.x < bb.min.x || bb.max.x < ba.min.x || ba.max.y < bb.min.y ||
-                  bb.max.y < ba.min.y || ba.max.z < bb.min.z || bb.max.z < ba.min.z)
+              if (ba.max.x < bb.min.x) break;
+              if (ba.max.y < bb.min.y || bb.max.y < ba.min.y || ba.max.z < bb.min.z ||
+                  bb.max.z < ba.min.z)
                 continue;
               // Boxes that overlap share every cell of their overlap: test the pair once, in
               // the overlap's lowest cell.
               const Vec3 lo{std::max(ba.min.x, bb.min.x), std::max(ba.min.y, bb.min.y),
                             std::max(ba.min.z, bb.min.z)};
               const Span o = spanOf(lo, lo, cell);
-              if (key(o[0], o[2], o[4]) != listed[a].first) continue;
+              if (key(o[0], o[2], o[4]) != here) continue;
               const uint32_t ta = tri[ia], tb = tri[ib];
               const auto& A = mesh.triangles[ta];
               const auto& B = mesh.triangles[tb];
@@ -277,6 +289,7 @@ std::vector<std::array<uint32_t, 2>> selfIntersectingPairs(const TriangleMesh& m
                                      tolerance.coplanarUlps * ulp))
                 pairs.push_back((uint64_t(std::min(ta, tb)) << 32) | std::max(ta, tb));
             }
+        }
       });
   std::vector<uint64_t> pairs;
   for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
