@@ -202,6 +202,8 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
     EXPECT_EQ(checks::stlSlicerDefects(out, &n), "") << c.file << " " << c.flags;
     std::ifstream in(rep);
     const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_TRUE(j["output"]["written"].get<bool>()) << c.file << " " << c.flags;
+    EXPECT_TRUE(j["output"]["refused"].is_null()) << c.file << " " << c.flags;
     const auto& before = j["output"]["mesh_defects"]["before_repair"];
     const auto& written = j["output"]["mesh_defects"]["written"];
     for (const char* k : {"boundary_edges", "non_manifold_edges", "misoriented_edges",
@@ -215,6 +217,47 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
         "written: %s\n",
         c.file, c.flags, n, before.dump().c_str(), written["self_intersections"].dump().c_str());
   }
+}
+
+TEST(Cli, ARefusedToolpathIsNotWrittenAndItsReportSaysWhy) {
+  // The Menger sponge at its size with --sharp-features at 0.006 in keeps 2 crossing pairs
+  // (32 in 0.5 in tiles, whose seam vertices are pinned): the writer refuses the toolpath.
+  // If the mesher ever untangles them, this test needs another refused case.
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const std::string d = checks::scratchDir("cli_refused");
+  const std::string part = models + "/parts/menger_sponge_level3.stl";
+  const std::string flags = " --units in --at 10,-5 --voxel 0.006 --sharp-features";
+  for (const std::string& how : {std::string(""), std::string(" --tile-size 0.5")}) {
+    for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
+    const std::string out = d + "/tp.stl", rep = d + "/tp.json";
+    const CliRun r =
+        run("-q compensate " + part + flags + how + " -o " + out + " --report " + rep + " --vdb " +
+            d + "/tp.vdb --layers " + d + "/tp.cli --layer-thickness 0.004");
+    EXPECT_EQ(r.code, 1) << how << "\n" << r.err;
+    EXPECT_NE(r.err.find(out + ": not written"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("self-intersecting triangle pair"), std::string::npos) << r.err;
+    // Only the report: no toolpath, .vdb, layers or temporary.
+    EXPECT_TRUE(onlyExpectedFiles(d, 1)) << how;
+    ASSERT_TRUE(fs::exists(rep)) << how;
+    std::ifstream in(rep);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto& o = j["output"];
+    EXPECT_FALSE(o["written"].get<bool>()) << how;
+    ASSERT_TRUE(o["refused"].is_string()) << how;
+    EXPECT_NE(r.err.find(o["refused"].get<std::string>()), std::string::npos) << how;
+    const size_t left = o["mesh_defects"]["written"]["self_intersections"].get<size_t>();
+    EXPECT_GT(left, 0u) << how;
+    EXPECT_NE(o["refused"].get<std::string>().find(std::to_string(left) + " self-intersecting"),
+              std::string::npos)
+        << how;
+    EXPECT_TRUE(j["layers"].is_null()) << how;
+    std::printf("refused%s: %zu crossing pairs left, report written\n", how.c_str(), left);
+  }
+  // Without --report nothing at all is written.
+  for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
+  EXPECT_EQ(run("-q compensate " + part + flags + " -o " + d + "/tp.stl").code, 1);
+  EXPECT_TRUE(onlyExpectedFiles(d, 0));
 }
 
 }  // namespace

@@ -170,6 +170,15 @@ TEST(RepairMesh, CrossingTrianglesAreNotWrittenUnlessTheCheckIsOff) {
             std::string::npos)
       << what;
   EXPECT_FALSE(fs::exists(path));
+  // The refusal carries the counts, for a report.
+  try {
+    writeValidStl(m, path, 1.0, "crossing", 1e-3);
+    ADD_FAILURE() << "written";
+  } catch (const MeshRefused& e) {
+    EXPECT_EQ(e.repair().before.selfIntersections, d.selfIntersections);
+    EXPECT_EQ(e.repair().after.selfIntersections, d.selfIntersections);
+    EXPECT_TRUE(e.repair().after.selfIntersectionsCounted);
+  }
   const MeshRepair w = writeValidStl(m, path, 1.0, "crossing", 1e-3,
                                      /*countSelfIntersections=*/false);
   EXPECT_FALSE(w.after.selfIntersectionsCounted);

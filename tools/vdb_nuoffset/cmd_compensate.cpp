@@ -74,7 +74,15 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   o.tileSize = f.tileSize;
   o.tileWhenNeeded = true;
   o.progress = progress;
-  PartOutcome out = compensateAndWrite(loaded, machine, *shape, o, run, progress);
+  PartOutcome out;
+  try {
+    out = compensateAndWrite(loaded, machine, *shape, o, run, progress);
+  } catch (const PartRefused& e) {
+    // The toolpath is not written; the report is, stating the defects (output.written false).
+    if (!f.report.empty() && !e.report.is_null())
+      writeTextAtomically(f.report, e.report.dump(2) + "\n", "report");
+    throw;
+  }
   if (layers) layers->finish();
   if (!f.report.empty()) writeTextAtomically(f.report, out.report.dump(2) + "\n", "report");
   if (!g.quiet) {

@@ -85,11 +85,13 @@ nlohmann::json partReport(const LoadedPart& part, const MachineProfile& machine,
   rep.offsets = out.offsets ? *out.offsets : measureOffsets(r.toolpath, *r.part);
   rep.toolpathTriangles = out.toolpathTriangles;
   rep.meshRepair = out.meshRepair;
+  rep.refusal = out.refusal;
   rep.deviation = r.deviation;
   rep.tiles = r.tiles;
   rep.tileVoxels = r.tileVoxels;
   rep.tileHaloVoxels = r.tileHaloVoxels;
-  if (run.layerSink) rep.layers = layerReport(*run.layers, run.layerFile, out.layers);
+  if (run.layerSink && out.refusal.empty())  // a refused part writes no layers
+    rep.layers = layerReport(*run.layers, run.layerFile, out.layers);
   rep.partVolume = std::fabs(part.mesh.signedVolume());
   rep.toolpathVolume = out.toolpathVolume;
   rep.peakRssBytes = peakRssBytes();
@@ -163,16 +165,24 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
                    "everywhere (beam radius " +
                    std::to_string(machine.beamRadius) + ", cure depth " +
                    std::to_string(machine.cureDepth) + " " + unitName(machine.unit) + ")");
-  if (streamed) {
-    out.meshRepair = stream->finish();
-  } else {
-    const std::optional<ThreeMfInfo> threeMf =
-        isThreeMfPath(run.stl) ? std::optional<ThreeMfInfo>(toolpathThreeMfInfo(
-                                     part, machine, shape, r.voxelSize, run, title))
-                               : std::nullopt;
-    out.meshRepair = writeValidStl(r.toolpath, run.stl, back, header,
-                                   kSheetSeparationVoxels * r.voxelSize * back,
-                                   run.checkSelfIntersections, threeMf ? &*threeMf : nullptr);
+  try {
+    if (streamed) {
+      out.meshRepair = stream->finish();
+    } else {
+      const std::optional<ThreeMfInfo> threeMf =
+          isThreeMfPath(run.stl) ? std::optional<ThreeMfInfo>(toolpathThreeMfInfo(
+                                       part, machine, shape, r.voxelSize, run, title))
+                                 : std::nullopt;
+      out.meshRepair = writeValidStl(r.toolpath, run.stl, back, header,
+                                     kSheetSeparationVoxels * r.voxelSize * back,
+                                     run.checkSelfIntersections, threeMf ? &*threeMf : nullptr);
+    }
+  } catch (const MeshRefused& e) {
+    // Nothing more is written (no .vdb, no layers); the report says why, with the counts.
+    out.meshRepair = e.repair();
+    out.refusal = e.what();
+    throw PartRefused(e.what(), run.report ? partReport(part, machine, shape, run, out)
+                                           : nlohmann::json(nullptr));
   }
   if (!run.vdb.empty()) {
     auto meta = vdbMetadata(machine, shape, part.meshUnit, r.voxelSize, run.input);

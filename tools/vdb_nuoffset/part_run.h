@@ -44,6 +44,16 @@ struct PartOutcome {
   std::optional<nuoffset::OffsetStats> offsets;  ///< measured tile by tile (tiled runs)
   size_t toolpathTriangles = 0;  ///< of the toolpath mesh (tiled: of the streamed tiles)
   double toolpathVolume = 0;     ///< its signed volume, world units^3
+  std::string refusal;           ///< why the toolpath was not written ("" = it was)
+};
+
+/// A part whose toolpath mesh the writer refused (nothing of it written), with the part's
+/// report, which states the defects (null when no report was asked for).
+class PartRefused : public nuoffset::DefectiveOutput {
+ public:
+  PartRefused(const std::string& what, nlohmann::json report)
+      : nuoffset::DefectiveOutput(what), report(std::move(report)) {}
+  nlohmann::json report;
 };
 
 /// Compensate @a part with @a options, then write its toolpath STL (in the mesh's unit) and,
@@ -52,7 +62,8 @@ struct PartOutcome {
 /// triangles removed; self-intersections counted with run.checkSelfIntersections). A tiled
 /// run streams it tile by tile through the same checks (ValidStlStream); its 3MF is whole.
 /// \throw BadInput naming run.input when nothing is left to draw (the part is thinner than
-/// the cure shape everywhere); DefectiveOutput when the mesh cannot be made valid; whatever
+/// the cure shape everywhere); PartRefused (a DefectiveOutput, with the report when
+/// run.report, output.written false) when the mesh cannot be made valid; whatever
 /// compensate() and the writers throw.
 PartOutcome compensateAndWrite(const LoadedPart& part, const nuoffset::MachineProfile& machine,
                                const nuoffset::CureShape& shape,

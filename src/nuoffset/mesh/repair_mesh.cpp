@@ -300,8 +300,9 @@ void requireWritable(const MeshRepair& repair, const std::string& path) {
   const char* why = repair.after.repairable()
                         ? " that the repair could not remove"
                         : " (the repair moves no geometry, so it does not untangle a fold)";
-  throw DefectiveOutput(path + ": not written: the mesh has " + repair.after.describe() + why +
-                        " (before the repair: " + repair.before.describe() + ")");
+  throw MeshRefused(path + ": not written: the mesh has " + repair.after.describe() + why +
+                        " (before the repair: " + repair.before.describe() + ")",
+                    repair);
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "nuoffset/errors.h"
 #include "nuoffset/mesh/triangle_mesh.h"
 
 namespace nuoffset {
@@ -72,9 +73,23 @@ struct MeshRepair {
 ///         @a countSelfIntersections) and what was done.
 MeshRepair repairMesh(TriangleMesh& mesh, double separation, bool countSelfIntersections = true);
 
+/// A mesh a writer refused (nothing written), with what was found and done: a report can
+/// still state the counts.
+class MeshRefused : public DefectiveOutput {
+ public:
+  MeshRefused(const std::string& what, const MeshRepair& repair)
+      : DefectiveOutput(what), repair_(repair) {}
+  /// The defects before the repair and those left, which refused the mesh.
+  const MeshRepair& repair() const { return repair_; }
+
+ private:
+  MeshRepair repair_;
+};
+
 /// What a writer does with a repaired mesh: nothing when @a repair.after has no defect
 /// (self-intersections included where they were counted), else refuse it.
-/// \throw DefectiveOutput naming @a path, the defects left and those before the repair.
+/// \throw MeshRefused (a DefectiveOutput) naming @a path, the defects left and those before
+///        the repair, and carrying @a repair.
 void requireWritable(const MeshRepair& repair, const std::string& path);
 
 /// The tolerance (mesh units^2) of findDefects' zero-area test for a mesh within @a bounds:

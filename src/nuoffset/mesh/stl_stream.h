@@ -55,7 +55,7 @@ class ValidStlStream {
 
   /// Write what is left and commit the file.
   /// \return the defects before the repair and those of the file, as writeValidStl.
-  /// \throw DefectiveOutput naming the path and the defects left (nothing written); IoError.
+  /// \throw MeshRefused naming the path and the defects left (nothing written); IoError.
   MeshRepair finish();
 
   size_t pieceTriangles() const;   ///< triangles of the pieces added so far (before repair)

@@ -22,7 +22,7 @@ void writeStl(const TriangleMesh& mesh, const std::string& path, double scale = 
 /// checked once more: a topological defect, a zero-area triangle or a self-intersecting pair
 /// (counted only with @a countSelfIntersections) left refuses the mesh (requireWritable).
 /// \return the defects found before the repair and those of the file (none).
-/// \throw DefectiveOutput naming @a path and the defects left, with nothing written; IoError.
+/// \throw MeshRefused naming @a path and the defects left, with nothing written; IoError.
 /// With @a threeMf, the valid mesh is written as 3MF (write3mf) with that unit and metadata
 /// instead of STL.
 MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, double scale,

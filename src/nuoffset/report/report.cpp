@@ -122,6 +122,8 @@ nlohmann::json reportJson(const CompensationReport& r) {
         {"walls", range(r.offsets.walls)}}},
       {"output",
        {{"file", r.output},
+        {"written", r.refusal.empty()},
+        {"refused", r.refusal.empty() ? json(nullptr) : json(r.refusal)},
         {"triangles", r.toolpathTriangles},
         {"volume", r.toolpathVolume},
         {"deviation", r.deviation ? deviationJson(*r.deviation, r.voxelSize) : json(nullptr)},

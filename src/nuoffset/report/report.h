@@ -52,6 +52,9 @@ struct CompensationReport {
   OffsetStats offsets;
   size_t toolpathTriangles = 0;
   MeshRepair meshRepair;  ///< the toolpath mesh's defects before the repair and in the file
+  /// Why the toolpath was not written (the writer's message: defects left after the repair);
+  /// "" when it was. meshRepair.after then holds the defects that refused it.
+  std::string refusal;
   std::optional<MeshDeviation> deviation;  ///< the toolpath mesh from its level set's zero set
   /// Tiled runs: the tiles that held toolpath, their side and halo (voxels); 0: whole part.
   size_t tiles = 0;
