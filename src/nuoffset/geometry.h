@@ -61,6 +61,18 @@ inline bool isFinite(const Vec3& a) {
   return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
 }
 
+/// @a p with each coordinate rounded to the nearest float: what a float file (STL, 3MF)
+/// stores. Write it this way only: GCC 12.2's SLP vectorizer folds the round trip
+/// double(float(d)) of two neighbouring coordinates away at -O2 and -O3 (x and y came back
+/// unrounded, z rounded); the empty asm makes the floats exist, so nothing folds.
+inline Vec3 roundedToFloat(const Vec3& p) {
+  float f[3] = {float(p.x), float(p.y), float(p.z)};
+#if defined(__GNUC__)
+  asm("" : "+m"(f));
+#endif
+  return {double(f[0]), double(f[1]), double(f[2])};
+}
+
 /// An axis-aligned box; empty when min > max.
 struct Box3 {
   Vec3 min{HUGE_VAL, HUGE_VAL, HUGE_VAL};

@@ -193,7 +193,10 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
              "--units mm --at -12,-10 --voxel 0.005 --sharp-features --max-deviation 0.0005"},
         Case{"xyz_calibration_cube_20mm.stl",
              "--units mm --at -13,11 --rotate 17 --voxel 0.004 --sharp-features "
-             "--max-deviation 0.0004"}}) {
+             "--max-deviation 0.0004"},
+        // Refused with 2 crossing pairs while untangling tested the points in double: the
+        // float file's rounding made them cross (and the check read x and y unrounded).
+        Case{"menger_sponge_level3.stl", "--units in --at 10,-5 --voxel 0.006 --sharp-features"}}) {
     const std::string out = d + "/tp.stl", rep = d + "/tp.json";
     const CliRun r = run(std::string("-q compensate ") + models + "/parts/" + c.file + " " +
                          c.flags + " -o " + out + " --report " + rep);
@@ -220,43 +223,39 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
 }
 
 TEST(Cli, ARefusedToolpathIsNotWrittenAndItsReportSaysWhy) {
-  // The Menger sponge at its size with --sharp-features at 0.006 in keeps 2 crossing pairs
-  // (32 in 0.5 in tiles, whose seam vertices are pinned): the writer refuses the toolpath.
-  // If the mesher ever untangles them, this test needs another refused case.
+  // The Menger sponge at its size with --sharp-features at 0.006 in, in 0.5 in tiles, keeps
+  // crossing pairs (31): seam vertices are pinned, so untangling cannot move them. The
+  // writer refuses the toolpath. If the tiles ever untangle them, this test needs another
+  // refused case.
   const std::string models = checks::sharedModels();
   if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
   const std::string d = checks::scratchDir("cli_refused");
   const std::string part = models + "/parts/menger_sponge_level3.stl";
-  const std::string flags = " --units in --at 10,-5 --voxel 0.006 --sharp-features";
-  for (const std::string& how : {std::string(""), std::string(" --tile-size 0.5")}) {
-    for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
-    const std::string out = d + "/tp.stl", rep = d + "/tp.json";
-    const CliRun r =
-        run("-q compensate " + part + flags + how + " -o " + out + " --report " + rep + " --vdb " +
-            d + "/tp.vdb --layers " + d + "/tp.cli --layer-thickness 0.004");
-    EXPECT_EQ(r.code, 1) << how << "\n" << r.err;
-    EXPECT_NE(r.err.find(out + ": not written"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("self-intersecting triangle pair"), std::string::npos) << r.err;
-    // Only the report: no toolpath, .vdb, layers or temporary.
-    EXPECT_TRUE(onlyExpectedFiles(d, 1)) << how;
-    ASSERT_TRUE(fs::exists(rep)) << how;
-    std::ifstream in(rep);
-    const nlohmann::json j = nlohmann::json::parse(in);
-    const auto& o = j["output"];
-    EXPECT_FALSE(o["written"].get<bool>()) << how;
-    ASSERT_TRUE(o["refused"].is_string()) << how;
-    EXPECT_NE(r.err.find(o["refused"].get<std::string>()), std::string::npos) << how;
-    const size_t left = o["mesh_defects"]["written"]["self_intersections"].get<size_t>();
-    EXPECT_GT(left, 0u) << how;
-    EXPECT_NE(o["refused"].get<std::string>().find(std::to_string(left) + " self-intersecting"),
-              std::string::npos)
-        << how;
-    EXPECT_TRUE(j["layers"].is_null()) << how;
-    std::printf("refused%s: %zu crossing pairs left, report written\n", how.c_str(), left);
-  }
+  const std::string flags = " --units in --at 10,-5 --voxel 0.006 --sharp-features --tile-size 0.5";
+  const std::string out = d + "/tp.stl", rep = d + "/tp.json";
+  const CliRun r = run("-q compensate " + part + flags + " -o " + out + " --report " + rep +
+                       " --vdb " + d + "/tp.vdb --layers " + d + "/tp.cli --layer-thickness 0.004");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find(out + ": not written"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("self-intersecting triangle pair"), std::string::npos) << r.err;
+  // Only the report: no toolpath, .vdb, layers or temporary.
+  EXPECT_TRUE(onlyExpectedFiles(d, 1));
+  ASSERT_TRUE(fs::exists(rep));
+  std::ifstream in(rep);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& o = j["output"];
+  EXPECT_FALSE(o["written"].get<bool>());
+  ASSERT_TRUE(o["refused"].is_string());
+  EXPECT_NE(r.err.find(o["refused"].get<std::string>()), std::string::npos);
+  const size_t left = o["mesh_defects"]["written"]["self_intersections"].get<size_t>();
+  EXPECT_GT(left, 0u);
+  EXPECT_NE(o["refused"].get<std::string>().find(std::to_string(left) + " self-intersecting"),
+            std::string::npos);
+  EXPECT_TRUE(j["layers"].is_null());
+  std::printf("refused: %zu crossing pairs left, report written\n", left);
   // Without --report nothing at all is written.
   for (auto& e : fs::directory_iterator(d)) fs::remove_all(e.path());
-  EXPECT_EQ(run("-q compensate " + part + flags + " -o " + d + "/tp.stl").code, 1);
+  EXPECT_EQ(run("-q compensate " + part + flags + " -o " + out).code, 1);
   EXPECT_TRUE(onlyExpectedFiles(d, 0));
 }
 

@@ -187,6 +187,30 @@ TEST(RepairMesh, CrossingTrianglesAreNotWrittenUnlessTheCheckIsOff) {
   EXPECT_EQ(n, 24u);
 }
 
+TEST(RepairMesh, PointsAreCheckedAsTheFloatFileStoresThem) {
+  // GCC 12.2 at -O2 folded double(float(d)) of x and y away (only z was rounded), so the
+  // writers' checks read points the file does not hold. The truth here: each coordinate
+  // through a volatile float, which no optimizer may skip.
+  auto stored = [](double d) {
+    volatile float f = float(d);
+    return double(f);
+  };
+  TriangleMesh m = makeBox({9.67491140339, -5.39395670172, 0.421572220223}, {1e-3, 2e-3, 3e-3});
+  for (Vec3& v : m.vertices) v = v + Vec3{1e-9, -3e-9, 7e-10};  // off the float grid
+  for (const double scale : {1.0, 25.4}) {
+    const TriangleMesh w = roundedAsWritten(m, scale);
+    ASSERT_EQ(w.vertices.size(), m.vertices.size());
+    for (size_t i = 0; i < m.vertices.size(); ++i) {
+      const Vec3 p = m.vertices[i] * scale, q = roundedToFloat(p);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(w.vertices[i][k], stored(p[k])) << "vertex " << i << " axis " << k;
+        EXPECT_EQ(q[k], stored(p[k])) << "vertex " << i << " axis " << k;
+        EXPECT_NE(q[k], p[k]) << "vertex " << i << " axis " << k;  // it did move
+      }
+    }
+  }
+}
+
 TEST(RepairMesh, DefectsAreDescribedInWords) {
   MeshDefects d;
   EXPECT_EQ(d.describe(), "no defects");

@@ -69,9 +69,10 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   o.sharpFeatures = f.sharpFeatures;
   o.memoryBudget = g.memoryBudgetBytes();
   o.progress = progress;
+  const double back = unitScale(machine.unit, unit);
+  o.writtenScale = back;
   SimulateResult r = simulate(toolpath, *shape, o);
 
-  const double back = unitScale(machine.unit, unit);
   writeValidStl(r.predicted, f.output, back,
                 "vdb_nuoffset " NUOFFSET_VERSION " predicted part, unit " + unitName(unit),
                 kSheetSeparationVoxels * voxel * back);

@@ -108,6 +108,7 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
   PartOutcome out;
   CompensateOptions o = options;
   const double back = unitScale(machine.unit, part.meshUnit);
+  o.writtenScale = back;  // untangling tests the points as the file stores them
   const std::string title = run.name.empty() ? "toolpath" : "toolpath " + run.name;
   const std::string header =
       "vdb_nuoffset " NUOFFSET_VERSION " " + title + ", unit " + unitName(part.meshUnit);

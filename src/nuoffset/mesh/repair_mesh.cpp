@@ -385,8 +385,7 @@ void repairWindow(TriangleMesh& window, std::vector<VertexState>& state, double 
 
 TriangleMesh roundedAsWritten(const TriangleMesh& mesh, double scale) {
   TriangleMesh out = mesh;
-  for (Vec3& v : out.vertices)
-    v = {double(float(v.x * scale)), double(float(v.y * scale)), double(float(v.z * scale))};
+  for (Vec3& v : out.vertices) v = roundedToFloat(v * scale);
   weldExactDuplicates(out);
   return out;
 }

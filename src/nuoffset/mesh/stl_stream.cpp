@@ -41,10 +41,6 @@ FloatKey keyOf(const Vec3& p) {
   return {bits(p.x), bits(p.y), bits(p.z)};
 }
 
-Vec3 roundedToFloat(const Vec3& p) {
-  return {double(float(p.x)), double(float(p.y)), double(float(p.z))};
-}
-
 /// Distance from @a p to @a box (0 inside; an axis the box does not bound adds nothing).
 double distanceTo(const Vec3& p, const Box3& box) {
   double d2 = 0;

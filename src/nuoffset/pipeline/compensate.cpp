@@ -164,6 +164,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   xo.maxDeviation = r.maxDeviation;
   xo.normals = normals.get();
   xo.untangle = untanglesToolpath(o, r.maxDeviation);
+  xo.writtenScale = o.writtenScale;
   xo.projectionSteps = o.projectionSteps;
   xo.progress = o.progress;
   r.toolpath = extractSurface(*eroded, xo, &r.mesh);

@@ -96,6 +96,9 @@ struct CompensateOptions {
   /// tiles stay where they are (the neighbour places them too). Always done with sharpFeatures or a
   /// bound.
   bool untangle = true;
+  /// The toolpath writer's scale from world units to the file's: untangling tests crossings
+  /// on the points as the float file stores them (ExtractOptions::writtenScale).
+  double writtenScale = 1.0;
   /// Band half-width (voxels) of the level set handed out (toolpathGrid). The erosion
   /// itself computes erosionHalfWidth(halfWidth) voxels, all the mesher needs.
   double halfWidth = 3;

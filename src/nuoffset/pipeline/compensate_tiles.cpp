@@ -335,6 +335,7 @@ class TiledRun {
       xo.unmerged = seams.get();
     }
     xo.untangle = untanglesToolpath(o_, r_.maxDeviation);
+    xo.writtenScale = o_.writtenScale;
     if (xo.untangle) xo.pinned = seamStrips(ix, iy);
     xo.countedIn = columnsOf(tile, r_.voxelSize);
     ExtractStats xs;

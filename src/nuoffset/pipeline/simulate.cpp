@@ -47,6 +47,7 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
     xo.adaptivity = o.adaptivity;
     xo.normals = normals.get();
     xo.untangle = o.untangle || normals != nullptr;
+    xo.writtenScale = o.writtenScale;
     xo.projectionSteps = o.projectionSteps;
     xo.progress = o.progress;
     r.predicted = extractSurface(*r.predictedGrid, xo);

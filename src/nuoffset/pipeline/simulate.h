@@ -35,6 +35,9 @@ struct SimulateOptions {
   bool sharpFeatures = false;
   /// Untangle the predicted mesh (ExtractOptions::untangle; always done with sharpFeatures).
   bool untangle = true;
+  /// The predicted part writer's scale from world units to the file's
+  /// (ExtractOptions::writtenScale).
+  double writtenScale = 1.0;
   int projectionSteps = 3;
   bool extractMesh = true;  ///< also mesh the prediction
   size_t memoryBudget = 0;  ///< bytes; 0 = 90% of the memory available now

@@ -258,13 +258,31 @@ struct Untangled {
 /// moved vertices are checked again, up to kUntanglePasses times. The first check covers
 /// the triangles near a vertex placed far from the mesher's point (a fold needs one); later
 /// ones every triangle whose box meets a moved triangle's, and the pairs no vertex of which
-/// could move (at the mesher's point already, or in @a pinned: world boxes).
+/// could move (at the mesher's point already, or in @a pinned: world boxes). The crossing test
+/// reads the points as a writer stores them: scaled by @a writtenScale (world to file unit)
+/// and rounded to float. Rounding moves a point by up to half an ulp and tilts a small
+/// triangle's plane, so a pair that only touches in double can cross in the file (the Menger
+/// sponge at 0.006 in with sharp features: 0 pairs in double, 2 in the file).
 constexpr int kUntanglePasses = 6;
 constexpr double kFoldMoveVoxels = 0.1;
 constexpr int kFoldRings = 2;
 Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
-                           double voxelSize, const std::vector<Box3>& pinned) {
+                           double voxelSize, const std::vector<Box3>& pinned, double writtenScale) {
   Untangled u;
+  // The points as the file stores them, kept up to date as vertices move.
+  TriangleMesh stored;
+  stored.vertices.resize(mesh.vertices.size());
+  auto store = [&](uint32_t v) {
+    stored.vertices[v] = roundedToFloat(mesh.vertices[v] * writtenScale);
+  };
+  tbb::parallel_for(uint32_t(0), uint32_t(mesh.vertices.size()), store);
+  // The triangles are lent to it for the checks (not copied) and given back at the end.
+  struct Lent {
+    TriangleMesh &from, &to;
+    Lent(TriangleMesh& f, TriangleMesh& t) : from(f), to(t) { to.triangles.swap(from.triangles); }
+    ~Lent() { to.triangles.swap(from.triangles); }
+  } lent(mesh, stored);
+  const auto& triangles = stored.triangles;
   // At the mesher's point already (1), or pinned where it is (2).
   std::vector<uint8_t> fixed(mesh.vertices.size(), 0);
   if (!pinned.empty())
@@ -283,18 +301,18 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
   });
   for (int ring = 0; ring < kFoldRings; ++ring) {
     std::vector<uint8_t> grown = near;
-    for (const auto& t : mesh.triangles)
+    for (const auto& t : triangles)
       if (near[t[0]] || near[t[1]] || near[t[2]]) grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
     near.swap(grown);
   }
   std::vector<uint32_t> folds;
-  for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
+  for (uint32_t t = 0; t < triangles.size(); ++t) {
+    const auto& tri = triangles[t];
     if (near[tri[0]] || near[tri[1]] || near[tri[2]]) folds.push_back(t);
   }
   u.checked = folds.size();
   std::vector<std::array<uint32_t, 2>> pairs =
-      selfIntersectingPairs(mesh, &folds, kUnroundedCrossing);
+      selfIntersectingPairs(stored, &folds, kUnroundedCrossing);
   u.found = pairs.size();
   for (int pass = 0; pass < kUntanglePasses && !pairs.empty(); ++pass) {
     std::vector<uint8_t> moved(mesh.vertices.size(), 0);
@@ -302,7 +320,7 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
     for (const auto& pair : pairs) {
       bool any = false;
       for (uint32_t t : pair)
-        for (uint32_t v : mesh.triangles[t]) {
+        for (uint32_t v : triangles[t]) {
           if (moved[v]) {
             any = true;
             continue;
@@ -318,6 +336,7 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
           } else {
             continue;
           }
+          store(v);
           moved[v] = any = true;
         }
       if (!any) stuck.push_back(pair);
@@ -325,15 +344,15 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
     if (stuck.size() == pairs.size()) break;
     // Every triangle a moved one can now cross (boxes that meet), and the stuck pairs'.
     std::vector<uint32_t> seeds;
-    for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
-      const auto& tri = mesh.triangles[t];
+    for (uint32_t t = 0; t < triangles.size(); ++t) {
+      const auto& tri = triangles[t];
       if (moved[tri[0]] || moved[tri[1]] || moved[tri[2]]) seeds.push_back(t);
     }
-    std::vector<uint32_t> list = trianglesMeeting(mesh, seeds);
+    std::vector<uint32_t> list = trianglesMeeting(stored, seeds);
     for (const auto& pair : stuck) list.insert(list.end(), {pair[0], pair[1]});
     std::sort(list.begin(), list.end());
     list.erase(std::unique(list.begin(), list.end()), list.end());
-    pairs = selfIntersectingPairs(mesh, &list, kUnroundedCrossing);
+    pairs = selfIntersectingPairs(stored, &list, kUnroundedCrossing);
   }
   u.left = pairs.size();
   return u;
@@ -449,7 +468,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     std::vector<openvdb::Vec3I>().swap(raw.tris);
     std::vector<openvdb::Vec4I>().swap(raw.quads);
     if (options.untangle) {
-      const Untangled u = untangleVertices(out, placed, raw, grid.voxelSize()[0], options.pinned);
+      const Untangled u = untangleVertices(out, placed, raw, grid.voxelSize()[0], options.pinned,
+                                           options.writtenScale);
       st.untangledVertices = u.undone;
       st.unprojectedVertices = u.unprojected;
       st.foldTriangles = u.checked;

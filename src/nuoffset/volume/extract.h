@@ -36,6 +36,9 @@ struct ExtractOptions {
   /// bit-identical. A vertex is judged by its position before untangling. Empty: every
   /// vertex may move.
   std::vector<Box3> pinned;
+  /// The writer's scale from world units to the file's (STL, 3MF): untangling tests
+  /// crossings on the points as the float file will store them, times this and rounded.
+  double writtenScale = 1.0;
   /// World-space box (ExtractStats counts only vertices v with countedIn.containsHalfOpen(v),
   /// judged where the mesher put them): a tile's own columns, so that tiles whose rings
   /// overlap count each vertex once. Unset: every vertex.
