@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -169,8 +170,9 @@ int main(int argc, char** argv) {
   const double tEnd = since(t);
   // What writing the toolpath adds (the CLI's -o): rounding to float, the slicer's checks
   // (topology, zero-area triangles, crossing pairs), the repair and the STL itself.
-  const std::string scratch = (std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "/tmp") +
-                              std::string("/bench_compensate_") + std::to_string(getpid()) + ".stl";
+  const std::string scratch = (std::filesystem::temp_directory_path() /
+                               ("bench_compensate_" + std::to_string(getpid()) + ".stl"))
+                                  .string();
   t = Clock::now();
   writeValidStl(r.toolpath, scratch, 1.0, "bench", kSheetSeparationVoxels * voxel);
   const double tWrite = since(t);

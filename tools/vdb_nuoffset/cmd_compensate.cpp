@@ -74,17 +74,19 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   o.tileSize = f.tileSize;
   o.tileWhenNeeded = true;
   o.progress = progress;
+  auto writeReport = [&](const nlohmann::json& report) {
+    if (!f.report.empty() && !report.is_null())
+      writeTextAtomically(f.report, report.dump(2) + "\n", "report");
+  };
   PartOutcome out;
   try {
     out = compensateAndWrite(loaded, machine, *shape, o, run, progress);
   } catch (const PartRefused& e) {
-    // The toolpath is not written; the report is, stating the defects (output.written false).
-    if (!f.report.empty() && !e.report.is_null())
-      writeTextAtomically(f.report, e.report.dump(2) + "\n", "report");
+    writeReport(e.report);  // the toolpath is not written; the report says why
     throw;
   }
   if (layers) layers->finish();
-  if (!f.report.empty()) writeTextAtomically(f.report, out.report.dump(2) + "\n", "report");
+  writeReport(out.report);
   if (!g.quiet) {
     const CompensateResult& r = out.result;
     std::fprintf(stderr, "wrote %s (%zu triangles, voxel %g %s, %zu active voxels",
