@@ -314,8 +314,13 @@ class LimitsTest(unittest.TestCase):
             self.assertEqual(s.wait(jid)["state"], "done")
             job_dir = os.path.join(s.data, "jobs", jid)
             self.assertTrue(os.path.isdir(os.path.join(job_dir, "results")))
+            # The server forgets the row first and then removes the folder (a crash between the
+            # two leaves only a folder, which the next start removes), so a 404 can be seen
+            # while the folder is still going: wait for both.
             deadline = time.time() + 30
-            while time.time() < deadline and s.get("/v1/jobs/" + jid).status == 200:
+            while time.time() < deadline and (
+                s.get("/v1/jobs/" + jid).status == 200 or os.path.exists(job_dir)
+            ):
                 time.sleep(0.2)
             self.assertEqual(s.get("/v1/jobs/" + jid).status, 404)
             self.assertFalse(os.path.exists(job_dir))
