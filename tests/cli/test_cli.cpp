@@ -7,6 +7,7 @@
 #include <openvdb/tools/Count.h>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -196,7 +197,11 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
              "--max-deviation 0.0004"},
         // Refused with 2 crossing pairs while untangling tested the points in double: the
         // float file's rounding made them cross (and the check read x and y unrounded).
-        Case{"menger_sponge_level3.stl", "--units in --at 10,-5 --voxel 0.006 --sharp-features"}}) {
+        Case{"menger_sponge_level3.stl", "--units in --at 10,-5 --voxel 0.006 --sharp-features"},
+        // Refused with 31 crossing pairs while seam strips kept quadratic-error vertices
+        // that untangling could not move (pinned); the strips are now meshed plain.
+        Case{"menger_sponge_level3.stl",
+             "--units in --at 10,-5 --voxel 0.006 --sharp-features --tile-size 0.5"}}) {
     const std::string out = d + "/tp.stl", rep = d + "/tp.json";
     const CliRun r = run(std::string("-q compensate ") + models + "/parts/" + c.file + " " +
                          c.flags + " -o " + out + " --report " + rep);
@@ -222,16 +227,25 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
   }
 }
 
+/// Sets an environment variable for the CLI runs of a scope (each test is its own process).
+struct ScopedEnv {
+  const char* name;
+  ScopedEnv(const char* n, const char* value) : name(n) { ::setenv(n, value, 1); }
+  ~ScopedEnv() { ::unsetenv(name); }
+};
+
 TEST(Cli, ARefusedToolpathIsNotWrittenAndItsReportSaysWhy) {
-  // The Menger sponge at its size with --sharp-features at 0.006 in, in 0.5 in tiles, keeps
-  // crossing pairs (31): seam vertices are pinned, so untangling cannot move them. The
-  // writer refuses the toolpath. If the tiles ever untangle them, this test needs another
-  // refused case.
+  // The Menger sponge at its size with --sharp-features at 0.006 in: its quadratic-error
+  // vertices fold the mesh (908 crossing pairs before untangling). With untangling off (the
+  // test hook) the writer finds the crossings (706 pairs) and refuses the toolpath. (No real
+  // run is refused today: in 0.5 in tiles it kept 31 pairs at pinned seam vertices until the
+  // seam strips were meshed plain.)
   const std::string models = checks::sharedModels();
   if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const ScopedEnv noUntangling("NUOFFSET_TEST_UNTANGLE_PASSES", "0");
   const std::string d = checks::scratchDir("cli_refused");
   const std::string part = models + "/parts/menger_sponge_level3.stl";
-  const std::string flags = " --units in --at 10,-5 --voxel 0.006 --sharp-features --tile-size 0.5";
+  const std::string flags = " --units in --at 10,-5 --voxel 0.006 --sharp-features";
   const std::string out = d + "/tp.stl", rep = d + "/tp.json";
   const CliRun r = run("-q compensate " + part + flags + " -o " + out + " --report " + rep +
                        " --vdb " + d + "/tp.vdb --layers " + d + "/tp.cli --layer-thickness 0.004");

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -109,44 +110,102 @@ TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
               tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels, tiled.toolpath.triangles.size());
 }
 
-TEST(CompensateTiles, TilesWithSharpFeaturesGiveTheOneTileTriangles) {
-  // Sharp vertices in seam cells are placed by both tiles from the same values and normals:
-  // the tiled mesh is the one tile's, and the tiles count each sharp vertex once (their
-  // rings overlap). With a bound, cells near seams stay unmerged, so the tiled mesh has more
-  // triangles than the one tile's, but the same solid and the same bound.
+TEST(CompensateTiles, TilesWithSharpFeaturesMeshTheirSeamStripsPlain) {
+  // A seam's vertices must be bit-identical in both tiles and stay where they are, so the
+  // strips around seams (the owner's reach and a voxel) get no quadratic-error vertices:
+  // there the mesh is the plain one, the same vertices as without sharp features. Away from
+  // the seams it is the one tile's, triangle for triangle. With a bound, cells near seams
+  // stay unmerged, so the tiled mesh has more triangles than the one tile's, but the same
+  // solid and the same bound.
+  const double h = 0.004;
   const TriangleMesh parts[] = {cornerFrame(), makeBox({13.1, 10.4, 0.2}, {0.6, 0.5, 0.4}, 17)};
   for (const TriangleMesh& part : parts) {
     const CompensateResult one = run(part, 100, 0, false, true);
-    const CompensateResult tiled = run(part, 0.2, 0, false, true);
-    EXPECT_EQ(one.tiles, 1u);
+    // The tiled run, and where its seams are (world x and y of every tile's lower edge but
+    // the first).
+    auto shape = makeCureShape(viperPro(), false);
+    CompensateOptions o;
+    o.sharpFeatures = true;
+    o.measureDeviation = true;
+    o.voxelSize = h;
+    o.keepGrids = false;
+    o.keepToolpathField = true;
+    o.tileSize = 0.2;
+    std::set<double> xs, ys;
+    o.onTile = [&](const TileOutput& t) {
+      xs.insert(t.cells.min().x() * h);
+      ys.insert(t.cells.min().y() * h);
+    };
+    const CompensateResult tiled = compensate(part, *shape, o);
+    o.sharpFeatures = false;
+    const CompensateResult plain = compensate(part, *shape, o);
+    xs.erase(xs.begin());
+    ys.erase(ys.begin());
+    ASSERT_FALSE(xs.empty() || ys.empty());
+    auto seamDistance = [&](const Vec3& v) {  // voxels
+      double d = HUGE_VAL;
+      for (double x : xs) d = std::min(d, std::fabs(v.x - x) / h);
+      for (double y : ys) d = std::min(d, std::fabs(v.y - y) / h);
+      return d;
+    };
     EXPECT_GE(tiled.tiles, 9u);
-    EXPECT_GT(one.mesh.sharpVertices, 1000u);
-    EXPECT_EQ(tiled.mesh.sharpVertices, one.mesh.sharpVertices);
-    EXPECT_EQ(tiled.toolpath.triangles.size(), one.toolpath.triangles.size());
-    EXPECT_TRUE(canonicalTriangles(tiled.toolpath) == canonicalTriangles(one.toolpath))
-        << "the tiles' triangles are not the one tile's";
     EXPECT_EQ(checks::watertightOutward(tiled.toolpath), "");
     EXPECT_EQ(tiled.mesh.crossingPairsLeft, 0u);
-    ASSERT_TRUE(tiled.deviation && one.deviation);
-    EXPECT_EQ(tiled.deviation->featureSamples, one.deviation->featureSamples);
-    EXPECT_EQ(tiled.deviation->max, one.deviation->max);
+    EXPECT_EQ(tiled.toolpath.triangles.size(), one.toolpath.triangles.size());
+    EXPECT_GT(one.mesh.sharpVertices, 1000u);
+    EXPECT_LT(tiled.mesh.sharpVertices, one.mesh.sharpVertices);
+    EXPECT_GT(tiled.mesh.sharpVertices, one.mesh.sharpVertices / 3);
+    // Within 3.5 voxels of a seam (the strip is 5; a vertex moves at most within its cell):
+    // the plain run's vertices.
+    std::set<std::array<double, 3>> plainVertices;
+    for (const Vec3& v : plain.toolpath.vertices) plainVertices.insert({v.x, v.y, v.z});
+    size_t inStrips = 0, notPlain = 0;
+    for (const Vec3& v : tiled.toolpath.vertices) {
+      if (seamDistance(v) > 3.5) continue;
+      ++inStrips;
+      notPlain += !plainVertices.count({v.x, v.y, v.z});
+    }
+    EXPECT_GT(inStrips, 1000u);
+    EXPECT_EQ(notPlain, 0u) << "of " << inStrips << " vertices near seams";
+    // Farther than 8 voxels from every seam (the strip, a cell and the untangling's two
+    // rings): the one tile's triangles.
+    const auto oneTriangles = canonicalTriangles(one.toolpath);
+    TriangleMesh far;
+    far.vertices = tiled.toolpath.vertices;
+    for (const auto& t : tiled.toolpath.triangles)
+      if (std::min({seamDistance(tiled.toolpath.vertices[t[0]]),
+                    seamDistance(tiled.toolpath.vertices[t[1]]),
+                    seamDistance(tiled.toolpath.vertices[t[2]])}) > 8)
+        far.triangles.push_back(t);
+    size_t missing = 0;
+    for (const auto& t : canonicalTriangles(far))
+      missing += !std::binary_search(oneTriangles.begin(), oneTriangles.end(), t);
+    EXPECT_GT(far.triangles.size(), tiled.toolpath.triangles.size() / 4);
+    EXPECT_EQ(missing, 0u) << "of " << far.triangles.size() << " triangles away from seams";
+    // The strips' bevels cost a little volume (toolpath volume is positive).
+    EXPECT_NEAR(tiled.toolpath.signedVolume(), one.toolpath.signedVolume(),
+                5e-4 * one.toolpath.signedVolume());
 
-    const double bound = 0.1 * 0.004;
+    const double bound = 0.1 * h;
     const CompensateResult oneBounded = run(part, 100, 0, false, true, bound);
     const CompensateResult tiledBounded = run(part, 0.2, 0, false, true, bound);
     EXPECT_EQ(checks::watertightOutward(tiledBounded.toolpath), "");
     EXPECT_EQ(tiledBounded.mesh.crossingPairsLeft, 0u);
     EXPECT_LT(tiledBounded.toolpath.triangles.size(), tiled.toolpath.triangles.size() / 3);
     EXPECT_NEAR(tiledBounded.toolpath.signedVolume(), oneBounded.toolpath.signedVolume(),
-                1e-5 * oneBounded.toolpath.signedVolume());
+                5e-4 * oneBounded.toolpath.signedVolume());
     ASSERT_TRUE(tiledBounded.deviation && oneBounded.deviation);
     EXPECT_LE(tiledBounded.deviation->max, std::max(oneBounded.deviation->max, bound) * 1.01);
     std::printf(
-        "%zu tiles, %zu triangles, %zu sharp vertices, the one tile's; with the bound %zu "
-        "triangles (one tile %zu), measured max %.3f voxel (one tile %.3f)\n",
+        "%zu tiles, %zu triangles (the one tile's count), %zu sharp vertices (one tile %zu), "
+        "%zu vertices near seams all plain, %zu triangles away from seams all the one tile's, "
+        "volume %.3g relative to the one tile's; with the bound %zu triangles (one tile %zu), "
+        "measured max %.3f voxel (one tile %.3f)\n",
         tiled.tiles, tiled.toolpath.triangles.size(), tiled.mesh.sharpVertices,
+        one.mesh.sharpVertices, inStrips, far.triangles.size(),
+        tiled.toolpath.signedVolume() / one.toolpath.signedVolume() - 1,
         tiledBounded.toolpath.triangles.size(), oneBounded.toolpath.triangles.size(),
-        tiledBounded.deviation->max / 0.004, oneBounded.deviation->max / 0.004);
+        tiledBounded.deviation->max / h, oneBounded.deviation->max / h);
   }
 }
 

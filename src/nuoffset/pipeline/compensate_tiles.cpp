@@ -268,7 +268,8 @@ class TiledRun {
 
   /// World boxes around the seams tile (ix, iy) shares with its neighbours, full height,
   /// kOwnerReachVoxels + 1 voxels on either side: a vertex there may belong to a triangle
-  /// the neighbour owns, which places it from the same bits, so untangling leaves it.
+  /// the neighbour owns, which places it from the same bits, so it stays at the mesher's
+  /// point (no quadratic-error point, and untangling leaves it; ExtractOptions::pinned).
   std::vector<Box3> seamStrips(int ix, int iy) const {
     const openvdb::CoordBBox tile = plan_.tile(ix, iy);
     const double h = r_.voxelSize, reach = (kOwnerReachVoxels + 1) * h;
@@ -317,7 +318,8 @@ class TiledRun {
     eo.region = ring;
     eo.progress = within(0.45, 0.85);
     // The normals, like the values, are computed on the ring from the same part values on
-    // both sides of a seam, so both tiles place a seam's sharp vertices alike.
+    // both sides of a seam (the seam strips' vertices get no quadratic-error point, so the
+    // vertices both tiles place are plain ones).
     openvdb::Vec3SGrid::Ptr normals;
     openvdb::FloatGrid::Ptr eroded =
         erodeByCureShape(*partTile, shape_, eo, &w.erode, o_.sharpFeatures ? &normals : nullptr);

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <optional>
 #include <unordered_set>
 #include <vector>
@@ -111,6 +112,11 @@ struct Placement {
   }
 };
 
+/// Whether @a p (world units) lies in one of @a boxes.
+bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
+  return std::any_of(boxes.begin(), boxes.end(), [&](const Box3& b) { return b.contains(p); });
+}
+
 /// Place every vertex (world units): at its cell's quadratic-error point in sharp-feature
 /// cells (with normals), else the mesher's point moved onto the trilinear zero crossing.
 void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
@@ -144,7 +150,9 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
                         const openvdb::Vec3d w = xform.indexToWorld(p);
                         out[i] = {w.x(), w.y(), w.z()};
                         openvdb::Vec3d x;
+                        const openvdb::Vec3s& m = raw.points[i];  // the mesher's point
                         if (normals && !std::binary_search(shared.begin(), shared.end(), c) &&
+                            !insideAny({m.x(), m.y(), m.z()}, options.pinned) &&
                             cell.gather(field.acc, *normals, c, invVoxel) && cell.feature() &&
                             (cell.solve(p0, x) || cell.projectOntoNearestPlane(p0, x))) {
                           placed.smooth[i] = out[i];
@@ -182,11 +190,6 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
     }
     if (!restored) break;
   }
-}
-
-/// Whether @a p (world units) lies in one of @a boxes.
-bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
-  return std::any_of(boxes.begin(), boxes.end(), [&](const Box3& b) { return b.contains(p); });
 }
 
 /// The triangles of @a mesh whose bounding box meets that of one of @a seeds (the seeds
@@ -314,7 +317,11 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
   std::vector<std::array<uint32_t, 2>> pairs =
       selfIntersectingPairs(stored, &folds, kUnroundedCrossing);
   u.found = pairs.size();
-  for (int pass = 0; pass < kUntanglePasses && !pairs.empty(); ++pass) {
+  // Test hook: fewer passes (0: none), so that tests can make the writer meet crossing
+  // triangles on a real part.
+  const char* passesHook = std::getenv("NUOFFSET_TEST_UNTANGLE_PASSES");
+  const int passes = passesHook ? std::atoi(passesHook) : kUntanglePasses;
+  for (int pass = 0; pass < passes && !pairs.empty(); ++pass) {
     std::vector<uint8_t> moved(mesh.vertices.size(), 0);
     std::vector<std::array<uint32_t, 2>> stuck;
     for (const auto& pair : pairs) {

@@ -31,10 +31,11 @@ struct ExtractOptions {
   /// back step by step (a sharp vertex to its projection, a projected one to the mesher's
   /// own point), rechecking what their boxes meet, until none cross or six passes are done.
   bool untangle = false;
-  /// World-space boxes whose vertices untangling leaves where they are: a tile's seams,
-  /// where the neighbouring tile places the same vertices and both copies must stay
-  /// bit-identical. A vertex is judged by its position before untangling. Empty: every
-  /// vertex may move.
+  /// World-space boxes whose vertices stay at the mesher's (projected) point: a tile's
+  /// seams, where the neighbouring tile places the same vertices and both copies must stay
+  /// bit-identical. A vertex whose mesher point lies in one gets no quadratic-error point
+  /// (so untangling never needs to move it back), and untangling leaves every vertex that
+  /// lies in one before untangling where it is. Empty: none.
   std::vector<Box3> pinned;
   /// The writer's scale from world units to the file's (STL, 3MF): untangling tests
   /// crossings on the points as the float file will store them, times this and rounded.
