@@ -39,10 +39,9 @@ TriangleMesh cornerFrame() {
   return makeFrame({-13.2, -10.6, 0.15}, {0.7, 0.55, 0.3}, 0.25);
 }
 
-CompensateResult run(const TriangleMesh& part, double tileSize, size_t budget = 0,
-                     bool tileWhenNeeded = false, bool sharpFeatures = false,
-                     double maxDeviation = 0) {
-  auto shape = makeCureShape(viperPro(), false);
+/// The tests' options: 0.004 in voxels, the toolpath field kept, tiles of @a tileSize.
+CompensateOptions tileOptions(double tileSize, size_t budget = 0, bool tileWhenNeeded = false,
+                              bool sharpFeatures = false, double maxDeviation = 0) {
   CompensateOptions o;
   o.sharpFeatures = sharpFeatures;
   o.maxDeviation = maxDeviation;
@@ -53,7 +52,14 @@ CompensateResult run(const TriangleMesh& part, double tileSize, size_t budget = 
   o.tileSize = tileSize;
   o.memoryBudget = budget;
   o.tileWhenNeeded = tileWhenNeeded;
-  return compensate(part, *shape, o);
+  return o;
+}
+
+CompensateResult run(const TriangleMesh& part, double tileSize, size_t budget = 0,
+                     bool tileWhenNeeded = false, bool sharpFeatures = false,
+                     double maxDeviation = 0) {
+  return compensate(part, *makeCureShape(viperPro(), false),
+                    tileOptions(tileSize, budget, tileWhenNeeded, sharpFeatures, maxDeviation));
 }
 
 /// The mesh's triangles as coordinate triples, each rotated to start at its smallest vertex
@@ -124,13 +130,7 @@ TEST(CompensateTiles, TilesWithSharpFeaturesMeshTheirSeamStripsPlain) {
     // The tiled run, and where its seams are (world x and y of every tile's lower edge but
     // the first).
     auto shape = makeCureShape(viperPro(), false);
-    CompensateOptions o;
-    o.sharpFeatures = true;
-    o.measureDeviation = true;
-    o.voxelSize = h;
-    o.keepGrids = false;
-    o.keepToolpathField = true;
-    o.tileSize = 0.2;
+    CompensateOptions o = tileOptions(0.2, 0, false, true);
     std::set<double> xs, ys;
     o.onTile = [&](const TileOutput& t) {
       xs.insert(t.cells.min().x() * h);
@@ -148,6 +148,7 @@ TEST(CompensateTiles, TilesWithSharpFeaturesMeshTheirSeamStripsPlain) {
       for (double y : ys) d = std::min(d, std::fabs(v.y - y) / h);
       return d;
     };
+    EXPECT_EQ(one.tiles, 1u);
     EXPECT_GE(tiled.tiles, 9u);
     EXPECT_EQ(checks::watertightOutward(tiled.toolpath), "");
     EXPECT_EQ(tiled.mesh.crossingPairsLeft, 0u);
@@ -192,8 +193,11 @@ TEST(CompensateTiles, TilesWithSharpFeaturesMeshTheirSeamStripsPlain) {
     EXPECT_EQ(checks::watertightOutward(tiledBounded.toolpath), "");
     EXPECT_EQ(tiledBounded.mesh.crossingPairsLeft, 0u);
     EXPECT_LT(tiledBounded.toolpath.triangles.size(), tiled.toolpath.triangles.size() / 3);
-    EXPECT_NEAR(tiledBounded.toolpath.signedVolume(), oneBounded.toolpath.signedVolume(),
-                5e-4 * oneBounded.toolpath.signedVolume());
+    // The bound keeps the solid: the tiles' with their plain strips, and the one tile's.
+    EXPECT_NEAR(tiledBounded.toolpath.signedVolume(), tiled.toolpath.signedVolume(),
+                1e-5 * tiled.toolpath.signedVolume());
+    EXPECT_NEAR(oneBounded.toolpath.signedVolume(), one.toolpath.signedVolume(),
+                1e-5 * one.toolpath.signedVolume());
     ASSERT_TRUE(tiledBounded.deviation && oneBounded.deviation);
     EXPECT_LE(tiledBounded.deviation->max, std::max(oneBounded.deviation->max, bound) * 1.01);
     std::printf(
