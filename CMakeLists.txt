@@ -15,6 +15,7 @@ option(NUOFFSET_FUZZ "Build only the libFuzzer targets of the parsers (needs cla
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(NuoffsetDependencies)
+include(NuoffsetPch)
 
 add_compile_options(-Wall -Wextra)
 if(NUOFFSET_SANITIZE)

@@ -15,7 +15,6 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
-#include <openvdb/tools/MeshToVolume.h>
 
 #include <algorithm>
 #include <array>
@@ -128,13 +127,7 @@ int main(int argc, char** argv) {
 
   // The baseline: OpenVDB's own meshToVolume with the same bands and all its default steps.
   auto t = Clock::now();
-  {
-    const auto xform = openvdb::math::Transform::createLinearTransform(voxel);
-    openvdb::util::NullInterrupter none;
-    const IndexSpaceMesh adapter{part, 1.0 / voxel};
-    auto g = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        none, adapter, *xform, float(band.exterior), float(band.interior), 0);
-  }
+  voxelizeMeshWithOpenVdb(part, voxel, band);
   const double tVox = since(t);
   // Ours: the same values (tests/volume/test_voxelize.cpp), renormalized faster.
   t = Clock::now();

@@ -83,6 +83,27 @@ target_compile_definitions(nuoffset
 target_link_libraries(nuoffset
   PUBLIC OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE OpenMeshCore PNG::PNG Threads::Threads PkgConfig::Polyclipping PkgConfig::Lib3mf)
+nuoffset_precompile_headers(nuoffset <openvdb/openvdb.h> <nlohmann/json.hpp>)
+# The units that include neither header: loading the precompiled one would cost them about
+# 3 s each. (A unit missing here only pays that; one here that comes to include OpenVDB only
+# parses it again.)
+set_source_files_properties(
+  nuoffset/progress.cpp nuoffset/units.cpp nuoffset/atomic_file.cpp nuoffset/memory.cpp
+  nuoffset/weighted_stats.cpp nuoffset/detail/csv.cpp
+  nuoffset/mesh/triangle_mesh.cpp nuoffset/mesh/read_mesh.cpp nuoffset/mesh/read_stl.cpp
+  nuoffset/mesh/read_ply.cpp nuoffset/mesh/read_obj.cpp nuoffset/mesh/read_off.cpp
+  nuoffset/mesh/validate_mesh.cpp nuoffset/mesh/repair_mesh.cpp
+  nuoffset/mesh/detail/repair_zero_area.cpp nuoffset/mesh/write_stl.cpp
+  nuoffset/mesh/stl_stream.cpp nuoffset/mesh/write_3mf.cpp nuoffset/mesh/primitives.cpp
+  nuoffset/mesh/surface_samples.cpp
+  nuoffset/shape/cure_shape.cpp nuoffset/shape/galvo_shape.cpp
+  nuoffset/shape/calibration_table.cpp nuoffset/shape/sampled_profiles.cpp
+  nuoffset/machine/place_on_platform.cpp nuoffset/volume/kernel/column_parity.cpp
+  nuoffset/layers/contour.cpp nuoffset/layers/layer_sink.cpp nuoffset/layers/layer_spool.cpp
+  nuoffset/layers/hatch.cpp nuoffset/layers/cli_file.cpp nuoffset/layers/slc_file.cpp
+  nuoffset/layers/svg.cpp nuoffset/io/image.cpp nuoffset/io/write_png.cpp
+  nuoffset/job/schedule.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # OpenMesh's headers trip GCC 12's -Wmaybe-uninitialized; the warning is not ours.
 set_source_files_properties(nuoffset/mesh/read_stl.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 

@@ -4,14 +4,18 @@ include(GoogleTest)
 add_library(nuoffset_test_helpers STATIC helpers/oracle.cpp helpers/mesh_checks.cpp)
 target_include_directories(nuoffset_test_helpers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nuoffset_test_helpers PUBLIC nuoffset GTest::gtest)
-target_compile_definitions(nuoffset_test_helpers PRIVATE
-  NUOFFSET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NUOFFSET_TEST_SCRATCH="${CMAKE_BINARY_DIR}/test_scratch")
+# The folders as the helpers' own definitions, not the target's: the test executables
+# reuse the target's precompiled header, which GCC takes only where every definition it
+# was built with is defined alike.
+set_source_files_properties(helpers/oracle.cpp helpers/mesh_checks.cpp PROPERTIES
+  COMPILE_DEFINITIONS "NUOFFSET_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";NUOFFSET_TEST_SCRATCH=\"${CMAKE_BINARY_DIR}/test_scratch\"")
+nuoffset_precompile_headers(nuoffset_test_helpers <openvdb/openvdb.h> <gtest/gtest.h>)
 
 # One executable per source folder, mirroring src/.
 function(nuoffset_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE nuoffset_test_helpers GTest::gtest GTest::gtest_main)
+  nuoffset_reuse_precompiled_headers(${name} nuoffset_test_helpers)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
@@ -47,7 +51,9 @@ nuoffset_test(test_job job/test_job_file.cpp)
 if(TARGET bench_mesh_validity)
   add_test(NAME pipeline.mesh_validity_sample
     COMMAND bench_mesh_validity --sample --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
-  set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
+  # COST: the longest test (seconds at dc05c76), started first on a run with no cost data.
+  set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
+    COST 485)
 endif()
 
 # The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.
@@ -73,3 +79,6 @@ foreach(suite api faults load browser)
 endforeach()
 # The load test runs its jobs two at a time on both cores; keep it apart from the rest.
 set_tests_properties(service.load PROPERTIES RUN_SERIAL TRUE)
+
+# The longest tests' costs, for a first run's schedule (after the discovered tests).
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/ctest_costs.cmake)

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <openvdb/math/Proximity.h>
-#include <openvdb/tools/MeshToVolume.h>
 
 #include <cmath>
 #include <limits>
@@ -26,12 +25,7 @@ namespace {
 
 /// Compare voxelizeMesh with meshToVolume (all default steps); "" when identical.
 std::string compareWithMeshToVolume(const TriangleMesh& mesh, double dx, const BandWidths& band) {
-  initializeOpenVdb();
-  const auto xform = openvdb::math::Transform::createLinearTransform(dx);
-  openvdb::util::NullInterrupter none;
-  const IndexSpaceMesh adapter{mesh, 1.0 / dx};
-  const openvdb::FloatGrid::Ptr ref = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-      none, adapter, *xform, float(band.exterior), float(band.interior), 0);
+  const openvdb::FloatGrid::Ptr ref = voxelizeMeshWithOpenVdb(mesh, dx, band);
   const openvdb::FloatGrid::Ptr ours = voxelizeMesh(mesh, dx, band);
   if (ref->activeVoxelCount() != ours->activeVoxelCount())
     return "active voxels " + std::to_string(ours->activeVoxelCount()) + " against " +

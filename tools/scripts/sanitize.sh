@@ -4,8 +4,11 @@
 # Any sanitizer report fails the run.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DNUOFFSET_SANITIZE=ON \
-  -DNUOFFSET_BUILD_BENCH=OFF >/dev/null
+# -O1, as the sanitizers' documentation suggests: GCC takes several times longer on the
+# OpenVDB-heavy files at -O3 with the sanitizers' instrumentation (extract.cpp: 361 s against
+# 202 s), and the tests run nearly as fast.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+  -DNUOFFSET_SANITIZE=ON -DNUOFFSET_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tools/scripts/lsan.supp

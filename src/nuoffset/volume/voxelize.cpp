@@ -151,4 +151,14 @@ openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
   return grid;
 }
 
+openvdb::FloatGrid::Ptr voxelizeMeshWithOpenVdb(const TriangleMesh& mesh, double voxelSize,
+                                                const BandWidths& band) {
+  const openvdb::math::Transform::Ptr xform = voxelizerTransform(mesh, voxelSize, 0);
+  ProgressInterrupter none({}, "voxelize");
+  const IndexSpaceMesh adapter{mesh, 1.0 / voxelSize};
+  return openvdb::tools::meshToVolume<openvdb::FloatGrid>(none, adapter, *xform,
+                                                          float(band.exterior),
+                                                          float(band.interior), 0);
+}
+
 }  // namespace nuoffset

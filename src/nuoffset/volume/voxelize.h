@@ -36,4 +36,12 @@ openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
                                      const BandWidths& band, const ProgressFn& progress = {},
                                      double zOffset = 0);
 
+/// OpenVDB's meshToVolume with all its default steps (its own renormalization and band
+/// trimming) on the same input and lattice as voxelizeMesh with no z offset: distances in
+/// world units, negative inside. The reference the tests and the benchmark compare the
+/// voxelizers with; it lives here so that they need not compile meshToVolume themselves.
+/// \pre @a mesh is closed. \throw BadInput for a voxel size that is not positive.
+openvdb::FloatGrid::Ptr voxelizeMeshWithOpenVdb(const TriangleMesh& mesh, double voxelSize,
+                                                const BandWidths& band);
+
 }  // namespace nuoffset
