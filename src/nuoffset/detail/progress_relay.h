@@ -9,9 +9,11 @@
 
 namespace nuoffset::detail {
 
+/// \pre @a fn outlives the relay (it is held by reference; a temporary does not compile).
 class ProgressRelay {
  public:
   ProgressRelay(const ProgressFn& fn, const char* stage) : fn_(fn), stage_(stage) {}
+  ProgressRelay(ProgressFn&&, const char*) = delete;
 
   /// Pass @a fraction on (one call at a time); returns false once the callback cancelled.
   bool report(double fraction) {

@@ -154,7 +154,8 @@ openvdb::FloatGrid::Ptr voxelizeMesh(const TriangleMesh& mesh, double voxelSize,
 openvdb::FloatGrid::Ptr voxelizeMeshWithOpenVdb(const TriangleMesh& mesh, double voxelSize,
                                                 const BandWidths& band) {
   const openvdb::math::Transform::Ptr xform = voxelizerTransform(mesh, voxelSize, 0);
-  ProgressInterrupter none({}, "voxelize");
+  const ProgressFn noProgress;  // the interrupter holds a reference to it
+  ProgressInterrupter none(noProgress, "voxelize");
   const IndexSpaceMesh adapter{mesh, 1.0 / voxelSize};
   return openvdb::tools::meshToVolume<openvdb::FloatGrid>(none, adapter, *xform,
                                                           float(band.exterior),

@@ -16,9 +16,11 @@
 namespace nuoffset::kernel {
 
 /// Bridges OpenVDB's interrupter protocol to a ProgressFn (called from worker threads).
+/// \pre @a fn outlives the interrupter (held by reference; a temporary does not compile).
 class ProgressInterrupter {
  public:
   ProgressInterrupter(const ProgressFn& fn, const char* stage) : relay_(fn, stage) {}
+  ProgressInterrupter(ProgressFn&&, const char*) = delete;
   void start(const char* = nullptr) { relay_.report(0.0); }
   void end() { relay_.report(1.0); }
   bool wasInterrupted(int percent = -1) {
