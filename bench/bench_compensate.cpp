@@ -15,7 +15,6 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
-
 #include <algorithm>
 #include <array>
 #include <chrono>

@@ -157,9 +157,8 @@ openvdb::FloatGrid::Ptr voxelizeMeshWithOpenVdb(const TriangleMesh& mesh, double
   const ProgressFn noProgress;  // the interrupter holds a reference to it
   ProgressInterrupter none(noProgress, "voxelize");
   const IndexSpaceMesh adapter{mesh, 1.0 / voxelSize};
-  return openvdb::tools::meshToVolume<openvdb::FloatGrid>(none, adapter, *xform,
-                                                          float(band.exterior),
-                                                          float(band.interior), 0);
+  return openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+      none, adapter, *xform, float(band.exterior), float(band.interior), 0);
 }
 
 }  // namespace nuoffset
