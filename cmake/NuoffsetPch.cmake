@@ -5,17 +5,23 @@
 # byte comparison (tools/scripts/compare_outputs.sh) holds across it.
 option(NUOFFSET_PCH "Precompile OpenVDB's, CLI11's and GoogleTest's headers" ON)
 
+# A precompiled header GCC cannot use (a definition or flag it was built with differs) is
+# only a warning, and the unit silently parses everything again: make it an error.
+set(NUOFFSET_PCH_CHECK $<$<CXX_COMPILER_ID:GNU>:-Werror=invalid-pch>)
+
 # nuoffset_precompile_headers(TARGET HEADER...): TARGET's units get HEADER... first.
 function(nuoffset_precompile_headers target)
   if(NUOFFSET_PCH)
     target_precompile_headers(${target} PRIVATE ${ARGN})
+    target_compile_options(${target} PRIVATE ${NUOFFSET_PCH_CHECK})
   endif()
 endfunction()
 
-# nuoffset_reuse_precompiled_headers(TARGET FROM): TARGET's units use FROM's header (same
-# compiler flags; definitions that the headers do not read may differ).
+# nuoffset_reuse_precompiled_headers(TARGET FROM): TARGET's units use FROM's header (the
+# same flags; definitions may differ only where FROM has none and the headers read none).
 function(nuoffset_reuse_precompiled_headers target from)
   if(NUOFFSET_PCH)
     target_precompile_headers(${target} REUSE_FROM ${from})
+    target_compile_options(${target} PRIVATE ${NUOFFSET_PCH_CHECK})
   endif()
 endfunction()
