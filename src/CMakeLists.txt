@@ -84,9 +84,9 @@ target_link_libraries(nuoffset
   PUBLIC OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE OpenMeshCore PNG::PNG Threads::Threads PkgConfig::Polyclipping PkgConfig::Lib3mf)
 nuoffset_precompile_headers(nuoffset <openvdb/openvdb.h> <nlohmann/json.hpp>)
-# The units that include neither header: loading the precompiled one would cost them about
-# 3 s each. (A unit missing here only pays that; one here that comes to include OpenVDB only
-# parses it again.)
+# The units that include neither header skip it: loading the precompiled header costs more
+# than they take to compile. (A unit missing here only pays that; one here that comes to
+# include OpenVDB only parses it again.)
 set_source_files_properties(
   nuoffset/progress.cpp nuoffset/units.cpp nuoffset/atomic_file.cpp nuoffset/memory.cpp
   nuoffset/weighted_stats.cpp nuoffset/detail/csv.cpp
