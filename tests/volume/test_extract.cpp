@@ -100,11 +100,11 @@ TEST(Extract, RotatedCornerBoxKeepsItsEdgesWithFewTriangles) {
   EXPECT_LE(en.faceMax, 0.1);
   EXPECT_LE(now.toolpath.triangles.size(), before.toolpath.triangles.size() / 20);
   EXPECT_GT(now.mesh.sharpVertices, 1000u);
-  // Edges: today's mesher leaves over a thousand vertices beyond 0.2 voxel on the bevel; the
-  // sharp placement leaves a handful at the box's corners (acceptance: none; see README).
+  // Edges and corners: today's mesher leaves over a thousand vertices beyond 0.2 voxel on the
+  // bevel; the sharp placement none (issue 15's acceptance line).
   EXPECT_GT(eb.beyond, 1000u);
-  EXPECT_LE(en.beyond, 20u);
-  EXPECT_LE(en.max, 0.45);
+  EXPECT_EQ(en.beyond, 0u);
+  EXPECT_LE(en.max, 0.2);
   EXPECT_FALSE(d.topological()) << d.describe();
   // Untangled: no triangle crosses another, here or on today's mesh.
   EXPECT_EQ(d.selfIntersections, 0u);

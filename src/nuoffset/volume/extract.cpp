@@ -97,8 +97,11 @@ std::vector<openvdb::Coord> sharedCells(const std::vector<openvdb::Vec3s>& point
   return shared;
 }
 
-/// Where each vertex went: out[i] (world units); for vertices at a quadratic-error point
-/// (sharp[i]), smooth[i] is where the projection would have put it.
+/// Placement::sharp: at the quadratic-error point, or moved halfway back to the projection.
+constexpr uint8_t kAtSharpPoint = 1, kHalfwayBack = 2;
+
+/// Where each vertex went: out[i] (world units); for vertices at or near a quadratic-error
+/// point (sharp[i]), smooth[i] is where the projection would have put it.
 struct Placement {
   std::vector<Vec3> smooth;
   std::vector<uint8_t> sharp;
@@ -115,6 +118,15 @@ struct Placement {
 /// Whether @a p (world units) lies in one of @a boxes.
 bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
   return std::any_of(boxes.begin(), boxes.end(), [&](const Box3& b) { return b.contains(p); });
+}
+
+/// Where the vertex of a sharp-feature cell goes (index space, from the mesher's point
+/// @a p0): the quadratic-error point when it lies in the cell; otherwise, next to a corner,
+/// the cell's own constrained minimum (HermiteCell::solveInCell), and next to an edge, the
+/// nearest plane's projection. \return false when the point found lies outside the cell.
+bool sharpPoint(const kernel::HermiteCell& cell, const openvdb::Vec3d& p0, openvdb::Vec3d& x) {
+  if (cell.solve(p0, x)) return true;
+  return cell.rank() == 3 ? cell.solveInCell(x) : cell.projectOntoNearestPlane(p0, x);
 }
 
 /// Place every vertex (world units): at its cell's quadratic-error point in sharp-feature
@@ -154,9 +166,9 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
                         if (normals && !std::binary_search(shared.begin(), shared.end(), c) &&
                             !insideAny({m.x(), m.y(), m.z()}, options.pinned) &&
                             cell.gather(field.acc, *normals, c, invVoxel) && cell.feature() &&
-                            (cell.solve(p0, x) || cell.projectOntoNearestPlane(p0, x))) {
+                            sharpPoint(cell, p0, x)) {
                           placed.smooth[i] = out[i];
-                          placed.sharp[i] = 1;
+                          placed.sharp[i] = kAtSharpPoint;
                           const openvdb::Vec3d ws = xform.indexToWorld(x);
                           out[i] = {ws.x(), ws.y(), ws.z()};
                         }
@@ -255,18 +267,19 @@ struct Untangled {
   size_t left = 0;         ///< crossing pairs left among those rechecked
 };
 
-/// Untangle folds: the vertices of triangles that cross another step back, a sharp vertex to
-/// its projected position, a projected one to the mesher's own point (volumeToMesh's
-/// polygons around its own points do not cross within a cell), and the triangles around the
-/// moved vertices are checked again, up to kUntanglePasses times. The first check covers
-/// the triangles near a vertex placed far from the mesher's point (a fold needs one); later
-/// ones every triangle whose box meets a moved triangle's, and the pairs no vertex of which
-/// could move (at the mesher's point already, or in @a pinned: world boxes). The crossing test
-/// reads the points as a writer stores them: scaled by @a writtenScale (world to file unit)
-/// and rounded to float. Rounding moves a point by up to half an ulp and tilts a small
-/// triangle's plane, so a pair that only touches in double can cross in the file (the Menger
-/// sponge at 0.006 in with sharp features: 0 pairs in double, 2 in the file).
-constexpr int kUntanglePasses = 6;
+/// Untangle folds: the vertices of triangles that cross another step back, a sharp vertex
+/// halfway to its projected position and then to it (the halfway point may already undo the
+/// fold, and it stays nearer the edge), a projected one to the mesher's own point
+/// (volumeToMesh's polygons around its own points do not cross within a cell), and the
+/// triangles around the moved vertices are checked again, up to kUntanglePasses times. The
+/// first check covers the triangles near a vertex placed far from the mesher's point (a fold
+/// needs one); later ones every triangle whose box meets a moved triangle's, and the pairs no
+/// vertex of which could move (at the mesher's point already, or in @a pinned: world boxes).
+/// The crossing test reads the points as a writer stores them: scaled by @a writtenScale
+/// (world to file unit) and rounded to float. Rounding moves a point by up to half an ulp and
+/// tilts a small triangle's plane, so a pair that only touches in double can cross in the file
+/// (the Menger sponge at 0.006 in with sharp features: 0 pairs in double, 2 in the file).
+constexpr int kUntanglePasses = 8;
 constexpr double kFoldMoveVoxels = 0.1;
 constexpr int kFoldRings = 2;
 Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
@@ -332,7 +345,10 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
             any = true;
             continue;
           }
-          if (!placed.sharp.empty() && placed.sharp[v] && fixed[v] != 2) {
+          if (!placed.sharp.empty() && placed.sharp[v] == kAtSharpPoint && fixed[v] != 2) {
+            mesh.vertices[v] = (mesh.vertices[v] + placed.smooth[v]) * 0.5;
+            placed.sharp[v] = kHalfwayBack;
+          } else if (!placed.sharp.empty() && placed.sharp[v] && fixed[v] != 2) {
             mesh.vertices[v] = placed.smooth[v];
             placed.sharp[v] = 0;
             u.undone += placed.isCounted(v);

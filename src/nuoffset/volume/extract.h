@@ -28,8 +28,9 @@ struct ExtractOptions {
   const openvdb::Vec3SGrid* normals = nullptr;
   /// Check the mesh for crossing triangles where a fold can be (near a vertex placed more
   /// than 0.1 voxel from the mesher's own point) and move the vertices of crossing triangles
-  /// back step by step (a sharp vertex to its projection, a projected one to the mesher's
-  /// own point), rechecking what their boxes meet, until none cross or six passes are done.
+  /// back step by step (a sharp vertex halfway to its projection, then to it, a projected one
+  /// to the mesher's own point), rechecking what their boxes meet, until none cross or eight
+  /// passes are done.
   bool untangle = false;
   /// World-space boxes whose vertices stay at the mesher's (projected) point: a tile's
   /// seams, where the neighbouring tile places the same vertices and both copies must stay
@@ -58,9 +59,11 @@ constexpr int kMaxRefinements = 1;
 
 /// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
 struct ExtractStats {
-  size_t sharpVertices = 0;  ///< placed at a quadratic-error point
-  /// Moved back from their quadratic-error point because a triangle around them crossed
-  /// another.
+  /// Placed at a quadratic-error point (and left there, or halfway back to the projection
+  /// by untangling).
+  size_t sharpVertices = 0;
+  /// Moved all the way back from their quadratic-error point because a triangle around them
+  /// crossed another.
   size_t untangledVertices = 0;
   /// Moved back to the mesher's own point (unprojected) for the same reason.
   size_t unprojectedVertices = 0;

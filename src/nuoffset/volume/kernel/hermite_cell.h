@@ -28,6 +28,10 @@ constexpr double kQefTruncation = 0.05;
 /// How far (voxels) outside its cell a quadratic-error point may lie and still be used.
 constexpr double kQefCellMargin = 0.05;
 
+/// Most projected-gradient steps of HermiteCell::solveInCell (each moves by the gradient
+/// over the normal matrix's trace, which bounds its largest eigenvalue).
+constexpr int kQefDescentSteps = 200;
+
 /// The planes n_k . x = d_k (index space; x in voxels) of a cell's corners c_k with exact
 /// values: n_k the corner's Hermite normal, d_k = n_k . c_k - phi(c_k) / voxel.
 class HermiteCell {
@@ -97,6 +101,22 @@ class HermiteCell {
     return inCell(x);
   }
 
+  /// How many directions the planes fix (the normal matrix's eigenvalues kept by solve): 3
+  /// at a corner, 2 along an edge, 1 on a face, 0 without planes.
+  int rank() const {
+    openvdb::math::Mat3d A(0, 0, 0, 0, 0, 0, 0, 0, 0);
+    for (int k = 0; k < count_; ++k)
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) A(a, b) += n_[size_t(k)][a] * n_[size_t(k)][b];
+    openvdb::math::Mat3d Q;
+    openvdb::Vec3d D;
+    if (!openvdb::math::diagonalizeSymmetricMatrix(A, Q, D)) return 0;
+    const double top = std::max({D[0], D[1], D[2]});
+    if (!(top > 0)) return 0;
+    return int(D[0] >= kQefTruncation * top) + int(D[1] >= kQefTruncation * top) +
+           int(D[2] >= kQefTruncation * top);
+  }
+
   /// Whether index point @a x lies in the cell, within kQefCellMargin.
   bool inCell(const openvdb::Vec3d& x) const {
     for (int a = 0; a < 3; ++a)
@@ -118,6 +138,33 @@ class HermiteCell {
     if (best < 0) return false;
     x = p - n_[size_t(best)] * bestRes;
     return inCell(x);
+  }
+
+  /// The point of the cell (within kQefCellMargin) minimising sum_k (n_k . x - d_k)^2, by
+  /// projected gradient descent from @a x clamped to the cell; @a x becomes it. For a cell
+  /// next to a corner (rank 3) that does not hold the corner (solve's point lies outside
+  /// it): the nearest single plane there may be one tilted by the part's bevelled field (a
+  /// corner's normal near an edge's bisector blends its two faces'), while the box-constrained
+  /// minimum stays on the faces most planes agree on. \return false if the planes fix no
+  /// point.
+  bool solveInCell(openvdb::Vec3d& x) const {
+    double trace = 0;  // of the normal matrix sum_k n_k n_k^T: at least its largest eigenvalue
+    for (int k = 0; k < count_; ++k) trace += n_[size_t(k)].lengthSqr();
+    if (!(trace > 0)) return false;
+    auto clamp = [&](openvdb::Vec3d v) {
+      for (int a = 0; a < 3; ++a)
+        v[a] = std::clamp(v[a], origin_[a] - kQefCellMargin, origin_[a] + 1 + kQefCellMargin);
+      return v;
+    };
+    x = clamp(x);
+    for (int it = 0; it < kQefDescentSteps; ++it) {
+      openvdb::Vec3d g(0.0);
+      for (int k = 0; k < count_; ++k) g += n_[size_t(k)] * (n_[size_t(k)].dot(x) - d_[size_t(k)]);
+      const openvdb::Vec3d next = clamp(x - g / trace);
+      if ((next - x).lengthSqr() < 1e-16) break;
+      x = next;
+    }
+    return true;
   }
 
   /// The trilinear value (voxels) of the cell's corners at index point @a x.
