@@ -195,6 +195,12 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
         Case{"xyz_calibration_cube_20mm.stl",
              "--units mm --at -13,11 --rotate 17 --voxel 0.004 --sharp-features "
              "--max-deviation 0.0004"},
+        // Refused with 10 and 12 crossing pairs while merged regions' polygons went unchecked
+        // (untangling looks only near large moves); their cells are now meshed again unmerged.
+        Case{"prusa_extruder_idler.stl",
+             "--units mm --at 5,-5 --voxel 0.005 --max-deviation 0.0005"},
+        Case{"prusa_extruder_idler.stl",
+             "--units mm --at 5,-5 --voxel 0.005 --sharp-features --max-deviation 0.0005"},
         // Refused with 2 crossing pairs while untangling tested the points in double: the
         // float file's rounding made them cross (and the check read x and y unrounded).
         Case{"menger_sponge_level3.stl", "--units in --at 10,-5 --voxel 0.006 --sharp-features"},

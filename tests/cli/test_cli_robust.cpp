@@ -74,6 +74,35 @@ TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
   }
 }
 
+TEST(CliRobust, TheCurvedAndSharpFeaturesEstimatesCoverTheirPeaks) {
+  // A sphere is curved everywhere: its mesh has 1.5 times the triangles per unit of area of
+  // an axis-aligned part (2.9 per voxel face, where the estimate counted 2.2 and stayed 3%
+  // under the peak), and every leaf of the erosion's Hermite normals is a full leaf, held by
+  // --sharp-features through the mesh's stage (not counted before either).
+  const std::string d = checks::scratchDir("cli_estimate_sharp");
+  writeStl(makeSphere({0, 0, 0.4}, 0.4, 6), d + "/sphere.stl");
+  double estimates[2] = {0, 0}, peaks[2] = {0, 0};
+  for (int sharp = 0; sharp < 2; ++sharp) {
+    const std::string flag = sharp ? " --sharp-features" : "";
+    ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q compensate " + d +
+                    "/sphere.stl --at 3,3 --voxel 0.002 -o " + d + "/s.stl --report " + d +
+                    "/s.json" + flag),
+              0);
+    const auto r = nlohmann::json::parse(bytes(d + "/s.json"))["memory_bytes"];
+    estimates[sharp] = r["estimated_peak"].get<double>();
+    peaks[sharp] = r["peak_rss"].get<double>();
+#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer's shadow memory and quarantine are not counted
+    EXPECT_GE(estimates[sharp], peaks[sharp]) << flag;
+#endif
+    EXPECT_LE(estimates[sharp], 1.5 * peaks[sharp]) << flag;
+    std::printf("[estimate] sphere%s: %.0f MB estimated, %.0f MB peak RSS\n", flag.c_str(),
+                estimates[sharp] / 1e6, peaks[sharp] / 1e6);
+  }
+#ifndef __SANITIZE_ADDRESS__
+  EXPECT_GE(estimates[1] - estimates[0], peaks[1] - peaks[0]) << "the normals' share";
+#endif
+}
+
 bool leftovers(const std::string& d, const std::string& keep) {
   for (const auto& e : fs::directory_iterator(d))
     if (e.path().filename() != keep) return true;

@@ -105,13 +105,15 @@ Resolved resolve(const TriangleMesh& part, const CureShape& shape, const Compens
   r.halfWidth = erosionHalfWidth(o.halfWidth);
   r.partBand = partBandFor(shape, part, r.voxelSize, r.halfWidth);
   r.partBand.exterior += std::ceil(o.extraExteriorBand);
-  r.estimatedPeakBytes = estimatePeakBytes(part, r.voxelSize, r.partBand, heldBytesPerBandVoxel(o));
+  const double normals = o.sharpFeatures ? kNormalsBytesPerBandVoxel : 0;
+  r.estimatedPeakBytes =
+      estimatePeakBytes(part, r.voxelSize, r.partBand, heldBytesPerBandVoxel(o), normals);
   if (o.tileSize > 0 ||
       (o.tileWhenNeeded && r.estimatedPeakBytes > memoryBudgetOrDefault(o.memoryBudget))) {
     // The erosion reads the part within its reach: the interior band (partBandFor).
     r.tiles = planTiles(part, r.voxelSize, r.partBand, r.partBand.interior, o.memoryBudget,
                         o.tileSize, assembledBytesPerVoxel(o), o.streamToolpath,
-                        tiledSectionBytes(part, r.voxelSize, o));
+                        tiledSectionBytes(part, r.voxelSize, o), normals);
     r.estimatedPeakBytes = r.tiles->estimatedPeakBytes;
   }
   return r;

@@ -175,7 +175,8 @@ double assembledBytesPerVoxel(const CompensateOptions& o) {
 
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
                    double reachVoxels, size_t budget, double tileSize,
-                   double assembledBytesPerVoxel, bool streamToolpath, size_t sectionBytes) {
+                   double assembledBytesPerVoxel, bool streamToolpath, size_t sectionBytes,
+                   double tileExtraBytesPerBandVoxel) {
   TilePlan plan;
   plan.box = levelSetBox(part, voxelSize, band);
   // The erosion reads the part's level set within its reach of a voxel, plus the trilinear
@@ -184,7 +185,7 @@ TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths&
   budget = memoryBudgetOrDefault(budget);
   const size_t meshBytes = estimateMeshBytes(part, voxelSize);
   const double bandVoxels = estimateBandVoxels(part, voxelSize, band);
-  const double perTile = bandVoxels * kTiledPeakBytesPerBandVoxel;
+  const double perTile = bandVoxels * (kTiledPeakBytesPerBandVoxel + tileExtraBytesPerBandVoxel);
   const size_t assembled = size_t(bandVoxels * assembledBytesPerVoxel);
   const size_t heldWhole = (streamToolpath ? 0 : meshBytes) + assembled + sectionBytes;
   const int widest = std::max(plan.box.dim().x(), plan.box.dim().y());
@@ -344,6 +345,7 @@ class TiledRun {
     w.owned = ownedTriangles(extractSurface(*eroded, xo, &xs), tile, r_.voxelSize);
     w.meshings = xs.meshings;
     w.refinedCells = xs.refinedCells;
+    w.crossingTriangles = xs.crossingTriangles;
     w.sharpVertices = xs.sharpVertices;
     w.untangledVertices = xs.untangledVertices;
     w.unprojectedVertices = xs.unprojectedVertices;
@@ -374,6 +376,7 @@ class TiledRun {
       r_.erode.merge(w.erode);
       r_.mesh.meshings = std::max(r_.mesh.meshings, w.meshings);
       r_.mesh.refinedCells += w.refinedCells;
+      r_.mesh.crossingTriangles += w.crossingTriangles;
       r_.mesh.sharpVertices += w.sharpVertices;
       r_.mesh.untangledVertices += w.untangledVertices;
       r_.mesh.unprojectedVertices += w.unprojectedVertices;

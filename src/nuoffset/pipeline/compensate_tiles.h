@@ -27,12 +27,13 @@ struct TilePlan {
 /// @a assembledBytesPerVoxel bytes per band voxel of the whole part (the grids assembled
 /// from the tiles for .vdb and layers; 0 when none is). With @a streamToolpath, the mesh is
 /// not held whole: one tile's share of it is counted, four times over (the stream's window).
-/// @a sectionBytes more are held until the end (a TiledSlicer's pieces).
+/// @a sectionBytes more are held until the end (a TiledSlicer's pieces), and each tile
+/// holds @a tileExtraBytesPerBandVoxel more per band voxel of its own (the Hermite normals).
 /// \throw ResourceLimit when not even a 64-voxel tile fits, naming both figures.
 TilePlan planTiles(const TriangleMesh& part, double voxelSize, const BandWidths& band,
                    double reachVoxels, size_t budget, double tileSize,
                    double assembledBytesPerVoxel = 0, bool streamToolpath = false,
-                   size_t sectionBytes = 0);
+                   size_t sectionBytes = 0, double tileExtraBytesPerBandVoxel = 0);
 
 /// Bytes per whole-part band voxel of the grids a tiled run with @a options assembles.
 double assembledBytesPerVoxel(const CompensateOptions& options);

@@ -7,12 +7,32 @@ namespace nuoffset {
 
 namespace {
 
-/// Triangles of a mesh of @a area voxel faces: about two per face.
-constexpr double kTrianglesPerVoxelFace = 2.2;
+/// Triangles of the toolpath's mesh per voxel face its surface crosses: the mesher makes one
+/// quad (two triangles) per crossed voxel edge. Measured 2.0 on plate_holes (105.8 M at
+/// 0.002 in); the margin covers the erosion's rounder edges.
+constexpr double kTrianglesPerCrossedFace = 2.15;
 
-/// The toolpath mesh for @a area voxel faces, with vertices.
-double meshBytes(double area) {
-  return area * kTrianglesPerVoxelFace * (12 + 12 + 24);
+/// Voxel faces (grid faces, @a voxelSize world units square) that @a part's surface crosses:
+/// each triangle's area projected on the three axis planes, |n_x| + |n_y| + |n_z| times its
+/// area (1 on an axis-aligned face, 1.5 on average over a sphere, up to sqrt 3).
+double crossedVoxelFaces(const TriangleMesh& part, double voxelSize) {
+  double projected = 0;  // world units^2
+  for (const auto& t : part.triangles) {
+    const Vec3 n = cross(part.vertices[t[1]] - part.vertices[t[0]],
+                         part.vertices[t[2]] - part.vertices[t[0]]);  // twice the area
+    projected += 0.5 * (std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z));
+  }
+  return projected / (voxelSize * voxelSize);
+}
+
+/// Triangles of the toolpath mesh of @a part at @a voxelSize (world units).
+double estimateTriangles(const TriangleMesh& part, double voxelSize) {
+  return crossedVoxelFaces(part, voxelSize) * kTrianglesPerCrossedFace;
+}
+
+/// The toolpath mesh of @a triangles triangles, with vertices (about half as many).
+double meshBytes(double triangles) {
+  return triangles * (12 + 12 + 24);
 }
 
 }  // namespace
@@ -24,17 +44,19 @@ double estimateBandVoxels(const TriangleMesh& part, double voxelSize, const Band
 }
 
 size_t estimatePeakBytes(const TriangleMesh& part, double voxelSize, const BandWidths& band,
-                         double heldBytesPerBandVoxel) {
-  const double area = part.area() / (voxelSize * voxelSize);  // voxel faces
+                         double heldBytesPerBandVoxel, double bothStagesBytesPerBandVoxel) {
+  const double triangles = estimateTriangles(part, voxelSize);
   const double active = estimateBandVoxels(part, voxelSize, band);
-  const double grids = active * kPeakBytesPerBandVoxel + meshBytes(area);
-  const double mesh = active * (kMeshPhaseBytesPerBandVoxel + heldBytesPerBandVoxel) +
-                      area * kTrianglesPerVoxelFace * kWrittenMeshBytesPerTriangle;
+  const double grids =
+      active * (kPeakBytesPerBandVoxel + bothStagesBytesPerBandVoxel) + meshBytes(triangles);
+  const double mesh =
+      active * (kMeshPhaseBytesPerBandVoxel + heldBytesPerBandVoxel + bothStagesBytesPerBandVoxel) +
+      triangles * kWrittenMeshBytesPerTriangle;
   return size_t(std::max(grids, mesh) + kProcessBytes);
 }
 
 size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize) {
-  return size_t(meshBytes(mesh.area() / (voxelSize * voxelSize)) + 64e6);
+  return size_t(meshBytes(estimateTriangles(mesh, voxelSize)) + 64e6);
 }
 
 size_t estimateSectionBytes(const TriangleMesh& mesh, double voxelSize, double layerThickness) {

@@ -35,6 +35,11 @@ constexpr double kRenormalizedBytesPerBandVoxel = 2.0;
 /// The process itself, counted in every estimate: code, OpenVDB's and TBB's set-up and the
 /// input mesh of a usual part (about 0.15 GB resident before the first grid).
 constexpr double kProcessBytes = 128e6;
+/// Bytes per part band voxel of the Hermite normals (--sharp-features) that the erosion or
+/// dilation records and the mesher reads: held from the morphology's stage through the
+/// mesh's. A leaf of normals is 6 KB, or one tile where they agree (flat faces). Fitted with
+/// a margin to the armadillo at 0.002 in and the bunny at 0.0025 in (7.5 and 11.5 measured).
+constexpr double kNormalsBytesPerBandVoxel = 14.0;
 /// Peak bytes per active part voxel of simulateCompensation (the field extended in place).
 constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 
@@ -44,15 +49,18 @@ constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 double estimateBandVoxels(const TriangleMesh& mesh, double voxelSize, const BandWidths& band);
 
 /// Peak bytes of voxelizing @a mesh (world units) at @a voxelSize (world units) with @a band
-/// (voxels), then eroding or dilating it, meshing the result (about two triangles per voxel
-/// face) and checking and writing that mesh whole: compensate() and simulate(). The larger
-/// of the grids' stage and the mesh's stage; @a heldBytesPerBandVoxel more per band voxel
-/// in the mesh's stage for grids kept for the caller (.vdb, layers).
+/// (voxels), then eroding or dilating it, meshing the result (two triangles per voxel
+/// face its surface crosses, |n_x| + |n_y| + |n_z| per unit of area) and checking and writing that
+/// mesh whole: compensate() and simulate(). The larger of the grids' stage and the mesh's stage; @a
+/// heldBytesPerBandVoxel more per band voxel in the mesh's stage for grids kept for the caller
+/// (.vdb, layers), and
+/// @a bothStagesBytesPerBandVoxel more in both (the Hermite normals).
 size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandWidths& band,
-                         double heldBytesPerBandVoxel = 0);
+                         double heldBytesPerBandVoxel = 0, double bothStagesBytesPerBandVoxel = 0);
 
 /// Bytes of the toolpath mesh of @a mesh (world units) at @a voxelSize (world units): about
-/// two triangles per voxel face, with their vertices (held, not checked or written).
+/// two triangles per voxel face its surface crosses, with their vertices (held, not checked or
+/// written).
 size_t estimateMeshBytes(const TriangleMesh& mesh, double voxelSize);
 
 /// A TiledSlicer's pieces: about 1.5 per voxel of contour length (marching squares crosses

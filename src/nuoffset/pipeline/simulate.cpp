@@ -69,7 +69,9 @@ SimulateResult simulate(const TriangleMesh& toolpath, const CureShape& shape,
   if (toolpath.triangles.empty()) throw BadInput("the toolpath is empty");
   shape.checkCovers(toolpath.bounds(), "simulate");
   r.toolpathBand = toolpathBandFor(shape, toolpath, r.voxelSize, o.halfWidth);
-  r.estimatedPeakBytes = estimatePeakBytes(toolpath, r.voxelSize, r.toolpathBand);
+  r.estimatedPeakBytes =
+      estimatePeakBytes(toolpath, r.voxelSize, r.toolpathBand, 0,
+                        o.sharpFeatures && o.extractMesh ? kNormalsBytesPerBandVoxel : 0);
   checkMemoryBudget(r.estimatedPeakBytes, o.memoryBudget, r.voxelSize);
 
   detail::StageClock clock(r.timings);

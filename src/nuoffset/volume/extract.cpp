@@ -402,6 +402,24 @@ std::vector<std::array<uint32_t, 3>> triangulate(const RawMesh& raw,
   return tris;
 }
 
+/// The triangles of @a mesh that cross another as the writer stores them (points scaled by
+/// @a writtenScale, rounded to float; kWrittenCrossing), by index. Merged regions' polygons
+/// can cross where single cells' do not: their vertices sit far from the sign changes the
+/// quads join, and untangleVertices, which only looks near large moves, does not see them
+/// (prusa_extruder_idler at 0.005 in with --max-deviation: 10 pairs, refused by the writer).
+std::vector<uint32_t> crossingTriangles(const TriangleMesh& mesh, double writtenScale) {
+  TriangleMesh stored;
+  stored.vertices.resize(mesh.vertices.size());
+  tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
+    stored.vertices[v] = roundedToFloat(mesh.vertices[v] * writtenScale);
+  });
+  stored.triangles = mesh.triangles;
+  std::vector<uint32_t> crossing;
+  for (const auto& pair : selfIntersectingPairs(stored, nullptr, kWrittenCrossing))
+    crossing.insert(crossing.end(), {pair[0], pair[1]});
+  return crossing;
+}
+
 /// The voxels whose Hermite normal differs from a face neighbour's by more than
 /// kernel::kFeatureCos: sharp edges and corners (and tightly curved regions), where cells
 /// must not merge (a merged region's one vertex would cut the edge). Only leaves of
@@ -500,30 +518,43 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.crossingPairsLeft = u.left;
     }
     st.sharpVertices = placed.sharpCount();
-    if (options.maxDeviation <= 0) break;
-    std::vector<float> perTriangle;
-    st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle);
-    if (!bounded || st.deviation->max <= options.maxDeviation || round == kMaxRefinements) break;
-    // Keep the cells of every vertex of a triangle beyond the bound from merging, unless all
-    // of them lie at a sharp feature or next to one: the measure reads the trilinear field,
-    // which is bevelled there, and meshing those cells again did not lower it (on the
-    // 4 x 4 x 1 in block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
-    if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
-    openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
-    std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
-    if (features) atFeature.emplace(*features);
-    const size_t before = keep->activeVoxelCount();
-    for (size_t t = 0; t < perTriangle.size(); ++t) {
-      if (perTriangle[t] <= options.maxDeviation) continue;
-      std::array<openvdb::Coord, 3> cells;
-      bool allAtFeatures = bool(atFeature);
-      for (int k = 0; k < 3; ++k) {
-        cells[k] = cellOf(raw.points[out.triangles[t][k]], grid.transform());
-        if (allAtFeatures) allAtFeatures = nearFeature(*atFeature, cells[k]);
-      }
-      if (allAtFeatures) continue;
-      for (const openvdb::Coord& c : cells) acc.setValueOn(c);
+    // Cells to keep from merging in the next meshing: those of the triangles that cross
+    // another, and of those beyond the bound.
+    std::vector<openvdb::Coord> split;
+    auto splitCellsOf = [&](uint32_t t) {
+      for (uint32_t v : out.triangles[t]) split.push_back(cellOf(raw.points[v], grid.transform()));
+    };
+    const bool last = round == kMaxRefinements;
+    if (options.untangle && options.adaptivity > 0 && !last) {
+      const std::vector<uint32_t> crossing = crossingTriangles(out, options.writtenScale);
+      st.crossingTriangles = crossing.size();
+      for (uint32_t t : crossing) splitCellsOf(t);
     }
+    if (options.maxDeviation > 0) {
+      std::vector<float> perTriangle;
+      st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle);
+      // The cells of every vertex of a triangle beyond the bound, unless all of them lie at a
+      // sharp feature or next to one: the measure reads the trilinear field, which is
+      // bevelled there, and meshing those cells again did not lower it (on the 4 x 4 x 1 in
+      // block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
+      if (bounded && st.deviation->max > options.maxDeviation && !last) {
+        std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
+        if (features) atFeature.emplace(*features);
+        for (size_t t = 0; t < perTriangle.size(); ++t) {
+          if (perTriangle[t] <= options.maxDeviation) continue;
+          bool allAtFeatures = bool(atFeature);
+          for (int k = 0; k < 3 && allAtFeatures; ++k)
+            allAtFeatures =
+                nearFeature(*atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
+          if (!allAtFeatures) splitCellsOf(uint32_t(t));
+        }
+      }
+    }
+    if (split.empty()) break;
+    if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+    const size_t before = keep->activeVoxelCount();
+    openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
+    for (const openvdb::Coord& c : split) acc.setValueOn(c);
     st.refinedCells = keep->activeVoxelCount();
     if (st.refinedCells == before) break;  // nothing left to split: the cells are single
   }

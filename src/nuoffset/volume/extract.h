@@ -16,7 +16,9 @@ namespace nuoffset {
 /// Options of extractSurface.
 struct ExtractOptions {
   /// OpenVDB volumeToMesh adaptivity in [0, 1]: cells merge where the surface's normals agree
-  /// within 1 - adaptivity (cosine). With maxDeviation > 0 it is the starting value.
+  /// within 1 - adaptivity (cosine). With maxDeviation > 0 it is the starting value. With
+  /// untangle, the cells of triangles that cross another (as written) are meshed again
+  /// without merging, up to kMaxRefinements times.
   double adaptivity = 0.0;
   /// World units; > 0 bounds the mesh: every triangle whose sampled distance to the zero set
   /// (measureMeshDeviation, with the normals if given) exceeds it is meshed again without
@@ -54,7 +56,8 @@ struct ExtractOptions {
   ProgressFn progress;  ///< stage "mesh"
 };
 
-/// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
+/// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation or to
+/// split merged cells whose triangles cross.
 constexpr int kMaxRefinements = 1;
 
 /// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
@@ -74,9 +77,12 @@ struct ExtractStats {
   /// vertices, or folds the mesher's own points keep).
   size_t crossingPairsFound = 0;
   size_t crossingPairsLeft = 0;
+  /// Triangles that crossed another as written (with untangle and adaptivity > 0), counted
+  /// before the last refinement: their cells were meshed again without merging.
+  size_t crossingTriangles = 0;
   int meshings = 0;  ///< 1 + refinements
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
-  /// bound.
+  /// bound or crossing another.
   size_t refinedCells = 0;
   /// The final mesh's distance to the zero set (only with maxDeviation > 0).
   std::optional<MeshDeviation> deviation;

@@ -88,6 +88,7 @@ std::string tileWorkBytes(const TileWork& w) {
   out.pod(w.erode);
   out.pod(int64_t(w.meshings));
   out.pod(uint64_t(w.refinedCells));
+  out.pod(uint64_t(w.crossingTriangles));
   for (size_t n : {w.sharpVertices, w.untangledVertices, w.unprojectedVertices, w.foldTriangles,
                    w.crossingPairsFound, w.crossingPairsLeft})
     out.pod(uint64_t(n));
@@ -137,6 +138,7 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   w.erode = in.pod<MorphologyStats>();
   w.meshings = int(in.pod<int64_t>());
   w.refinedCells = in.pod<uint64_t>();
+  w.crossingTriangles = in.pod<uint64_t>();
   for (size_t* n : {&w.sharpVertices, &w.untangledVertices, &w.unprojectedVertices,
                     &w.foldTriangles, &w.crossingPairsFound, &w.crossingPairsLeft})
     *n = in.pod<uint64_t>();
