@@ -54,6 +54,14 @@ if(TARGET bench_mesh_validity)
   # COST: the longest test (seconds at dc05c76), started first on a run with no cost data.
   set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
     COST 485)
+  # The opt-in mesher (--sharp-features --max-deviation, a tenth of a voxel) on the part whose
+  # merged cells crossed: refused twice in 8 runs while one split of crossing cells was all
+  # there was (a split made a new crossing next to the old one).
+  add_test(NAME pipeline.mesh_validity_bounded_screw
+    COMMAND bench_mesh_validity --parts prusa_M3x10_screw --voxels 0.004 --sharp-features
+            --max-deviation 0.1 --no-predicted --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
+  set_tests_properties(pipeline.mesh_validity_bounded_screw PROPERTIES TIMEOUT 600
+    SKIP_RETURN_CODE 77 COST 30)
 endif()
 
 # The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.

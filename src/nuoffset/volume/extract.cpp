@@ -524,8 +524,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     auto splitCellsOf = [&](uint32_t t) {
       for (uint32_t v : out.triangles[t]) split.push_back(cellOf(raw.points[v], grid.transform()));
     };
-    const bool last = round == kMaxRefinements;
-    if (options.untangle && options.adaptivity > 0 && !last) {
+    const bool last = round >= kMaxRefinements;
+    if (options.untangle && options.adaptivity > 0 && round < kMaxCrossingRefinements) {
       const std::vector<uint32_t> crossing = crossingTriangles(out, options.writtenScale);
       st.crossingTriangles = crossing.size();
       for (uint32_t t : crossing) splitCellsOf(t);

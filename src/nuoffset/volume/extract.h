@@ -18,7 +18,7 @@ struct ExtractOptions {
   /// OpenVDB volumeToMesh adaptivity in [0, 1]: cells merge where the surface's normals agree
   /// within 1 - adaptivity (cosine). With maxDeviation > 0 it is the starting value. With
   /// untangle, the cells of triangles that cross another (as written) are meshed again
-  /// without merging, up to kMaxRefinements times.
+  /// without merging, up to kMaxCrossingRefinements times.
   double adaptivity = 0.0;
   /// World units; > 0 bounds the mesh: every triangle whose sampled distance to the zero set
   /// (measureMeshDeviation, with the normals if given) exceeds it is meshed again without
@@ -56,9 +56,11 @@ struct ExtractOptions {
   ProgressFn progress;  ///< stage "mesh"
 };
 
-/// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation or to
-/// split merged cells whose triangles cross.
+/// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
 constexpr int kMaxRefinements = 1;
+/// How many times it meshes again, at most, to split merged cells whose triangles cross
+/// (a split can make a new crossing next to the old one).
+constexpr int kMaxCrossingRefinements = 3;
 
 /// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
 struct ExtractStats {
