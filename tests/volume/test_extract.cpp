@@ -72,8 +72,8 @@ double meshSeconds(const CompensateResult& r) {
 
 TEST(Extract, RotatedCornerBoxKeepsItsEdgesWithFewTriangles) {
   // The 17-degree rotated inch box at the viper-pro-like corner, 0.002 in: today's mesher
-  // (mean of crossings, adaptivity 0) against the default (Hermite sharp features, bounded
-  // adaptive mesh), as --sharp-features --max-deviation 0.0002 ask for them.
+  // (mean of crossings, adaptivity 0) against the opt-in mesher (Hermite sharp features,
+  // bounded adaptive mesh), as --sharp-features --max-deviation 0.0002 ask for them.
   const double dx = 0.002;
   const oracle::Box box{{14.1, 11.6, 0.5}, {1, 1, 1}, 17};
   const CompensateResult before = compensateBox(box, dx, false, 0.0);
@@ -85,7 +85,8 @@ TEST(Extract, RotatedCornerBoxKeepsItsEdgesWithFewTriangles) {
       "rotated corner box, 0.002 in:\n"
       "  adaptivity 0, no sharp features: %zu triangles, faces rms %.4f max %.4f voxel, every "
       "vertex max %.3f voxel, %zu vertices beyond 0.2 voxel; mesh %.2f s\n"
-      "  default (bound 0.1 voxel, adaptivity %.4f, %d meshings, %zu sharp vertices, %zu "
+      "  --sharp-features --max-deviation (0.1 voxel; adaptivity %.4f, %d meshings, %zu sharp "
+      "vertices, %zu "
       "undone): %zu triangles (%.2f%%), faces rms %.4f max %.4f voxel, every vertex max %.3f "
       "voxel, %zu beyond 0.2 voxel; measured off features %.3f voxel, at features %.3f voxel; "
       "mesh %.2f s (%.2fx); %s\n",
