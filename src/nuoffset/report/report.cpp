@@ -135,7 +135,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
           {"triangles_checked_for_crossings", r.mesh.foldTriangles},
           {"crossing_pairs_found", r.mesh.crossingPairsFound},
           {"crossing_pairs_left", r.mesh.crossingPairsLeft},
-          {"crossing_triangles_unmerged", r.mesh.crossingTriangles},
+          {"crossing_triangles_as_written", r.mesh.crossingTriangles},
           {"cells_kept_unmerged", r.mesh.refinedCells}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},

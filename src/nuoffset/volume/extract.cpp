@@ -279,11 +279,14 @@ struct Untangled {
 /// (world to file unit) and rounded to float. Rounding moves a point by up to half an ulp and
 /// tilts a small triangle's plane, so a pair that only touches in double can cross in the file
 /// (the Menger sponge at 0.006 in with sharp features: 0 pairs in double, 2 in the file).
+/// @a firstCheck, when given, replaces the first check's triangles (crossings found
+/// elsewhere, among single cells, where no move was large).
 constexpr int kUntanglePasses = 8;
 constexpr double kFoldMoveVoxels = 0.1;
 constexpr int kFoldRings = 2;
 Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh& raw,
-                           double voxelSize, const std::vector<Box3>& pinned, double writtenScale) {
+                           double voxelSize, const std::vector<Box3>& pinned, double writtenScale,
+                           const std::vector<uint32_t>* firstCheck = nullptr) {
   Untangled u;
   // The points as the file stores them, kept up to date as vertices move.
   TriangleMesh stored;
@@ -308,21 +311,22 @@ Untangled untangleVertices(TriangleMesh& mesh, Placement& placed, const RawMesh&
   // Where folds can be: the triangles within kFoldRings of a vertex placed farther than
   // kFoldMoveVoxels from the mesher's own point (elsewhere the mesh is the mesher's, up to
   // that move).
-  std::vector<uint8_t> near(mesh.vertices.size(), 0);
+  std::vector<uint8_t> near(firstCheck ? 0 : mesh.vertices.size(), 0);
   const double far2 = std::pow(kFoldMoveVoxels * voxelSize, 2);
-  tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
+  tbb::parallel_for(size_t(0), near.size(), [&](size_t v) {
     const openvdb::Vec3s& p = raw.points[v];
     const Vec3 d = mesh.vertices[v] - Vec3{p.x(), p.y(), p.z()};
     near[v] = dot(d, d) > far2;
   });
-  for (int ring = 0; ring < kFoldRings; ++ring) {
+  for (int ring = 0; ring < kFoldRings && !firstCheck; ++ring) {
     std::vector<uint8_t> grown = near;
     for (const auto& t : triangles)
       if (near[t[0]] || near[t[1]] || near[t[2]]) grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
     near.swap(grown);
   }
   std::vector<uint32_t> folds;
-  for (uint32_t t = 0; t < triangles.size(); ++t) {
+  if (firstCheck) folds = *firstCheck;
+  for (uint32_t t = 0; t < triangles.size() && !firstCheck; ++t) {
     const auto& tri = triangles[t];
     if (near[tri[0]] || near[tri[1]] || near[tri[2]]) folds.push_back(t);
   }
@@ -525,10 +529,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       for (uint32_t v : out.triangles[t]) split.push_back(cellOf(raw.points[v], grid.transform()));
     };
     const bool last = round >= kMaxRefinements;
-    if (options.untangle && options.adaptivity > 0 && round < kMaxCrossingRefinements) {
-      const std::vector<uint32_t> crossing = crossingTriangles(out, options.writtenScale);
-      st.crossingTriangles = crossing.size();
-      for (uint32_t t : crossing) splitCellsOf(t);
+    std::vector<uint32_t> crossing;
+    if (options.untangle && options.adaptivity > 0) {
+      crossing = crossingTriangles(out, options.writtenScale);
+      st.crossingTriangles += crossing.size();
+      if (round < kMaxCrossingRefinements)
+        for (uint32_t t : crossing) splitCellsOf(t);
     }
     if (options.maxDeviation > 0) {
       std::vector<float> perTriangle;
@@ -550,13 +556,29 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
         }
       }
     }
-    if (split.empty()) break;
-    if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
-    const size_t before = keep->activeVoxelCount();
-    openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
-    for (const openvdb::Coord& c : split) acc.setValueOn(c);
-    st.refinedCells = keep->activeVoxelCount();
-    if (st.refinedCells == before) break;  // nothing left to split: the cells are single
+    if (!split.empty()) {
+      if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+      const size_t before = keep->activeVoxelCount();
+      openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*keep);
+      for (const openvdb::Coord& c : split) acc.setValueOn(c);
+      st.refinedCells = keep->activeVoxelCount();
+      if (st.refinedCells > before) continue;  // mesh again with the new cells single
+    }
+    // Crossings no split can undo (single cells already, or no meshing left): untangle them
+    // where they are, as untangleVertices does near large moves.
+    if (!crossing.empty()) {
+      const Untangled u = untangleVertices(out, placed, raw, grid.voxelSize()[0], options.pinned,
+                                           options.writtenScale, &crossing);
+      st.untangledVertices += u.undone;
+      st.unprojectedVertices += u.unprojected;
+      st.foldTriangles += u.checked;
+      st.crossingPairsFound += u.found;
+      st.crossingPairsLeft = u.left;
+      st.sharpVertices = placed.sharpCount();
+      if (options.maxDeviation > 0)
+        st.deviation = measureMeshDeviation(out, grid, options.normals, nullptr);
+    }
+    break;
   }
   reportProgress(options.progress, "mesh", 1.0);
   if (stats) *stats = st;

@@ -18,7 +18,8 @@ struct ExtractOptions {
   /// OpenVDB volumeToMesh adaptivity in [0, 1]: cells merge where the surface's normals agree
   /// within 1 - adaptivity (cosine). With maxDeviation > 0 it is the starting value. With
   /// untangle, the cells of triangles that cross another (as written) are meshed again
-  /// without merging, up to kMaxCrossingRefinements times.
+  /// without merging, up to kMaxCrossingRefinements times, and what crosses after that is
+  /// untangled in place.
   double adaptivity = 0.0;
   /// World units; > 0 bounds the mesh: every triangle whose sampled distance to the zero set
   /// (measureMeshDeviation, with the normals if given) exceeds it is meshed again without
@@ -79,8 +80,9 @@ struct ExtractStats {
   /// vertices, or folds the mesher's own points keep).
   size_t crossingPairsFound = 0;
   size_t crossingPairsLeft = 0;
-  /// Triangles that crossed another as written (with untangle and adaptivity > 0), counted
-  /// before the last refinement: their cells were meshed again without merging.
+  /// Triangles that crossed another as written (with untangle and adaptivity > 0), over all
+  /// meshings: their cells were meshed again without merging or, single already (or with no
+  /// meshing left), their vertices untangled in place.
   size_t crossingTriangles = 0;
   int meshings = 0;  ///< 1 + refinements
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
