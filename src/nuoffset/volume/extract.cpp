@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "nuoffset/detail/trilinear.h"
+#include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/volume/kernel/hermite_cell.h"
 
@@ -406,20 +407,15 @@ std::vector<std::array<uint32_t, 3>> triangulate(const RawMesh& raw,
   return tris;
 }
 
-/// The triangles of @a mesh that cross another as the writer stores them (points scaled by
-/// @a writtenScale, rounded to float; kWrittenCrossing), by index. Merged regions' polygons
-/// can cross where single cells' do not: their vertices sit far from the sign changes the
-/// quads join, and untangleVertices, which only looks near large moves, does not see them
+/// The triangles of @a mesh that cross another as the writer sees them (roundedAsWritten with
+/// @a writtenScale, kWrittenCrossing), by index. Merged regions' polygons can cross where
+/// single cells' do not: their vertices sit far from the sign changes the quads join, and
+/// untangleVertices, which only looks near large moves, does not see them
 /// (prusa_extruder_idler at 0.005 in with --max-deviation: 10 pairs, refused by the writer).
 std::vector<uint32_t> crossingTriangles(const TriangleMesh& mesh, double writtenScale) {
-  TriangleMesh stored;
-  stored.vertices.resize(mesh.vertices.size());
-  tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
-    stored.vertices[v] = roundedToFloat(mesh.vertices[v] * writtenScale);
-  });
-  stored.triangles = mesh.triangles;
   std::vector<uint32_t> crossing;
-  for (const auto& pair : selfIntersectingPairs(stored, nullptr, kWrittenCrossing))
+  for (const auto& pair :
+       selfIntersectingPairs(roundedAsWritten(mesh, writtenScale), nullptr, kWrittenCrossing))
     crossing.insert(crossing.end(), {pair[0], pair[1]});
   return crossing;
 }
