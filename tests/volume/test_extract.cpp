@@ -86,8 +86,8 @@ TEST(Extract, RotatedCornerBoxKeepsItsEdgesWithFewTriangles) {
       "  adaptivity 0, no sharp features: %zu triangles, faces rms %.4f max %.4f voxel, every "
       "vertex max %.3f voxel, %zu vertices beyond 0.2 voxel; mesh %.2f s\n"
       "  --sharp-features --max-deviation (0.1 voxel; adaptivity %.4f, %d meshings, %zu sharp "
-      "vertices, %zu "
-      "undone): %zu triangles (%.2f%%), faces rms %.4f max %.4f voxel, every vertex max %.3f "
+      "vertices, %zu undone): %zu triangles (%.2f%%), faces rms %.4f max %.4f voxel, every vertex "
+      "max %.3f "
       "voxel, %zu beyond 0.2 voxel; measured off features %.3f voxel, at features %.3f voxel; "
       "mesh %.2f s (%.2fx); %s\n",
       before.toolpath.triangles.size(), eb.faceRms, eb.faceMax, eb.max, eb.beyond,

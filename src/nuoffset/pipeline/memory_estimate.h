@@ -49,12 +49,12 @@ constexpr double kExtendedFieldBytesPerVoxel = 12.0;
 double estimateBandVoxels(const TriangleMesh& mesh, double voxelSize, const BandWidths& band);
 
 /// Peak bytes of voxelizing @a mesh (world units) at @a voxelSize (world units) with @a band
-/// (voxels), then eroding or dilating it, meshing the result (two triangles per voxel
-/// face its surface crosses, |n_x| + |n_y| + |n_z| per unit of area) and checking and writing that
-/// mesh whole: compensate() and simulate(). The larger of the grids' stage and the mesh's stage; @a
-/// heldBytesPerBandVoxel more per band voxel in the mesh's stage for grids kept for the caller
-/// (.vdb, layers), and
-/// @a bothStagesBytesPerBandVoxel more in both (the Hermite normals).
+/// (voxels), then eroding or dilating it, meshing the result (two triangles per voxel face
+/// its surface crosses, |n_x| + |n_y| + |n_z| per unit of area) and checking and writing that
+/// mesh whole: compensate() and simulate(). The larger of the grids' stage and the mesh's
+/// stage; @a heldBytesPerBandVoxel more per band voxel in the mesh's stage for grids kept for
+/// the caller (.vdb, layers), and @a bothStagesBytesPerBandVoxel more in both (the Hermite
+/// normals).
 size_t estimatePeakBytes(const TriangleMesh& mesh, double voxelSize, const BandWidths& band,
                          double heldBytesPerBandVoxel = 0, double bothStagesBytesPerBandVoxel = 0);
 
