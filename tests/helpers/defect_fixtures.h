@@ -24,6 +24,43 @@ inline nuoffset::TriangleMesh boxWithZeroAreaCap() {
   return m;
 }
 
+/// A unit box centred at the origin whose first triangle (a, b, c) has a row of points on its
+/// edge (a, b), as --sharp-features leaves on a concave edge's line: M at 0.3 of the way,
+/// moved @a height (mesh units) off the line in the face's plane, away from c, and Q on the
+/// segment (M, b) a seventh of the way. Between (a, b, c) and the box's triangle (b, a, e)
+/// beyond the edge lie the sliver (b, a, M) (twice its area @a height * |ab|) and the cap
+/// (M, Q, b) (zero-area), and (b, a, e) is a fan from e over a, M, Q, b. Choose @a height so
+/// that the sliver is not zero-area but a seventh of it is: splitting the sliver at Q then
+/// makes a new zero-area cap whose split restores the old pair (the Menger sponge at 2 in,
+/// 0.005 in, 30 degrees, --sharp-features --max-deviation: 2 left, the file refused).
+/// Closed, manifold and oriented; volume 1 up to the sliver.
+inline nuoffset::TriangleMesh boxWithCapOnASliver(double height) {
+  using nuoffset::Vec3;
+  nuoffset::TriangleMesh m = nuoffset::makeBox({0, 0, 0}, {1, 1, 1});
+  const auto g = m.triangles[0];
+  const uint32_t a = g[0], b = g[1], c = g[2];
+  size_t beyond = 0;  // the triangle (b, a, e)
+  uint32_t e = 0;
+  for (size_t i = 1; i < m.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (m.triangles[i][k] == b && m.triangles[i][(k + 1) % 3] == a)
+        beyond = i, e = m.triangles[i][(k + 2) % 3];
+  const Vec3 pa = m.vertices[a], pb = m.vertices[b], ab = pb - pa;
+  Vec3 w = m.vertices[c] - pa;
+  w = w - ab * (nuoffset::dot(w, ab) / nuoffset::dot(ab, ab));
+  w = w / nuoffset::length(w);
+  const Vec3 pm = pa + ab * 0.3 - w * height;
+  const uint32_t mid = uint32_t(m.vertices.size()), q = mid + 1;
+  m.vertices.push_back(pm);
+  m.vertices.push_back(pm + (pb - pm) / 7.0);
+  m.triangles[beyond] = {mid, a, e};
+  m.triangles.push_back({q, mid, e});
+  m.triangles.push_back({b, q, e});
+  m.triangles.push_back({b, a, mid});
+  m.triangles.push_back({mid, q, b});
+  return m;
+}
+
 /// A unit box centred at the origin whose first triangle (a, b, c) holds, around its
 /// centroid g, @a rings nested triangles similar to it, the k-th (k = 1 .. rings, inmost
 /// last) scaled by @a size * (rings + 1 - k) about g, joined ring to ring by quadrilaterals

@@ -100,6 +100,27 @@ TEST(RepairMesh, AZeroAreaCapIsRemovedAndItsNeighbourSplitWithoutMovingTheSurfac
   EXPECT_EQ(largestMove(before, m), 0.0);
 }
 
+TEST(RepairMesh, ACapOnASliverIsRemovedWithTheSliver) {
+  // The cap (M, Q, b)'s neighbour across its long edge is the sliver (b, a, M): splitting the
+  // sliver at Q made a zero-area triangle whose own split gave the pair back, 16 passes long.
+  const TriangleMesh box = makeBox({0, 0, 0}, {1, 1, 1});
+  const double tol = zeroAreaTolerance(box.bounds());
+  const Vec3 ab = box.vertices[box.triangles[0][1]] - box.vertices[box.triangles[0][0]];
+  const TriangleMesh m0 = checks::boxWithCapOnASliver(4 * tol / length(ab));
+  const MeshDefects d = findDefects(m0);
+  ASSERT_EQ(d.zeroAreaTriangles, 1u) << d.describe();
+  ASSERT_FALSE(d.topological()) << d.describe();
+  TriangleMesh m = m0;
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_EQ(r.removedTriangles, 2u);
+  EXPECT_EQ(r.splitTriangles, 2u);
+  EXPECT_EQ(m.triangles.size(), m0.triangles.size());
+  EXPECT_EQ(largestMove(m0, m), 0.0);
+  EXPECT_EQ(largestMove(m, m0), 0.0);
+  EXPECT_NEAR(m.signedVolume(), 1.0, 1e-9);
+}
+
 TEST(RepairMesh, ATriangleWithACollapsedEdgeIsDropped) {
   // A box whose top-face vertex v is doubled into v and v' at the same point, with the
   // triangle (v, v', w) between them: the needle is removed and v' merged into v.

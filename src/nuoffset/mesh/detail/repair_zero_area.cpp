@@ -165,14 +165,10 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
     // pass without collapses: a cap's middle vertex may have just become its neighbour's
     // neighbour, and the split would then use their edge twice).
     std::unordered_map<uint64_t, uint32_t> wanted;  // directed edge (b -> a) -> cap
-    for (uint32_t t : bad) {
+    // Ask for the split of the neighbour across cap @a t's long edge (a, b), at the middle
+    // vertex opposite it.
+    auto wantSplit = [&](uint32_t t) {
       const auto& tri = m.triangles[t];
-      if (remove[t] || collapsed) continue;
-      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
-        remove[t] = 1;
-        continue;
-      }
-      // The middle vertex is the one opposite the longest edge.
       int mid = 0;
       double longest = -1;
       for (int k = 0; k < 3; ++k) {
@@ -181,6 +177,55 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
       }
       const uint32_t a = tri[(mid + 1) % 3], b = tri[(mid + 2) % 3];
       wanted.emplace((uint64_t(b) << 32) | a, t);
+    };
+    for (uint32_t t : bad) {
+      const auto& tri = m.triangles[t];
+      if (remove[t] || collapsed) continue;
+      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) {
+        remove[t] = 1;
+        continue;
+      }
+      wantSplit(t);
+    }
+    // A cap's neighbour across its long edge that is a cap itself, only not zero-area (its
+    // edges longer than sqrt(tol), its height over the longest at most that: its vertices on
+    // one line with the cap's, as --sharp-features puts them on a concave edge's line), would
+    // leave a zero-area piece in the split, and the two would trade places pass after pass.
+    // Such a neighbour is taken as a cap too, removed first with its own neighbour split; the
+    // cap waits for the next pass.
+    std::vector<uint8_t> isCap(wanted.empty() ? 0 : m.triangles.size(), 0);
+    for (const auto& [edge, t] : wanted) isCap[t] = 1;
+    auto isSliver = [&](const std::array<uint32_t, 3>& tri) {
+      double shortest = HUGE_VAL, longest = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double l = length(m.vertices[tri[(k + 1) % 3]] - m.vertices[tri[k]]);
+        shortest = std::min(shortest, l), longest = std::max(longest, l);
+      }
+      return shortest * shortest > tol && doubleArea(m, tri) <= std::sqrt(tol) * longest;
+    };
+    for (int round = 0; round < 8 && !wanted.empty(); ++round) {
+      std::vector<uint32_t> slivers;
+      for (uint32_t t = 0; t < m.triangles.size(); ++t) {
+        if (remove[t] || isCap[t] || !examined(state, m.triangles[t])) continue;
+        const auto& tri = m.triangles[t];
+        for (int k = 0; k < 3; ++k) {
+          const auto it = wanted.find((uint64_t(tri[k]) << 32) | tri[(k + 1) % 3]);
+          if (it == wanted.end()) continue;
+          uint32_t c = 0;
+          for (uint32_t x : m.triangles[it->second])
+            if (x != tri[k] && x != tri[(k + 1) % 3]) c = x;
+          const uint32_t b = tri[k], a = tri[(k + 1) % 3], d = tri[(k + 2) % 3];
+          if ((!(doubleArea(m, {b, c, d}) > tol) || !(doubleArea(m, {c, a, d}) > tol)) &&
+              isSliver(tri))
+            slivers.push_back(t);
+          break;
+        }
+      }
+      for (uint32_t t : slivers) {
+        isCap[t] = 1;
+        wantSplit(t);
+      }
+      if (slivers.empty()) break;
     }
     std::vector<std::array<uint32_t, 3>> added;
     if (!wanted.empty()) {
@@ -189,7 +234,8 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
         const auto tri = m.triangles[t];
         for (int k = 0; k < 3; ++k) {
           const auto it = wanted.find((uint64_t(tri[k]) << 32) | tri[(k + 1) % 3]);
-          if (it == wanted.end() || it->second == t || remove[it->second]) continue;
+          // A cap is removed, never split (its neighbour gets the split).
+          if (it == wanted.end() || isCap[t] || remove[it->second]) continue;
           // tri = (b, a, d) in rotation; the cap (a, b, c) has c on segment ab.
           const auto& cap = m.triangles[it->second];
           uint32_t c = cap[0];
