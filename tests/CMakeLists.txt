@@ -62,6 +62,16 @@ if(TARGET bench_mesh_validity)
             --max-deviation 0.1 --no-predicted --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
   set_tests_properties(pipeline.mesh_validity_bounded_screw PROPERTIES TIMEOUT 600
     SKIP_RETURN_CODE 77 COST 30)
+  # The same mesher on the parts it refused in the long stress at 0.005 in (2026-12-24), but
+  # the Menger sponge (40 s a run): fandisk at the -x edge at 30 degrees (a crossing pair at
+  # the mesher's own points, undone by the quad's other diagonal) and the calibration cube at
+  # the centre (zero-area caps on slivers along concave edges).
+  add_test(NAME pipeline.mesh_validity_bounded_fandisk_xyz
+    COMMAND bench_mesh_validity --parts fandisk,xyz_calibration_cube_20mm --voxels 0.005
+            --sharp-features --max-deviation 0.1 --no-predicted
+            --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
+  set_tests_properties(pipeline.mesh_validity_bounded_fandisk_xyz PROPERTIES TIMEOUT 600
+    SKIP_RETURN_CODE 77 COST 80)
 endif()
 
 # The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.

@@ -346,6 +346,7 @@ class TiledRun {
     w.meshings = xs.meshings;
     w.refinedCells = xs.refinedCells;
     w.crossingTriangles = xs.crossingTriangles;
+    w.flippedQuads = xs.flippedQuads;
     w.sharpVertices = xs.sharpVertices;
     w.untangledVertices = xs.untangledVertices;
     w.unprojectedVertices = xs.unprojectedVertices;
@@ -377,6 +378,7 @@ class TiledRun {
       r_.mesh.meshings = std::max(r_.mesh.meshings, w.meshings);
       r_.mesh.refinedCells += w.refinedCells;
       r_.mesh.crossingTriangles += w.crossingTriangles;
+      r_.mesh.flippedQuads += w.flippedQuads;
       r_.mesh.sharpVertices += w.sharpVertices;
       r_.mesh.untangledVertices += w.untangledVertices;
       r_.mesh.unprojectedVertices += w.unprojectedVertices;

@@ -136,6 +136,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
           {"crossing_pairs_found", r.mesh.crossingPairsFound},
           {"crossing_pairs_left", r.mesh.crossingPairsLeft},
           {"crossing_triangles_as_written", r.mesh.crossingTriangles},
+          {"quads_flipped", r.mesh.flippedQuads},
           {"cells_kept_unmerged", r.mesh.refinedCells}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},

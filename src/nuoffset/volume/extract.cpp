@@ -420,6 +420,78 @@ std::vector<uint32_t> crossingTriangles(const TriangleMesh& mesh, double written
   return crossing;
 }
 
+/// Crossings the mesher's own points keep (untangling moved every vertex of the pair back,
+/// and fandisk at 2 in, 0.005 in, the -x edge, 30 degrees, --sharp-features --max-deviation
+/// 0.1 voxel, still had one): where a crossing triangle is half of a quad, the quad's other
+/// diagonal is tried, and kept when it leaves fewer crossing pairs among the triangles near
+/// the quads (kUnroundedCrossing, the points as @a writtenScale and float store them) and
+/// turns neither half over against the quad. No vertex moves; the quad's four edges stay.
+/// Triangles from quadStart on are triangulate's quad halves, two per quad.
+/// \return the quads flipped.
+size_t flipCrossingQuads(TriangleMesh& mesh, size_t quadStart, double writtenScale) {
+  std::vector<uint32_t> quads;  // the first half of each quad with a crossing triangle
+  for (uint32_t t : crossingTriangles(mesh, writtenScale))
+    if (t >= quadStart) quads.push_back(uint32_t(quadStart + (t - quadStart) / 2 * 2));
+  std::sort(quads.begin(), quads.end());
+  quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
+  if (quads.empty()) return 0;
+  TriangleMesh stored;
+  stored.vertices.resize(mesh.vertices.size());
+  tbb::parallel_for(size_t(0), mesh.vertices.size(), [&](size_t v) {
+    stored.vertices[v] = roundedToFloat(mesh.vertices[v] * writtenScale);
+  });
+  stored.triangles.swap(mesh.triangles);
+  std::vector<uint32_t> seeds;
+  for (uint32_t q : quads) seeds.insert(seeds.end(), {q, q + 1});
+  const std::vector<uint32_t> near = trianglesMeeting(stored, seeds);
+  auto pairsOf = [&](uint32_t q) {
+    size_t n = 0;
+    for (const auto& pair : selfIntersectingPairs(stored, &near, kUnroundedCrossing))
+      n += pair[0] == q || pair[0] == q + 1 || pair[1] == q || pair[1] == q + 1;
+    return n;
+  };
+  auto normalOf = [&](const std::array<uint32_t, 3>& t) {
+    const auto& v = stored.vertices;
+    return cross(v[t[1]] - v[t[0]], v[t[2]] - v[t[0]]);
+  };
+  size_t flipped = 0;
+  for (uint32_t q : quads) {
+    const size_t before = pairsOf(q);
+    if (!before) continue;
+    // (a, b, c) and (b, a, d) become (c, a, d) and (d, b, c).
+    const auto s = stored.triangles[q], t = stored.triangles[q + 1];
+    int i = 0, j = 0;
+    for (; i < 3; ++i) {
+      for (j = 0; j < 3 && !(s[i] == t[(j + 1) % 3] && s[(i + 1) % 3] == t[j]); ++j) {
+      }
+      if (j < 3) break;
+    }
+    if (i == 3) continue;
+    const uint32_t a = s[i], b = s[(i + 1) % 3], c = s[(i + 2) % 3], d = t[(j + 2) % 3];
+    bool edgeExists = false;  // (c, d) already an edge: the flip would make it non-manifold
+    for (uint32_t u : near) {
+      const auto& w = stored.triangles[u];
+      const bool hasC = w[0] == c || w[1] == c || w[2] == c;
+      const bool hasD = w[0] == d || w[1] == d || w[2] == d;
+      edgeExists |= hasC && hasD;
+    }
+    const std::array<uint32_t, 3> s2{c, a, d}, t2{d, b, c};
+    const Vec3 quadNormal = normalOf(s) + normalOf(t);
+    if (edgeExists || !(dot(normalOf(s2), quadNormal) > 0) || !(dot(normalOf(t2), quadNormal) > 0))
+      continue;
+    stored.triangles[q] = s2;
+    stored.triangles[q + 1] = t2;
+    if (pairsOf(q) < before) {
+      ++flipped;
+    } else {
+      stored.triangles[q] = s;
+      stored.triangles[q + 1] = t;
+    }
+  }
+  mesh.triangles.swap(stored.triangles);
+  return flipped;
+}
+
 /// The voxels whose Hermite normal differs from a face neighbour's by more than
 /// kernel::kFeatureCos: sharp edges and corners (and tightly curved regions), where cells
 /// must not merge (a merged region's one vertex would cut the edge). Only leaves of
@@ -506,6 +578,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     if (!options.untangle && options.maxDeviation <= 0)
       std::vector<openvdb::Vec3s>().swap(raw.points);
     out.triangles = triangulate(raw, out.vertices);
+    const size_t quadStart = raw.tris.size();
     std::vector<openvdb::Vec3I>().swap(raw.tris);
     std::vector<openvdb::Vec4I>().swap(raw.quads);
     if (options.untangle) {
@@ -571,6 +644,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.crossingPairsFound += u.found;
       st.crossingPairsLeft = u.left;
       st.sharpVertices = placed.sharpCount();
+      if (u.left) st.flippedQuads = flipCrossingQuads(out, quadStart, options.writtenScale);
       if (options.maxDeviation > 0)
         st.deviation = measureMeshDeviation(out, grid, options.normals, nullptr);
     }

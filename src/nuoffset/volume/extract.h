@@ -84,6 +84,9 @@ struct ExtractStats {
   /// meshings: their cells were meshed again without merging or, single already (or with no
   /// meshing left), their vertices untangled in place.
   size_t crossingTriangles = 0;
+  /// Quads of crossing triangles whose other diagonal undid the crossing (untangling left
+  /// them, the mesher's own points crossing).
+  size_t flippedQuads = 0;
   int meshings = 0;  ///< 1 + refinements
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
   /// bound or crossing another.
