@@ -233,7 +233,9 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
       for (size_t i = from + n * c / chunks, end = from + n * (c + 1) / chunks; i < end; ++i) {
         bool feature = false;
         if (i < mesh.vertices.size()) {
-          const double d = out.add(distance(mesh.vertices[i], feature), feature);
+          // (Two statements: distance() sets feature, which add() reads.)
+          const double at = distance(mesh.vertices[i], feature);
+          const double d = out.add(at, feature);
           if (perTriangle) vertexDistance[i] = float(d);
           continue;
         }
