@@ -233,6 +233,45 @@ TEST(Cli, RealPartsAtTheirOwnSizeGiveValidToolpaths) {
   }
 }
 
+TEST(Cli, TwoInchPartsTheBoundedMesherRefusedAreWritten) {
+  // The stress bench's parts at 2 in, 0.005 in, --sharp-features --max-deviation a tenth of a
+  // voxel, where the writer refused the toolpath (2026-12-24): fandisk at the -x edge turned
+  // 30 degrees (a crossing pair at the mesher's own points: its quad's other diagonal now),
+  // and the calibration cube at the centre, 0 and 30 degrees (zero-area caps whose neighbours
+  // were slivers on a concave edge's line: exit 1 at 89fbaa6 with 3 and 13 zero-area
+  // triangles and 16 and 96 boundary edges left).
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const std::string d = checks::scratchDir("cli_two_inch_bounded");
+  struct Case {
+    const char* part;
+    const char* flags;
+    bool flips;
+  };
+  for (const Case& c : {Case{"fandisk", "--at -13,0 --rotate 30", true},
+                        Case{"xyz_calibration_cube_20mm", "--at 0,0", false},
+                        Case{"xyz_calibration_cube_20mm", "--at 0,0 --rotate 30", false}}) {
+    TriangleMesh m = readMesh(models + "/parts/" + c.part + ".stl");
+    const Vec3 size = m.bounds().size();
+    m.scale(2.0 / std::max({size.x, size.y, size.z}));
+    const std::string in = d + "/" + c.part + ".stl", out = d + "/tp.stl", rep = d + "/tp.json";
+    writeStl(m, in);
+    const CliRun r = run("-q compensate " + in + " --units in " + c.flags +
+                         " --voxel 0.005 --sharp-features --max-deviation 0.0005 -o " + out +
+                         " --report " + rep);
+    ASSERT_EQ(r.code, 0) << c.part << " " << c.flags << "\n" << r.err;
+    size_t n = 0;
+    EXPECT_EQ(checks::stlSlicerDefects(out, &n), "") << c.part << " " << c.flags;
+    std::ifstream is(rep);
+    const nlohmann::json j = nlohmann::json::parse(is);
+    EXPECT_EQ(j["output"]["mesh_defects"]["written"]["self_intersections"].get<size_t>(), 0u);
+    if (c.flips) EXPECT_GE(j["output"]["mesh"]["quads_flipped"].get<size_t>(), 1u);
+    std::printf("%-26s %-24s %8zu triangles written; before repair: %s; quads flipped %s\n", c.part,
+                c.flags, n, j["output"]["mesh_defects"]["before_repair"].dump().c_str(),
+                j["output"]["mesh"]["quads_flipped"].dump().c_str());
+  }
+}
+
 /// Sets an environment variable for the CLI runs of a scope (each test is its own process).
 struct ScopedEnv {
   const char* name;

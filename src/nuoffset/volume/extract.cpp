@@ -460,13 +460,14 @@ size_t flipCrossingQuads(TriangleMesh& mesh, size_t quadStart, double writtenSca
     if (!before) continue;
     // (a, b, c) and (b, a, d) become (c, a, d) and (d, b, c).
     const auto s = stored.triangles[q], t = stored.triangles[q + 1];
-    int i = 0, j = 0;
-    for (; i < 3; ++i) {
-      for (j = 0; j < 3 && !(s[i] == t[(j + 1) % 3] && s[(i + 1) % 3] == t[j]); ++j) {
-      }
-      if (j < 3) break;
-    }
-    if (i == 3) continue;
+    int i = 0, j = 0;  // the diagonal: s[i] -> s[i + 1], t[j + 1] -> t[j]
+    auto findDiagonal = [&] {
+      for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j)
+          if (s[i] == t[(j + 1) % 3] && s[(i + 1) % 3] == t[j]) return true;
+      return false;
+    };
+    if (!findDiagonal()) continue;
     const uint32_t a = s[i], b = s[(i + 1) % 3], c = s[(i + 2) % 3], d = t[(j + 2) % 3];
     bool edgeExists = false;  // (c, d) already an edge: the flip would make it non-manifold
     for (uint32_t u : near) {
