@@ -265,7 +265,9 @@ TEST(Cli, TwoInchPartsTheBoundedMesherRefusedAreWritten) {
     std::ifstream is(rep);
     const nlohmann::json j = nlohmann::json::parse(is);
     EXPECT_EQ(j["output"]["mesh_defects"]["written"]["self_intersections"].get<size_t>(), 0u);
-    if (c.flips) EXPECT_GE(j["output"]["mesh"]["quads_flipped"].get<size_t>(), 1u);
+    if (c.flips) {
+      EXPECT_GE(j["output"]["mesh"]["quads_flipped"].get<size_t>(), 1u);
+    }
     std::printf("%-26s %-24s %8zu triangles written; before repair: %s; quads flipped %s\n", c.part,
                 c.flags, n, j["output"]["mesh_defects"]["before_repair"].dump().c_str(),
                 j["output"]["mesh"]["quads_flipped"].dump().c_str());

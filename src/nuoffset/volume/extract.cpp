@@ -19,6 +19,7 @@
 #include "nuoffset/detail/trilinear.h"
 #include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/mesh/validate_mesh.h"
+#include "nuoffset/volume/kernel/feature_voxels.h"
 #include "nuoffset/volume/kernel/hermite_cell.h"
 
 namespace nuoffset {
@@ -493,11 +494,20 @@ size_t flipCrossingQuads(TriangleMesh& mesh, size_t quadStart, double writtenSca
   return flipped;
 }
 
-/// The voxels whose Hermite normal differs from a face neighbour's by more than
-/// kernel::kFeatureCos: sharp edges and corners (and tightly curved regions), where cells
-/// must not merge (a merged region's one vertex would cut the edge). Only leaves of
-/// @a normals hold such voxels: a leaf-sized tile is one flat normal.
-openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
+/// Whether a corner of cell @a c, or of a cell next to it, is a feature voxel (@a features:
+/// kernel::featureVoxels).
+bool nearFeature(openvdb::tree::ValueAccessor<const openvdb::BoolTree>& features,
+                 const openvdb::Coord& c) {
+  for (int i = -1; i <= 2; ++i)
+    for (int j = -1; j <= 2; ++j)
+      for (int k = -1; k <= 2; ++k)
+        if (features.isValueOn(c.offsetBy(i, j, k))) return true;
+  return false;
+}
+
+}  // namespace
+
+openvdb::BoolTree::Ptr kernel::featureVoxels(const openvdb::Vec3SGrid& normals, int grow) {
   openvdb::BoolTree::Ptr mask(new openvdb::BoolTree(false));
   std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
   for (auto it = normals.tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
@@ -514,29 +524,20 @@ openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
                             openvdb::Coord nb = c;
                             nb[axis] += 1;
                             openvdb::Vec3f n;
-                            if (acc.probeValue(nb, n) && n.dot(*v) < kernel::kFeatureCos) {
-                              out.setValueOn(c);
-                              out.setValueOn(nb);
-                            }
+                            if (!acc.probeValue(nb, n) || !(n.dot(*v) < kernel::kFeatureCos))
+                              continue;
+                            for (int x = -grow; x <= grow; ++x)
+                              for (int y = -grow; y <= grow; ++y)
+                                for (int z = -grow; z <= grow; ++z) {
+                                  out.setValueOn(c.offsetBy(x, y, z));
+                                  out.setValueOn(nb.offsetBy(x, y, z));
+                                }
                           }
                         }
                     });
   for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
   return mask;
 }
-
-/// Whether a corner of cell @a c, or of a cell next to it, is a feature voxel (@a features:
-/// featureVoxels).
-bool nearFeature(openvdb::tree::ValueAccessor<const openvdb::BoolTree>& features,
-                 const openvdb::Coord& c) {
-  for (int i = -1; i <= 2; ++i)
-    for (int j = -1; j <= 2; ++j)
-      for (int k = -1; k <= 2; ++k)
-        if (features.isValueOn(c.offsetBy(i, j, k))) return true;
-  return false;
-}
-
-}  // namespace
 
 double adaptivityForDeviation(double maxDeviationVoxels) {
   return std::clamp(0.5 * maxDeviationVoxels * maxDeviationVoxels, 0.0, 1.0);
@@ -551,7 +552,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // region there would bridge the edge with one large triangle.
   openvdb::BoolTree::Ptr keep, features;
   if (options.normals && options.adaptivity > 0) {
-    features = featureVoxels(*options.normals);
+    features = kernel::featureVoxels(*options.normals);
     keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(*features));
   }
   if (options.unmerged && options.adaptivity > 0) {

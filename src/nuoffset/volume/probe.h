@@ -30,7 +30,8 @@ struct MeshDeviation {
   double rms = 0;
   size_t samples = 0;
   /// Samples in sharp-feature cells (with normals), measured against the cell's Hermite
-  /// planes: bounded by the sharp-feature placement, not by the mesh's bound.
+  /// planes, and in cells next to them: bounded by the sharp-feature placement, not by the
+  /// mesh's bound.
   double featureMax = 0;
   size_t featureSamples = 0;
 };
@@ -43,7 +44,9 @@ struct MeshDeviation {
 /// With @a normals (Hermite normals of @a grid, as erodeByCureShape gives them), samples in
 /// sharp-feature cells (corner normals more than 8 degrees apart) are measured against the
 /// cell's Hermite planes instead (exact at the edges and corners of polyhedra), where the
-/// trilinear field is bevelled, and counted apart (featureMax, featureSamples). With
+/// trilinear field is bevelled, and counted apart (featureMax, featureSamples), and so are
+/// those of cells with a corner within a voxel of a feature voxel (kernel::featureVoxels
+/// grown by one; measured in the trilinear field). With
 /// @a perTriangle, also each triangle's largest sample distance off features, its vertices
 /// included (world units).
 MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
