@@ -20,7 +20,8 @@ nlohmann::json deviationJson(const MeshDeviation& d, double voxel) {
           {"sharp_features",
            {{"note",
              "samples in sharp-feature cells, measured against the erosion's Hermite "
-             "planes"},
+             "planes, and in cells within a voxel of one (trilinear): bounded by the "
+             "sharp-feature placement, not by max_deviation"},
             {"max", d.featureMax},
             {"max_voxels", d.featureMax / voxel},
             {"samples", d.featureSamples}}}};
