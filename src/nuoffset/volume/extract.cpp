@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
@@ -494,20 +495,9 @@ size_t flipCrossingQuads(TriangleMesh& mesh, size_t quadStart, double writtenSca
   return flipped;
 }
 
-/// Whether a corner of cell @a c, or of a cell next to it, is a feature voxel (@a features:
-/// kernel::featureVoxels).
-bool nearFeature(openvdb::tree::ValueAccessor<const openvdb::BoolTree>& features,
-                 const openvdb::Coord& c) {
-  for (int i = -1; i <= 2; ++i)
-    for (int j = -1; j <= 2; ++j)
-      for (int k = -1; k <= 2; ++k)
-        if (features.isValueOn(c.offsetBy(i, j, k))) return true;
-  return false;
-}
-
 }  // namespace
 
-openvdb::BoolTree::Ptr kernel::featureVoxels(const openvdb::Vec3SGrid& normals, int grow) {
+openvdb::BoolTree::Ptr kernel::featureVoxels(const openvdb::Vec3SGrid& normals) {
   openvdb::BoolTree::Ptr mask(new openvdb::BoolTree(false));
   std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
   for (auto it = normals.tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
@@ -524,19 +514,22 @@ openvdb::BoolTree::Ptr kernel::featureVoxels(const openvdb::Vec3SGrid& normals, 
                             openvdb::Coord nb = c;
                             nb[axis] += 1;
                             openvdb::Vec3f n;
-                            if (!acc.probeValue(nb, n) || !(n.dot(*v) < kernel::kFeatureCos))
-                              continue;
-                            for (int x = -grow; x <= grow; ++x)
-                              for (int y = -grow; y <= grow; ++y)
-                                for (int z = -grow; z <= grow; ++z) {
-                                  out.setValueOn(c.offsetBy(x, y, z));
-                                  out.setValueOn(nb.offsetBy(x, y, z));
-                                }
+                            if (acc.probeValue(nb, n) && n.dot(*v) < kernel::kFeatureCos) {
+                              out.setValueOn(c);
+                              out.setValueOn(nb);
+                            }
                           }
                         }
                     });
   for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
   return mask;
+}
+
+openvdb::BoolTree::Ptr kernel::nearFeatureVoxels(const openvdb::BoolTree& features) {
+  openvdb::BoolTree::Ptr near(new openvdb::BoolTree(features));
+  openvdb::tools::dilateActiveValues(*near, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                     openvdb::tools::IGNORE_TILES);
+  return near;
 }
 
 double adaptivityForDeviation(double maxDeviationVoxels) {
@@ -550,9 +543,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   ExtractStats st;
   // Sharp features stay unmerged: their vertices go to quadratic-error points, and a merged
   // region there would bridge the edge with one large triangle.
-  openvdb::BoolTree::Ptr keep, features;
+  openvdb::BoolTree::Ptr keep, features, nearFeatures;
   if (options.normals && options.adaptivity > 0) {
     features = kernel::featureVoxels(*options.normals);
+    nearFeatures = kernel::nearFeatureVoxels(*features);
     keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(*features));
   }
   if (options.unmerged && options.adaptivity > 0) {
@@ -609,20 +603,21 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     }
     if (options.maxDeviation > 0) {
       std::vector<float> perTriangle;
-      st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle);
+      st.deviation =
+          measureMeshDeviation(out, grid, options.normals, &perTriangle, nearFeatures.get());
       // The cells of every vertex of a triangle beyond the bound, unless all of them lie at a
       // sharp feature or next to one: the measure reads the trilinear field, which is
       // bevelled there, and meshing those cells again did not lower it (on the 4 x 4 x 1 in
       // block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
       if (bounded && st.deviation->max > options.maxDeviation && !last) {
         std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
-        if (features) atFeature.emplace(*features);
+        if (nearFeatures) atFeature.emplace(*nearFeatures);
         for (size_t t = 0; t < perTriangle.size(); ++t) {
           if (perTriangle[t] <= options.maxDeviation) continue;
           bool allAtFeatures = bool(atFeature);
           for (int k = 0; k < 3 && allAtFeatures; ++k)
-            allAtFeatures =
-                nearFeature(*atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
+            allAtFeatures = kernel::cellNearFeature(
+                *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
           if (!allAtFeatures) splitCellsOf(uint32_t(t));
         }
       }
@@ -648,7 +643,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.sharpVertices = placed.sharpCount();
       if (u.left) st.flippedQuads = flipCrossingQuads(out, quadStart, options.writtenScale);
       if (options.maxDeviation > 0)
-        st.deviation = measureMeshDeviation(out, grid, options.normals, nullptr);
+        st.deviation =
+            measureMeshDeviation(out, grid, options.normals, nullptr, nearFeatures.get());
     }
     break;
   }

@@ -142,8 +142,8 @@ namespace {
 
 /// The distance (world units) from a point to a level set's zero set: first order in the
 /// trilinear field, or against the Hermite planes in sharp-feature cells (with normals).
-/// @a nearFeatures (with normals): feature voxels grown by a voxel; a cell with a corner in
-/// it is a feature cell's neighbour, and its samples are feature samples too.
+/// @a nearFeatures (with normals; kernel::nearFeatureVoxels): the samples of a cell next to a
+/// feature voxel (kernel::cellNearFeature) are feature samples too.
 class SampleDistance {
  public:
   SampleDistance(const openvdb::FloatGrid& grid, const openvdb::Vec3SGrid* normals,
@@ -175,9 +175,7 @@ class SampleDistance {
         e.ijk = ijk;
         e.feature = e.cell.gather(acc_, *normals_, ijk, 1.0 / dx_) && e.cell.feature() &&
                     e.cell.solve(ijk.asVec3d() + openvdb::Vec3d(0.5), e.sharp);
-        e.nearFeature = false;
-        for (int i = 0; i < 8 && near_ && !e.nearFeature; ++i)
-          e.nearFeature = near_->isValueOn(ijk.offsetBy(i >> 2, (i >> 1) & 1, i & 1));
+        e.nearFeature = near_ && kernel::cellNearFeature(*near_, ijk);
       }
       if (e.feature) {
         feature = true;
@@ -215,7 +213,8 @@ class SampleDistance {
 
 MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
                                    const openvdb::Vec3SGrid* normals,
-                                   std::vector<float>* perTriangle) {
+                                   std::vector<float>* perTriangle,
+                                   const openvdb::BoolTree* nearFeatures) {
   const double dx = grid.voxelSize()[0];
   struct Part {
     double max = 0, sum2 = 0, featureMax = 0;
@@ -234,8 +233,11 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
   // field is bevelled there (0.55 voxel on the rotated box at 0.002 in), and against the
   // exact erosion that box's mesh is beyond the bound only within two voxels of an edge
   // (meshing those cells again unmerged did not move it).
-  const openvdb::BoolTree::Ptr nearFeatures =
-      normals ? kernel::featureVoxels(*normals, 1) : openvdb::BoolTree::Ptr();
+  openvdb::BoolTree::Ptr found;
+  if (normals && !nearFeatures) {
+    found = kernel::nearFeatureVoxels(*kernel::featureVoxels(*normals));
+    nearFeatures = found.get();
+  }
   std::vector<float> vertexDistance(perTriangle ? mesh.vertices.size() : 0);
   if (perTriangle) perTriangle->assign(mesh.triangles.size(), 0.f);
   const size_t items = mesh.vertices.size() + mesh.triangles.size();
@@ -244,7 +246,7 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
   // Vertices first (every chunk of them), then triangles, which read the vertices' values.
   auto run = [&](size_t from, size_t to) {
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-      SampleDistance distance(grid, normals, nearFeatures.get());
+      SampleDistance distance(grid, normals, nearFeatures);
       Part& out = parts[c];
       const size_t n = to - from;
       for (size_t i = from + n * c / chunks, end = from + n * (c + 1) / chunks; i < end; ++i) {

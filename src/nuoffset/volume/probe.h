@@ -45,13 +45,15 @@ struct MeshDeviation {
 /// sharp-feature cells (corner normals more than 8 degrees apart) are measured against the
 /// cell's Hermite planes instead (exact at the edges and corners of polyhedra), where the
 /// trilinear field is bevelled, and counted apart (featureMax, featureSamples), and so are
-/// those of cells with a corner within a voxel of a feature voxel (kernel::featureVoxels
-/// grown by one; measured in the trilinear field). With
-/// @a perTriangle, also each triangle's largest sample distance off features, its vertices
-/// included (world units).
+/// those of cells next to a feature voxel (kernel::cellNearFeature; measured in the
+/// trilinear field). @a nearFeatures: kernel::nearFeatureVoxels of @a normals' feature
+/// voxels where the caller has them, else they are found here. With @a perTriangle, also
+/// each triangle's largest sample distance off features, its vertices included (world
+/// units).
 MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
                                    const openvdb::Vec3SGrid* normals = nullptr,
-                                   std::vector<float>* perTriangle = nullptr);
+                                   std::vector<float>* perTriangle = nullptr,
+                                   const openvdb::BoolTree* nearFeatures = nullptr);
 
 /// A float grid "deviation" with @a a's topology restricted to |phi_a| < band (world units):
 /// phi_a - phi_b, i.e. how far b's surface lies beyond a's (world units, positive where b is
