@@ -46,6 +46,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/compensation_field.cpp
   nuoffset/volume/renormalize.cpp
   nuoffset/volume/extract.cpp
+  nuoffset/volume/kernel/mesh_crossings.cpp
   nuoffset/volume/probe.cpp
   # layers, io
   nuoffset/layers/contour.cpp
