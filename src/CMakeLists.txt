@@ -19,6 +19,7 @@ add_library(nuoffset STATIC
   nuoffset/mesh/read_off.cpp
   nuoffset/mesh/validate_mesh.cpp
   nuoffset/mesh/repair_mesh.cpp
+  nuoffset/mesh/simplify_mesh.cpp
   nuoffset/mesh/detail/repair_zero_area.cpp
   nuoffset/mesh/write_stl.cpp
   nuoffset/mesh/stl_stream.cpp
@@ -93,7 +94,7 @@ set_source_files_properties(
   nuoffset/weighted_stats.cpp nuoffset/detail/csv.cpp
   nuoffset/mesh/triangle_mesh.cpp nuoffset/mesh/read_mesh.cpp nuoffset/mesh/read_stl.cpp
   nuoffset/mesh/read_ply.cpp nuoffset/mesh/read_obj.cpp nuoffset/mesh/read_off.cpp
-  nuoffset/mesh/validate_mesh.cpp nuoffset/mesh/repair_mesh.cpp
+  nuoffset/mesh/validate_mesh.cpp nuoffset/mesh/repair_mesh.cpp nuoffset/mesh/simplify_mesh.cpp
   nuoffset/mesh/detail/repair_zero_area.cpp nuoffset/mesh/write_stl.cpp
   nuoffset/mesh/stl_stream.cpp nuoffset/mesh/write_3mf.cpp nuoffset/mesh/primitives.cpp
   nuoffset/mesh/surface_samples.cpp

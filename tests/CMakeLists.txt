@@ -27,7 +27,7 @@ nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table
 nuoffset_test(test_machine machine/test_machine_profile.cpp)
 target_link_libraries(test_machine PRIVATE nlohmann_json::nlohmann_json)
 nuoffset_test(test_mesh mesh/test_mesh_io.cpp mesh/test_primitives.cpp mesh/test_repair_mesh.cpp
-              mesh/test_stl_stream.cpp
+              mesh/test_simplify_mesh.cpp mesh/test_stl_stream.cpp
               mesh/test_write_3mf.cpp)
 nuoffset_test(test_pipeline pipeline/test_compensate.cpp pipeline/test_evaluate.cpp
   pipeline/test_cure_models.cpp pipeline/test_compensate_tiles.cpp)

@@ -22,6 +22,7 @@ struct CompensateFlags {
   double maxDeviation = 0;           ///< 0: no bound
   double tileSize = 0;               ///< 0: tiles only when the part does not fit the budget
   bool sharpFeatures = false;
+  bool noSimplify = false;
   bool uniform = false;
   bool skipSelfIntersections = false;
 };
@@ -66,6 +67,7 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
   if (!std::isnan(f.adaptivity)) o.adaptivity = f.adaptivity;
   o.maxDeviation = f.maxDeviation;
   o.sharpFeatures = f.sharpFeatures;
+  o.simplify = !f.noSimplify;
   o.untangle = !f.skipSelfIntersections;
   o.measureDeviation = !f.report.empty();
   o.keepGrids = !f.vdb.empty();
@@ -124,6 +126,10 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
                   "of --max-deviation (0: one vertex per surface voxel)")
       ->check(CLI::Range(0.0, 1.0))
       ->excludes(bound);
+  sub->add_flag("--no-simplify", flags->noSimplify,
+                "Expert: write the bounded mesher's mesh as it is, without the error-bounded "
+                "simplification that follows --max-deviation")
+      ->needs(bound);
   sub->add_flag("--sharp-features", flags->sharpFeatures,
                 "Put vertices on the toolpath's sharp edges and corners (quadratic-error "
                 "points of the erosion's Hermite normals) instead of bevelling them");

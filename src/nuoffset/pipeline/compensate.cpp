@@ -168,6 +168,7 @@ CompensateResult compensate(const TriangleMesh& part, const CureShape& shape,
   xo.untangle = untanglesToolpath(o, r.maxDeviation);
   xo.writtenScale = o.writtenScale;
   xo.projectionSteps = o.projectionSteps;
+  xo.simplify = o.simplify;
   xo.progress = o.progress;
   r.toolpath = extractSurface(*eroded, xo, &r.mesh);
   r.toolpathActiveVoxels = eroded->activeVoxelCount();

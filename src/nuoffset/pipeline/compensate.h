@@ -83,6 +83,9 @@ struct CompensateOptions {
   /// a triangle is measured beyond it). 0: no bound, one vertex per surface cell (adaptivity
   /// 0). kDefaultMaxDeviationVoxels is the value the issue asks for as a default.
   double maxDeviation = 0;
+  /// With maxDeviation: simplify the bounded mesh within the bound (ExtractOptions::
+  /// simplify) in a whole-part run. Tiled runs do not simplify: a collapse would move a seam.
+  bool simplify = true;
   /// Expert override: volumeToMesh adaptivity in [0, 1], used as it is (no bound; the
   /// deviation is still measured). Unset: derived from maxDeviation.
   std::optional<double> adaptivity;

@@ -27,6 +27,15 @@ nlohmann::json deviationJson(const MeshDeviation& d, double voxel) {
             {"samples", d.featureSamples}}}};
 }
 
+/// The bounded mesh's simplification (null when it did not run).
+nlohmann::json simplificationJson(const SimplifyReport& s) {
+  if (!s.trianglesBefore) return nullptr;
+  return {{"triangles_before", s.trianglesBefore},
+          {"vertices_removed", s.verticesRemoved},
+          {"attempts", s.attempts},
+          {"kept", s.kept}};
+}
+
 nlohmann::json defects(const MeshDefects& d) {
   using nlohmann::json;
   return {{"boundary_edges", d.boundaryEdges},
@@ -138,6 +147,7 @@ nlohmann::json reportJson(const CompensationReport& r) {
           {"crossing_pairs_left", r.mesh.crossingPairsLeft},
           {"crossing_triangles_as_written", r.mesh.crossingTriangles},
           {"quads_flipped", r.mesh.flippedQuads},
+          {"simplification", simplificationJson(r.mesh.simplification)},
           {"cells_kept_unmerged", r.mesh.refinedCells}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},

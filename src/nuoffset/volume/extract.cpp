@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "nuoffset/detail/trilinear.h"
+#include "nuoffset/mesh/simplify_mesh.h"
 #include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/volume/kernel/feature_voxels.h"
 #include "nuoffset/volume/kernel/hermite_cell.h"
@@ -391,6 +392,51 @@ openvdb::BoolTree::Ptr kernel::nearFeatureVoxels(const openvdb::BoolTree& featur
   return near;
 }
 
+namespace {
+
+/// The bounded mesher's last phase (ExtractOptions::simplify): @a mesh, measured
+/// @a perTriangle, simplified within the bound and kept if it crosses nothing as written and
+/// measures within the bound (or the mesher's own maximum, if that is larger); else the corners of
+/// what crossed or measured beyond are frozen and it is tried again.
+void simplifyWithinBound(TriangleMesh& mesh, const std::vector<float>& perTriangle,
+                         const openvdb::FloatGrid& grid, const ExtractOptions& options,
+                         const openvdb::BoolTree* nearFeatures, ExtractStats& st) {
+  SimplifyReport& r = st.simplification;
+  r.trianglesBefore = mesh.triangles.size();
+  std::vector<uint8_t> frozen(mesh.vertices.size(), 0);
+  SimplifyOptions so;
+  so.maxError = options.maxDeviation;
+  so.frozen = &frozen;
+  std::vector<uint32_t> source;
+  std::vector<float> beyond;
+  // The mesher's mesh may measure beyond the bound where its refinement ran out (its
+  // triangles there keep their error, and no collapse touches them): not worse than that.
+  const double limit = std::max(options.maxDeviation, st.deviation ? st.deviation->max : 0.0);
+  for (r.attempts = 1; r.attempts <= kMaxSimplifyAttempts; ++r.attempts) {
+    SimplifyStats ss;
+    TriangleMesh simple = simplifyMesh(mesh, perTriangle, so, &ss, &source);
+    std::vector<uint32_t> bad = kernel::crossingTriangles(simple, options.writtenScale);
+    if (bad.empty()) {
+      const MeshDeviation d =
+          measureMeshDeviation(simple, grid, options.normals, &beyond, nearFeatures);
+      if (d.max <= limit) {
+        mesh = std::move(simple);
+        st.deviation = d;
+        r.verticesRemoved = ss.collapses;
+        r.kept = true;
+        return;
+      }
+      for (size_t t = 0; t < beyond.size(); ++t)
+        if (beyond[t] > limit) bad.push_back(uint32_t(t));
+    }
+    for (uint32_t t : bad)
+      for (uint32_t v : simple.triangles[t]) frozen[source[v]] = 1;
+  }
+  r.attempts = kMaxSimplifyAttempts;
+}
+
+}  // namespace
+
 double adaptivityForDeviation(double maxDeviationVoxels) {
   return std::clamp(0.5 * maxDeviationVoxels * maxDeviationVoxels, 0.0, 1.0);
 }
@@ -414,6 +460,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   }
   TriangleMesh out;
   const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
+  std::vector<float> perTriangle;  // the last measure's, per triangle of out
   for (int round = 0;; ++round) {
     RawMesh raw = meshPolygons(grid, options.adaptivity, keep);
     ++st.meshings;
@@ -461,7 +508,6 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
         for (uint32_t t : crossing) splitCellsOf(t);
     }
     if (options.maxDeviation > 0) {
-      std::vector<float> perTriangle;
       st.deviation =
           measureMeshDeviation(out, grid, options.normals, &perTriangle, nearFeatures.get());
       // The cells of every vertex of a triangle beyond the bound, unless all of them lie at a
@@ -503,10 +549,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       if (u.left) st.flippedQuads = kernel::flipCrossingQuads(out, quadStart, options.writtenScale);
       if (options.maxDeviation > 0)
         st.deviation =
-            measureMeshDeviation(out, grid, options.normals, nullptr, nearFeatures.get());
+            measureMeshDeviation(out, grid, options.normals, &perTriangle, nearFeatures.get());
     }
     break;
   }
+  if (bounded && options.simplify)
+    simplifyWithinBound(out, perTriangle, grid, options, nearFeatures.get(), st);
   reportProgress(options.progress, "mesh", 1.0);
   if (stats) *stats = st;
   return out;

@@ -51,6 +51,13 @@ struct ExtractOptions {
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
+  /// With maxDeviation > 0 (and adaptivity > 0): simplify the bounded mesh (simplifyMesh,
+  /// every triangle's budget the bound less its measured deviation), and keep the result
+  /// when no triangle crosses another as written and its measured deviation is within the
+  /// bound (or within the mesher's own maximum, where refinement left it beyond); a crossing's
+  /// corners are frozen for the next attempt, up to kMaxSimplifyAttempts. For a whole mesh only:
+  /// collapses would move a tile's seams.
+  bool simplify = false;
   /// Voxels whose cells never merge (with adaptivity > 0), besides the sharp features': a
   /// tile's seams, so that both sides mesh them alike. Null: none.
   const openvdb::BoolTree* unmerged = nullptr;
@@ -62,6 +69,17 @@ constexpr int kMaxRefinements = 1;
 /// How many times it meshes again, at most, to split merged cells whose triangles cross
 /// (a split can make a new crossing next to the old one).
 constexpr int kMaxCrossingRefinements = 3;
+
+/// How many times extractSurface simplifies, at most, before it keeps the mesher's mesh.
+constexpr int kMaxSimplifyAttempts = 3;
+
+/// What ExtractOptions::simplify did.
+struct SimplifyReport {
+  size_t trianglesBefore = 0;  ///< 0: not run
+  size_t verticesRemoved = 0;  ///< by the attempt kept (0 when none was)
+  int attempts = 0;
+  bool kept = false;  ///< false: every attempt crossed or measured beyond the bound
+};
 
 /// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
 struct ExtractStats {
@@ -91,6 +109,7 @@ struct ExtractStats {
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
   /// bound or crossing another.
   size_t refinedCells = 0;
+  SimplifyReport simplification;
   /// The final mesh's distance to the zero set (only with maxDeviation > 0).
   std::optional<MeshDeviation> deviation;
 };
