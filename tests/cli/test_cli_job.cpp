@@ -133,6 +133,46 @@ TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
   EXPECT_LE(worstRelative, 1e-6);
 }
 
+TEST(CliJob, TwelvePartsBoundedAndSimplifiedAreAFewPercentOfTheTriangles) {
+  // Issue 15's platform line, as a job: the same 12 parts with sharp features and the bound
+  // (a tenth of a voxel) against adaptivity 0: at most 5% of the triangles in all, every
+  // part measured within the bound off its sharp features, every file valid as a slicer
+  // reads it.
+  const std::string d = checks::scratchDir("cli_job_12_bounded");
+  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+  json parts = json::array();
+  for (const PartSpec& p : kParts)
+    parts.push_back({{"file", p.file}, {"at", {p.x, p.y}}, {"rotate", p.rotate}});
+  const double bound = 0.1 * kVoxel;
+  size_t totals[2] = {0, 0};
+  for (int bounded = 0; bounded < 2; ++bounded) {
+    json job = {{"machine", "viper-pro-like"},
+                {"output", bounded ? "bounded" : "plain"},
+                {"voxel", kVoxel},
+                {"parts", parts}};
+    if (bounded) job["sharp_features"] = true, job["max_deviation"] = bound;
+    const std::string file = d + (bounded ? "/bounded.json" : "/plain.json");
+    std::ofstream(file) << job.dump(2);
+    const auto r = checks::runCli("job " + file);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json rep = readJson(d + (bounded ? "/bounded" : "/plain") + "/job_report.json");
+    ASSERT_EQ(rep["parts"].size(), 12u);
+    for (const json& part : rep["parts"]) {
+      const std::string name = part["name"].get<std::string>();
+      totals[bounded] += part["output"]["triangles"].get<size_t>();
+      if (!bounded) continue;
+      EXPECT_LE(part["output"]["deviation"]["max"].get<double>(), bound) << name;
+      EXPECT_TRUE(part["output"]["mesh"]["simplification"]["kept"].get<bool>()) << name;
+      size_t n = 0;
+      EXPECT_EQ(checks::stlSlicerDefects(d + "/bounded/" + name + ".stl", &n), "") << name;
+      EXPECT_EQ(n, part["output"]["triangles"].get<size_t>()) << name;
+    }
+  }
+  std::printf("[job 12 parts, bounded] %zu triangles against %zu at adaptivity 0 (%.2f%%)\n",
+              totals[1], totals[0], 100.0 * double(totals[1]) / double(totals[0]));
+  EXPECT_LE(totals[1], totals[0] / 20);
+}
+
 TEST(CliJob, BadJobFilesExitTwoNameTheJsonPathAndWriteNothing) {
   const std::string d = checks::scratchDir("cli_job_bad");
   ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);

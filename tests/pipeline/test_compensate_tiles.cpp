@@ -194,10 +194,17 @@ TEST(CompensateTiles, TilesWithSharpFeaturesMeshTheirSeamStripsPlain) {
     EXPECT_EQ(tiledBounded.mesh.crossingPairsLeft, 0u);
     EXPECT_LT(tiledBounded.toolpath.triangles.size(), tiled.toolpath.triangles.size() / 3);
     // The bound keeps the solid: the tiles' with their plain strips, and the one tile's.
+    // (The simplification cuts convex vertices a little: 4 to 5e-5 of the volume here,
+    // a mean of under 0.001 voxel over the surface.)
     EXPECT_NEAR(tiledBounded.toolpath.signedVolume(), tiled.toolpath.signedVolume(),
-                1e-5 * tiled.toolpath.signedVolume());
+                1e-4 * tiled.toolpath.signedVolume());
     EXPECT_NEAR(oneBounded.toolpath.signedVolume(), one.toolpath.signedVolume(),
-                1e-5 * one.toolpath.signedVolume());
+                1e-4 * one.toolpath.signedVolume());
+    // Each tile simplified its owned triangles, seams kept (the mesh is closed above).
+    EXPECT_TRUE(tiledBounded.mesh.simplification.kept);
+    EXPECT_TRUE(oneBounded.mesh.simplification.kept);
+    EXPECT_LT(tiledBounded.toolpath.triangles.size(),
+              tiledBounded.mesh.simplification.trianglesBefore / 4);
     ASSERT_TRUE(tiledBounded.deviation && oneBounded.deviation);
     EXPECT_LE(tiledBounded.deviation->max, std::max(oneBounded.deviation->max, bound) * 1.01);
     std::printf(

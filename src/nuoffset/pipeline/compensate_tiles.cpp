@@ -142,6 +142,16 @@ void mergeTile(openvdb::FloatGrid::Ptr& into, const openvdb::FloatGrid& from,
 }
 
 /// Add a tile's deviation to @a total (whose rms is a sum of squares until the end).
+/// A tile's simplification into the run's: counts summed, the most attempts, kept only if
+/// every tile's was.
+void addSimplification(SimplifyReport& total, const SimplifyReport& tile) {
+  if (!tile.trianglesBefore) return;
+  total.kept = total.trianglesBefore ? total.kept && tile.kept : tile.kept;
+  total.trianglesBefore += tile.trianglesBefore;
+  total.verticesRemoved += tile.verticesRemoved;
+  total.attempts = std::max(total.attempts, tile.attempts);
+}
+
 void addDeviation(MeshDeviation& total, const MeshDeviation& tile) {
   total.max = std::max(total.max, tile.max);
   total.rms += tile.rms * tile.rms * double(tile.samples);
@@ -354,8 +364,16 @@ class TiledRun {
     w.crossingPairsFound = xs.crossingPairsFound;
     w.crossingPairsLeft = xs.crossingPairsLeft;
     w.toolpathVoxels = activeVoxelsIn(*eroded, tile);
+    if (o_.simplify && r_.maxDeviation > 0 && r_.adaptivity > 0) {
+      // The owned triangles, open at the seams: a vertex the neighbour's triangles use has an
+      // open fan here, so it stays, with the seam's edges. (Freezing the seam strips as well
+      // kept 2.4 times the triangles on the 4 x 4 x 1 in block in 1 in tiles.) A crossing
+      // with the neighbour's triangles is left to the STL stream's check, which refuses it.
+      xo.pinned.clear();
+      w.deviation = simplifyWithinBound(w.owned, *eroded, xo, w.simplification);
+    }
     clock.stop("mesh");
-    if (o_.measureDeviation || r_.maxDeviation > 0) {
+    if (!w.deviation && (o_.measureDeviation || r_.maxDeviation > 0)) {
       w.deviation = measureMeshDeviation(w.owned, *eroded, normals.get());
       clock.stop("measure");
     }
@@ -385,6 +403,7 @@ class TiledRun {
       r_.mesh.foldTriangles += w.foldTriangles;
       r_.mesh.crossingPairsFound += w.crossingPairsFound;
       r_.mesh.crossingPairsLeft += w.crossingPairsLeft;
+      addSimplification(r_.mesh.simplification, w.simplification);
       if (!o_.streamToolpath) append(r_.toolpath, w.owned);
       r_.toolpathActiveVoxels += w.toolpathVoxels;
       if (w.deviation) addDeviation(deviation, *w.deviation);

@@ -398,12 +398,15 @@ namespace {
 /// @a perTriangle, simplified within the bound and kept if it crosses nothing as written and
 /// measures within the bound (or the mesher's own maximum, if that is larger); else the corners of
 /// what crossed or measured beyond are frozen and it is tried again.
-void simplifyWithinBound(TriangleMesh& mesh, const std::vector<float>& perTriangle,
-                         const openvdb::FloatGrid& grid, const ExtractOptions& options,
-                         const openvdb::BoolTree* nearFeatures, ExtractStats& st) {
+void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
+                      const openvdb::FloatGrid& grid, const ExtractOptions& options,
+                      const openvdb::BoolTree* nearFeatures, ExtractStats& st) {
   SimplifyReport& r = st.simplification;
   r.trianglesBefore = mesh.triangles.size();
   std::vector<uint8_t> frozen(mesh.vertices.size(), 0);
+  if (!options.pinned.empty())
+    for (size_t v = 0; v < mesh.vertices.size(); ++v)
+      frozen[v] = insideAny(mesh.vertices[v], options.pinned);
   SimplifyOptions so;
   so.maxError = options.maxDeviation;
   so.frozen = &frozen;
@@ -436,6 +439,21 @@ void simplifyWithinBound(TriangleMesh& mesh, const std::vector<float>& perTriang
 }
 
 }  // namespace
+
+MeshDeviation simplifyWithinBound(TriangleMesh& mesh, const openvdb::FloatGrid& grid,
+                                  const ExtractOptions& options, SimplifyReport& report) {
+  openvdb::BoolTree::Ptr nearFeatures;
+  if (options.normals)
+    nearFeatures = kernel::nearFeatureVoxels(*kernel::featureVoxels(*options.normals));
+  ExtractStats st;
+  std::vector<float> perTriangle;
+  st.deviation =
+      measureMeshDeviation(mesh, grid, options.normals, &perTriangle, nearFeatures.get());
+  if (options.maxDeviation > 0 && !mesh.triangles.empty())
+    simplifyMeasured(mesh, perTriangle, grid, options, nearFeatures.get(), st);
+  report = st.simplification;
+  return *st.deviation;
+}
 
 double adaptivityForDeviation(double maxDeviationVoxels) {
   return std::clamp(0.5 * maxDeviationVoxels * maxDeviationVoxels, 0.0, 1.0);
@@ -554,7 +572,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     break;
   }
   if (bounded && options.simplify)
-    simplifyWithinBound(out, perTriangle, grid, options, nearFeatures.get(), st);
+    simplifyMeasured(out, perTriangle, grid, options, nearFeatures.get(), st);
   reportProgress(options.progress, "mesh", 1.0);
   if (stats) *stats = st;
   return out;

@@ -55,8 +55,9 @@ struct ExtractOptions {
   /// every triangle's budget the bound less its measured deviation), and keep the result
   /// when no triangle crosses another as written and its measured deviation is within the
   /// bound (or within the mesher's own maximum, where refinement left it beyond); a crossing's
-  /// corners are frozen for the next attempt, up to kMaxSimplifyAttempts. For a whole mesh only:
-  /// collapses would move a tile's seams.
+  /// corners are frozen for the next attempt, up to kMaxSimplifyAttempts. Vertices in
+  /// @ref pinned stay and are not collapsed onto. Tiles simplify their owned triangles
+  /// instead (simplifyWithinBound).
   bool simplify = false;
   /// Voxels whose cells never merge (with adaptivity > 0), besides the sharp features': a
   /// tile's seams, so that both sides mesh them alike. Null: none.
@@ -119,6 +120,14 @@ struct ExtractStats {
 /// 1 - cos theta ~ theta^2 / 2, and its chord's sagitta is L^2 / (8 R) with R = L / theta, so
 /// theta <= 8 D / L gives adaptivity 32 D^2 / L^2, at L = 8: D^2 / 2 (capped at 1).
 double adaptivityForDeviation(double maxDeviationVoxels);
+
+/// Simplify @a mesh, extractSurface's mesh of @a grid or a tile's owned part of it (open at
+/// the seams: the seams' vertices and edges stay), as ExtractOptions::simplify does, with
+/// @a options' maxDeviation, normals and writtenScale; vertices in options.pinned are kept
+/// and never collapsed onto. It measures @a mesh first (measureMeshDeviation).
+/// \return the measured deviation of the mesh left in @a mesh: the simplified one if kept.
+MeshDeviation simplifyWithinBound(TriangleMesh& mesh, const openvdb::FloatGrid& grid,
+                                  const ExtractOptions& options, SimplifyReport& report);
 
 /// Mesh the zero iso-surface of @a grid (world units). Quads are split into triangles along
 /// their shorter diagonal, and the winding is made outward (counter-clockwise seen from

@@ -93,6 +93,7 @@ std::string tileWorkBytes(const TileWork& w) {
   for (size_t n : {w.sharpVertices, w.untangledVertices, w.unprojectedVertices, w.foldTriangles,
                    w.crossingPairsFound, w.crossingPairsLeft})
     out.pod(uint64_t(n));
+  out.pod(w.simplification);
   out.array(w.owned.vertices);
   out.array(w.owned.triangles);
   out.pod(uint8_t(w.deviation.has_value()));
@@ -144,6 +145,7 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   for (size_t* n : {&w.sharpVertices, &w.untangledVertices, &w.unprojectedVertices,
                     &w.foldTriangles, &w.crossingPairsFound, &w.crossingPairsLeft})
     *n = in.pod<uint64_t>();
+  w.simplification = in.pod<SimplifyReport>();
   w.owned.vertices = in.array<Vec3>();
   w.owned.triangles = in.array<std::array<uint32_t, 3>>();
   if (in.pod<uint8_t>()) w.deviation = in.pod<MeshDeviation>();

@@ -10,6 +10,7 @@
 
 #include "nuoffset/mesh/triangle_mesh.h"
 #include "nuoffset/progress.h"
+#include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/level_set.h"
 #include "nuoffset/volume/morphology.h"
 #include "nuoffset/volume/probe.h"
@@ -34,6 +35,7 @@ struct TileWork {
   size_t foldTriangles = 0;
   size_t crossingPairsFound = 0;
   size_t crossingPairsLeft = 0;
+  SimplifyReport simplification;  ///< of the owned triangles
   TriangleMesh owned;
   std::optional<MeshDeviation> deviation;  ///< when measured
   std::vector<StageTiming> timings;
