@@ -342,14 +342,14 @@ TEST(Cli, BoundedAdaptiveMeshWithSharpFeatures) {
   std::printf("box 0.5 in at 0.004 in: %zu triangles plain, %zu bounded (%.1f%%); mesh %s\n", tp,
               tb, 100.0 * double(tb) / double(tp), b["output"]["mesh"].dump().c_str());
   EXPECT_LT(tb, tp / 50);  // 1.0% measured (11% before the simplification): edges remain
-  // The simplification, as the report states it; --no-simplify writes the mesher's mesh.
+  // The simplification, as the report states it; --no-mesh-simplify writes the mesher's mesh.
   const nlohmann::json& simple = b["output"]["mesh"]["simplification"];
   EXPECT_TRUE(simple["kept"].get<bool>()) << simple.dump();
   EXPECT_GT(simple["triangles_before"].get<size_t>(), 10 * tb);
   EXPECT_TRUE(p["output"]["mesh"]["simplification"].is_null());
   EXPECT_LE(b["output"]["deviation"]["max"].get<double>(), 0.0004);
   const CliRun unsimplified =
-      run(base + "--sharp-features --max-deviation 0.0004 --no-simplify -o " + d +
+      run(base + "--sharp-features --max-deviation 0.0004 --no-mesh-simplify -o " + d +
           "/unsimplified.stl --report " + d + "/unsimplified.json");
   ASSERT_EQ(unsimplified.code, 0) << unsimplified.err;
   std::ifstream uin(d + "/unsimplified.json");
@@ -368,7 +368,7 @@ TEST(Cli, BoundedAdaptiveMeshWithSharpFeatures) {
   EXPECT_EQ(n, tb);
   for (const char* bad :
        {"--max-deviation -0.001", "--max-deviation 0", "--max-deviation 0.0004 --adaptivity 0.1",
-        "--adaptivity 2", "--no-simplify"}) {
+        "--adaptivity 2", "--no-mesh-simplify"}) {
     const CliRun r = run(base + bad + " -o " + d + "/bad.stl");
     EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
     EXPECT_NE(r.err.find(std::string(bad).substr(0, 12)), std::string::npos) << r.err;

@@ -126,7 +126,7 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
                   "of --max-deviation (0: one vertex per surface voxel)")
       ->check(CLI::Range(0.0, 1.0))
       ->excludes(bound);
-  sub->add_flag("--no-simplify", flags->noSimplify,
+  sub->add_flag("--no-mesh-simplify", flags->noSimplify,
                 "Expert: write the bounded mesher's mesh as it is, without the error-bounded "
                 "simplification that follows --max-deviation")
       ->needs(bound);

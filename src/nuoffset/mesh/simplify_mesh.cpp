@@ -1,6 +1,7 @@
 // simplifyMesh: half-edge collapses in passes over the vertices, each collapse checked for
-// topology (one closed fan, the link condition), shape (no turned or degenerate triangle, a
-// valence cap) and accumulated error (removed vertex to the triangles that replace its fan).
+// error (cheapest first: the kept vertex's quadric; the removed vertex's distance to its new
+// fan and each new triangle's covered-surface quadric), shape (no turned or degenerate
+// triangle, a valence cap) and topology (one closed fan, the link condition).
 #include "nuoffset/mesh/simplify_mesh.h"
 
 #include <algorithm>
@@ -19,8 +20,8 @@ double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
 }
 
 /// The area-weighted sum of squared distances to a set of planes (Garland and Heckbert's
-/// quadric), with the weights' sum: at(p) / area is p's mean squared distance (mesh units^2)
-/// to the planes, over the area of the triangles that had them. (Area weighting keeps the
+/// quadric), with the weights' sum, so that rmsDistance(p) is p's root-mean-square distance
+/// to the planes over the area of the triangles that had them. (Area weighting keeps the
 /// normals of small triangles, which rounding tilts most, from dominating it.)
 struct Quadric {
   double xx = 0, xy = 0, xz = 0, xw = 0, yy = 0, yz = 0, yw = 0, zz = 0, zw = 0, ww = 0;
