@@ -44,14 +44,21 @@ const PartSpec kParts[12] = {
 };
 constexpr double kVoxel = 0.005, kLayer = 0.02;
 
-}  // namespace
-
-TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
-  const std::string d = checks::scratchDir("cli_job_12");
-  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
+/// kParts as a job file's "parts", in a fresh folder @a name with the demo parts in it.
+json twelveParts(const std::string& name, std::string& dir) {
+  dir = checks::scratchDir(name);
+  EXPECT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + dir), 0);
   json parts = json::array();
   for (const PartSpec& p : kParts)
     parts.push_back({{"file", p.file}, {"at", {p.x, p.y}}, {"rotate", p.rotate}});
+  return parts;
+}
+
+}  // namespace
+
+TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
+  std::string d;
+  const json parts = twelveParts("cli_job_12", d);
   const json job = {{"machine", "viper-pro-like"},
                     {"output", "out"},
                     {"voxel", kVoxel},
@@ -138,11 +145,8 @@ TEST(CliJob, TwelvePartsBoundedAndSimplifiedAreAFewPercentOfTheTriangles) {
   // (a tenth of a voxel) against adaptivity 0: at most 5% of the triangles in all, every
   // part measured within the bound off its sharp features, every file valid as a slicer
   // reads it.
-  const std::string d = checks::scratchDir("cli_job_12_bounded");
-  ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
-  json parts = json::array();
-  for (const PartSpec& p : kParts)
-    parts.push_back({{"file", p.file}, {"at", {p.x, p.y}}, {"rotate", p.rotate}});
+  std::string d;
+  const json parts = twelveParts("cli_job_12_bounded", d);
   const double bound = 0.1 * kVoxel;
   size_t totals[2] = {0, 0};
   for (int bounded = 0; bounded < 2; ++bounded) {

@@ -394,10 +394,34 @@ openvdb::BoolTree::Ptr kernel::nearFeatureVoxels(const openvdb::BoolTree& featur
 
 namespace {
 
+/// The share of the bound the simplification may spend: its error figures are root mean
+/// squares, not bounds, and what measures beyond the bound costs another attempt (the
+/// armadillo at 2 in, 0.005 in, at the corner: 3 attempts at the whole bound, 2 at 0.8, for
+/// 19% more triangles; the 12-part demo job: 0.35% of adaptivity 0's triangles, 0.40%).
+constexpr double kSimplifyShare = 0.8;
+
+/// Freeze every vertex of @a mesh's triangles whose bounding boxes meet those of
+/// @a simple's triangles @a bad (their corners' indices in @a mesh: @a source): the region
+/// where a simplification crossed or measured beyond stays as the mesher made it, on every
+/// sheet there (freezing only the corners let the neighbours cross again).
+void freezeAround(const TriangleMesh& mesh, const TriangleMesh& simple,
+                  const std::vector<uint32_t>& bad, const std::vector<uint32_t>& source,
+                  std::vector<uint8_t>& frozen) {
+  TriangleMesh both = mesh;  // mesh's triangles, then the bad ones (on mesh's vertices)
+  std::vector<uint32_t> seeds;
+  for (uint32_t t : bad) {
+    const auto& tri = simple.triangles[t];
+    seeds.push_back(uint32_t(both.triangles.size()));
+    both.triangles.push_back({source[tri[0]], source[tri[1]], source[tri[2]]});
+  }
+  for (uint32_t t : kernel::trianglesMeeting(both, seeds))
+    for (uint32_t v : both.triangles[t]) frozen[v] = 1;
+}
+
 /// The bounded mesher's last phase (ExtractOptions::simplify): @a mesh, measured
 /// @a perTriangle, simplified within the bound and kept if it crosses nothing as written and
-/// measures within the bound (or the mesher's own maximum, if that is larger); else the corners of
-/// what crossed or measured beyond are frozen and it is tried again.
+/// measures within the bound (or the mesher's own maximum, if that is larger); else the region
+/// around what crossed or measured beyond is frozen (freezeAround) and it is tried again.
 void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
                       const openvdb::FloatGrid& grid, const ExtractOptions& options,
                       const openvdb::BoolTree* nearFeatures, ExtractStats& st) {
@@ -408,7 +432,7 @@ void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
     for (size_t v = 0; v < mesh.vertices.size(); ++v)
       frozen[v] = insideAny(mesh.vertices[v], options.pinned);
   SimplifyOptions so;
-  so.maxError = options.maxDeviation;
+  so.maxError = kSimplifyShare * options.maxDeviation;
   so.frozen = &frozen;
   std::vector<uint32_t> source;
   std::vector<float> beyond;
@@ -432,8 +456,7 @@ void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
       for (size_t t = 0; t < beyond.size(); ++t)
         if (beyond[t] > limit) bad.push_back(uint32_t(t));
     }
-    for (uint32_t t : bad)
-      for (uint32_t v : simple.triangles[t]) frozen[source[v]] = 1;
+    freezeAround(mesh, simple, bad, source, frozen);
   }
   r.attempts = kMaxSimplifyAttempts;
 }

@@ -52,10 +52,11 @@ struct ExtractOptions {
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
   int projectionSteps = 3;
   /// With maxDeviation > 0 (and adaptivity > 0): simplify the bounded mesh (simplifyMesh,
-  /// every triangle's budget the bound less its measured deviation), and keep the result
+  /// with 0.8 of the bound, less each triangle's measured deviation), and keep the result
   /// when no triangle crosses another as written and its measured deviation is within the
-  /// bound (or within the mesher's own maximum, where refinement left it beyond); a crossing's
-  /// corners are frozen for the next attempt, up to kMaxSimplifyAttempts. Vertices in
+  /// bound (or within the mesher's own maximum, where refinement left it beyond); else the
+  /// mesher's triangles around what failed are frozen for the next attempt, up to
+  /// kMaxSimplifyAttempts. Vertices in
   /// @ref pinned stay and are not collapsed onto. Tiles simplify their owned triangles
   /// instead (simplifyWithinBound).
   bool simplify = false;
