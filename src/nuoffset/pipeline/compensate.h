@@ -84,7 +84,7 @@ struct CompensateOptions {
   /// 0). kDefaultMaxDeviationVoxels is the value the issue asks for as a default.
   double maxDeviation = 0;
   /// With maxDeviation: simplify the bounded mesh within the bound (ExtractOptions::
-  /// simplify) in a whole-part run. Tiled runs do not simplify: a collapse would move a seam.
+  /// simplify; in a tiled run each tile's owned triangles, its seams kept).
   bool simplify = true;
   /// Expert override: volumeToMesh adaptivity in [0, 1], used as it is (no bound; the
   /// deviation is still measured). Unset: derived from maxDeviation.

@@ -141,7 +141,6 @@ void mergeTile(openvdb::FloatGrid::Ptr& into, const openvdb::FloatGrid& from,
   }
 }
 
-/// Add a tile's deviation to @a total (whose rms is a sum of squares until the end).
 /// A tile's simplification into the run's: counts summed, the most attempts, kept only if
 /// every tile's was.
 void addSimplification(SimplifyReport& total, const SimplifyReport& tile) {
@@ -152,6 +151,7 @@ void addSimplification(SimplifyReport& total, const SimplifyReport& tile) {
   total.attempts = std::max(total.attempts, tile.attempts);
 }
 
+/// Add a tile's deviation to @a total (whose rms is a sum of squares until the end).
 void addDeviation(MeshDeviation& total, const MeshDeviation& tile) {
   total.max = std::max(total.max, tile.max);
   total.rms += tile.rms * tile.rms * double(tile.samples);
