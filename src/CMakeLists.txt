@@ -47,6 +47,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/compensation_field.cpp
   nuoffset/volume/renormalize.cpp
   nuoffset/volume/extract.cpp
+  nuoffset/volume/simplify_within_bound.cpp
   nuoffset/volume/kernel/mesh_crossings.cpp
   nuoffset/volume/probe.cpp
   # layers, io

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <vector>
 
 namespace nuoffset {
 
@@ -99,5 +100,12 @@ struct Box3 {
   Vec3 size() const { return max - min; }
   Vec3 center() const { return (min + max) * 0.5; }
 };
+
+/// Whether @a p lies in one of @a boxes (closed boxes, Box3::contains).
+inline bool insideAny(const Vec3& p, const std::vector<Box3>& boxes) {
+  for (const Box3& b : boxes)
+    if (b.contains(p)) return true;
+  return false;
+}
 
 }  // namespace nuoffset

@@ -10,6 +10,7 @@
 #include "nuoffset/progress.h"
 #include "nuoffset/volume/level_set.h"
 #include "nuoffset/volume/probe.h"
+#include "nuoffset/volume/simplify_within_bound.h"
 
 namespace nuoffset {
 
@@ -72,17 +73,6 @@ constexpr int kMaxRefinements = 1;
 /// (a split can make a new crossing next to the old one).
 constexpr int kMaxCrossingRefinements = 3;
 
-/// How many times extractSurface simplifies, at most, before it keeps the mesher's mesh.
-constexpr int kMaxSimplifyAttempts = 3;
-
-/// What ExtractOptions::simplify did.
-struct SimplifyReport {
-  size_t trianglesBefore = 0;  ///< 0: not run
-  size_t verticesRemoved = 0;  ///< by the attempt kept (0 when none was)
-  int attempts = 0;
-  bool kept = false;  ///< false: every attempt crossed or measured beyond the bound
-};
-
 /// What extractSurface did. The vertex counters count ExtractOptions::countedIn's vertices.
 struct ExtractStats {
   /// Placed at a quadratic-error point (and left there, or halfway back to the projection
@@ -121,14 +111,6 @@ struct ExtractStats {
 /// 1 - cos theta ~ theta^2 / 2, and its chord's sagitta is L^2 / (8 R) with R = L / theta, so
 /// theta <= 8 D / L gives adaptivity 32 D^2 / L^2, at L = 8: D^2 / 2 (capped at 1).
 double adaptivityForDeviation(double maxDeviationVoxels);
-
-/// Simplify @a mesh, extractSurface's mesh of @a grid or a tile's owned part of it (open at
-/// the seams: the seams' vertices and edges stay), as ExtractOptions::simplify does, with
-/// @a options' maxDeviation, normals and writtenScale; vertices in options.pinned are kept
-/// and never collapsed onto. It measures @a mesh first (measureMeshDeviation).
-/// \return the measured deviation of the mesh left in @a mesh: the simplified one if kept.
-MeshDeviation simplifyWithinBound(TriangleMesh& mesh, const openvdb::FloatGrid& grid,
-                                  const ExtractOptions& options, SimplifyReport& report);
 
 /// Mesh the zero iso-surface of @a grid (world units). Quads are split into triangles along
 /// their shorter diagonal, and the winding is made outward (counter-clockwise seen from
