@@ -4,8 +4,12 @@
 // Prints one line per run with the defects before the repair and in the file, and a total.
 //
 //   build/bench/bench_mesh_validity [--models DIR] [--size IN] [--voxels V1,V2,...]
-//       [--parts NAME,...] [--sharp-features] [--max-deviation VOXELS] [--no-predicted]
+//       [--parts NAME,...] [--no-sharp-features] [--max-deviation VOXELS] [--no-predicted]
 //       [--sample]
+//
+// The meshes are compensate's defaults: sharp features, and the bound a tenth of a voxel
+// (kDefaultMaxDeviationVoxels); --no-sharp-features and --max-deviation 0 (adaptivity 0, no
+// bound) give the mesher's plain mesh. --sharp-features is accepted (the default).
 //
 // Default: ../shared/models/parts, each part scaled to 2 in, voxels 0.004,0.005,0.006 in, at
 // the platform centre, the +x+y corner, the -x edge and the -y edge of viper-pro-like, turned
@@ -68,9 +72,9 @@ bool check(const TriangleMesh& mesh, const std::string& path, double voxel, cons
 int main(int argc, char** argv) {
   std::string models = "../shared/models/parts";
   if (!fs::is_directory(models)) models = "../../shared/models/parts";
-  double size = 2.0, maxDeviationVoxels = 0;
+  double size = 2.0, maxDeviationVoxels = kDefaultMaxDeviationVoxels;
   std::vector<std::string> voxels{"0.004", "0.005", "0.006"}, only;
-  bool sharp = false, predicted = true, sample = false;
+  bool sharp = true, predicted = true, sample = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -84,6 +88,8 @@ int main(int argc, char** argv) {
       only = split(next());
     else if (a == "--sharp-features")
       sharp = true;
+    else if (a == "--no-sharp-features")
+      sharp = false;
     else if (a == "--max-deviation")
       maxDeviationVoxels = std::atof(next().c_str());
     else if (a == "--no-predicted")

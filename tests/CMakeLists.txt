@@ -54,7 +54,7 @@ if(TARGET bench_mesh_validity)
   # COST: the longest test (seconds at dc05c76), started first on a run with no cost data.
   set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
     COST 485)
-  # The opt-in mesher (--sharp-features --max-deviation, a tenth of a voxel) on the part whose
+  # The default mesher (sharp features, the bound a tenth of a voxel) on the part whose
   # merged cells crossed: refused twice in 8 runs while one split of crossing cells was all
   # there was (a split made a new crossing next to the old one).
   add_test(NAME pipeline.mesh_validity_bounded_screw

@@ -151,7 +151,7 @@ void writeTextAtomically(const std::string& path, const std::string& text,
     if (!out) throw IoError(path + ": cannot create " + what + " file");
     out << text;
     out.close();
-    if (!out) throw IoError(path + ": write failed");
+    if (!out) throw IoError(path + ": write failed (" + what + " file; disk full?)");
   });
 }
 

@@ -325,17 +325,21 @@ TEST(Cli, ARefusedToolpathIsNotWrittenAndItsReportSaysWhy) {
 namespace {
 
 TEST(Cli, BoundedAdaptiveMeshWithSharpFeatures) {
-  // --sharp-features --max-deviation: fewer triangles, the bound and what the mesher did in
-  // the report, a valid file; bad values and conflicting flags are refused with nothing
-  // written.
+  // The default mesh (sharp features, the bound a tenth of a voxel, simplified) against the
+  // plain one (--adaptivity 0 --no-sharp-features): fewer triangles, the bound and what the
+  // mesher did in the report, a valid file, the same bytes as the flags given explicitly;
+  // bad values and conflicting flags are refused with nothing written.
   const std::string d = checks::scratchDir("cli_bounded");
   writeStl(makeBox({0, 0, 0.25}, {0.5, 0.5, 0.5}, 17), d + "/box.stl");
   const std::string base = "-q compensate " + d + "/box.stl --at 13,10 --voxel 0.004 ";
-  const CliRun plain = run(base + "-o " + d + "/plain.stl --report " + d + "/plain.json");
+  const CliRun plain = run(base + "--adaptivity 0 --no-sharp-features -o " + d +
+                           "/plain.stl --report " + d + "/plain.json");
   ASSERT_EQ(plain.code, 0) << plain.err;
-  const CliRun bounded = run(base + "--sharp-features --max-deviation 0.0004 -o " + d +
-                             "/bounded.stl --report " + d + "/bounded.json");
+  const CliRun bounded = run(base + "-o " + d + "/bounded.stl --report " + d + "/bounded.json");
   ASSERT_EQ(bounded.code, 0) << bounded.err;
+  const CliRun given = run(base + "--sharp-features --max-deviation 0.0004 -o " + d + "/given.stl");
+  ASSERT_EQ(given.code, 0) << given.err;
+  EXPECT_TRUE(checks::slurp(d + "/given.stl") == checks::slurp(d + "/bounded.stl"));
   std::ifstream pin(d + "/plain.json"), bin(d + "/bounded.json");
   const nlohmann::json p = nlohmann::json::parse(pin), b = nlohmann::json::parse(bin);
   const size_t tp = p["output"]["triangles"], tb = b["output"]["triangles"];
@@ -368,7 +372,7 @@ TEST(Cli, BoundedAdaptiveMeshWithSharpFeatures) {
   EXPECT_EQ(n, tb);
   for (const char* bad :
        {"--max-deviation -0.001", "--max-deviation 0", "--max-deviation 0.0004 --adaptivity 0.1",
-        "--adaptivity 2", "--no-mesh-simplify"}) {
+        "--adaptivity 2", "--no-mesh-simplify --adaptivity 0"}) {
     const CliRun r = run(base + bad + " -o " + d + "/bad.stl");
     EXPECT_EQ(r.code, 2) << bad << "\n" << r.err;
     EXPECT_NE(r.err.find(std::string(bad).substr(0, 12)), std::string::npos) << r.err;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli/cli_run.h"
@@ -76,13 +77,16 @@ TEST(Cli3mf, AJobWritesEveryToolpathAsThreeMfWithItsOwnUnit) {
                       {"file": "frame.stl", "at": [12, 9], "name": "b", "units": "in"}]})";
   const auto r = checks::runCli("-q job " + d + "/job.json");
   ASSERT_EQ(r.code, 0) << r.err;
+  const auto report = nlohmann::json::parse(checks::slurp(d + "/out/job_report.json"));
   for (const char* name : {"a", "b"}) {
     EXPECT_FALSE(std::filesystem::exists(d + "/out/" + name + ".stl"));
+    const auto& part = report["parts"][name[0] == 'a' ? 0 : 1];
     ThreeMfInfo info;
     const TriangleMesh m = read3mf(d + "/out/" + name + ".3mf", &info);
     EXPECT_EQ(info.unit, Unit::Inch);
     EXPECT_NE(info.objectName.find(name), std::string::npos) << info.objectName;
-    EXPECT_GT(m.triangles.size(), 1000u);
+    EXPECT_EQ(m.triangles.size(), part["output"]["triangles"].get<size_t>()) << name;
+    EXPECT_GT(m.triangles.size(), 12u);
     EXPECT_EQ(checks::watertightOutward(m), "");
   }
   std::ofstream(d + "/bad.json")

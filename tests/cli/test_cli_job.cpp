@@ -141,10 +141,10 @@ TEST(CliJob, TwelvePartsMatchSinglePartRuns) {
 }
 
 TEST(CliJob, TwelvePartsBoundedAndSimplifiedAreAFewPercentOfTheTriangles) {
-  // Issue 15's platform line, as a job: the same 12 parts with sharp features and the bound
-  // (a tenth of a voxel) against adaptivity 0: at most 5% of the triangles in all, every
-  // part measured within the bound off its sharp features, every file valid as a slicer
-  // reads it.
+  // Issue 15's platform line, as a job: the same 12 parts with the defaults (sharp features,
+  // the bound a tenth of a voxel) against adaptivity 0 without sharp features: at most 5% of
+  // the triangles in all, every part measured within the bound off its sharp features, every
+  // file valid as a slicer reads it.
   std::string d;
   const json parts = twelveParts("cli_job_12_bounded", d);
   const double bound = 0.1 * kVoxel;
@@ -154,7 +154,7 @@ TEST(CliJob, TwelvePartsBoundedAndSimplifiedAreAFewPercentOfTheTriangles) {
                 {"output", bounded ? "bounded" : "plain"},
                 {"voxel", kVoxel},
                 {"parts", parts}};
-    if (bounded) job["sharp_features"] = true, job["max_deviation"] = bound;
+    if (!bounded) job["sharp_features"] = false, job["adaptivity"] = 0;  // else the defaults
     const std::string file = d + (bounded ? "/bounded.json" : "/plain.json");
     std::ofstream(file) << job.dump(2);
     const auto r = checks::runCli("job " + file);
@@ -292,10 +292,13 @@ TEST(CliJob, APartThatFailsWhileRunningStopsTheJobWithoutAReport) {
 TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
   // The frame at 0.003 in needs about 0.32 GiB whole; under a 0.3 GiB budget the job runs it
   // in tiles, writing its STL tile by tile (ValidStlStream), and stays near the estimate.
+  // The plain mesh (adaptivity 0, no sharp features) is the one-tile run's; the default
+  // (bounded) mesh keeps the seams' cells, so it is checked for validity and volume.
   const std::string d = checks::scratchDir("cli_job_tiles");
   ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + " -q make-demo " + d), 0);
   std::ofstream(d + "/job.json") << R"({"machine": "viper-pro-like", "output": "out",
-      "voxel": 0.003, "parts": [{"file": "frame.stl", "at": [-13, -10]}]})";
+      "voxel": 0.003, "adaptivity": 0, "sharp_features": false,
+      "parts": [{"file": "frame.stl", "at": [-13, -10]}]})";
   const auto r = checks::runCli("--memory-budget 0.3 job " + d + "/job.json");
   ASSERT_EQ(r.code, 0) << r.err;
   const json rep = readJson(d + "/out/job_report.json");
@@ -315,9 +318,9 @@ TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
   EXPECT_LE(part["memory_bytes"]["peak_rss"].get<double>(), 1.15 * estimate);
 #endif
   // The tiles' triangles are a forced one-tile run's: the same count and volume.
-  const auto one =
-      checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +
-                     "--tile-size 100 -o " + d + "/one.stl --report " + d + "/one.json");
+  const auto one = checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +
+                                  "--adaptivity 0 --no-sharp-features --tile-size 100 -o " + d +
+                                  "/one.stl --report " + d + "/one.json");
   ASSERT_EQ(one.code, 0) << one.err;
   const json single = readJson(d + "/one.json");
   EXPECT_EQ(part["output"]["triangles"], single["output"]["triangles"]);
@@ -329,4 +332,26 @@ TEST(CliJob, APartOverTheBudgetRunsInTilesAndItsStlIsStreamedValid) {
       part["resolution"]["tiles"]["count"].get<int>(),
       part["resolution"]["tiles"]["side_voxels"].get<int>(), triangles, estimate / (1 << 20),
       part["memory_bytes"]["peak_rss"].get<double>() / (1 << 20));
+  // The default mesh in the same tiles.
+  std::ofstream(d + "/default.json") << R"({"machine": "viper-pro-like", "output": "dflt",
+      "voxel": 0.003, "parts": [{"file": "frame.stl", "at": [-13, -10]}]})";
+  const auto b = checks::runCli("--memory-budget 0.3 job " + d + "/default.json");
+  ASSERT_EQ(b.code, 0) << b.err;
+  const json bounded = readJson(d + "/dflt/job_report.json")["parts"][0];
+  EXPECT_GT(bounded["resolution"]["tiles"]["count"].get<int>(), 1);
+  size_t fewer = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(d + "/dflt/frame.stl", &fewer), "");
+  EXPECT_LT(fewer, triangles / 5);
+  const auto whole =
+      checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.003 " +
+                     "--tile-size 100 -o " + d + "/whole.stl --report " + d + "/whole.json");
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const double volume = readJson(d + "/whole.json")["output"]["volume"].get<double>();
+  EXPECT_NEAR(bounded["output"]["volume"].get<double>(), volume, 1e-4 * volume);
+#ifndef __SANITIZE_ADDRESS__
+  EXPECT_LE(bounded["memory_bytes"]["peak_rss"].get<double>(),
+            1.15 * bounded["memory_bytes"]["estimated_peak"].get<double>());
+#endif
+  std::printf("[job tiles] default mesh: %zu triangles (%.1f%%)\n", fewer,
+              100.0 * double(fewer) / double(triangles));
 }

@@ -82,14 +82,14 @@ TEST(CliMpi, TwoRanksShareTheTilesOfAPartOverTheBudgetByteForByte) {
 #ifndef NUOFFSET_MPIRUN
   GTEST_SKIP() << "built without MPI (install libopenmpi-dev openmpi-bin)";
 #else
-  // Under a 0.25 GiB budget per rank the frame at 0.003 in runs in tiles: both ranks
+  // Under a 0.3 GiB budget per rank the frame at 0.003 in runs in tiles: both ranks
   // compute some of them and rank 0 writes it; the cube fits and goes whole to one rank.
   const std::string d = checks::demoFolder("cli_mpi_tiles");
   std::ofstream(d + "/job.json") << R"({"machine": "viper-pro-like", "output": "out",
       "voxel": 0.003, "layers": {"file": "platform.cli", "thickness": 0.03},
       "parts": [{"file": "frame.stl", "at": [-13, -10]},
                 {"file": "cube_1in.stl", "at": [10, 8], "voxel": 0.012}]})";
-  const std::string one = d + "/one", two = d + "/two", flags = " -q --memory-budget 0.25 job ";
+  const std::string one = d + "/one", two = d + "/two", flags = " -q --memory-budget 0.3 job ";
   ASSERT_EQ(checks::shell(std::string(NUOFFSET_CLI) + flags + d + "/job.json -o " + one), 0);
   ASSERT_EQ(checks::shell(mpirun() + " -np 2 " + NUOFFSET_CLI + flags + d + "/job.json -o " + two +
                           " 2>" + d + "/mpi.err"),

@@ -53,12 +53,17 @@ TEST(CliRobust, OutputsAreByteIdenticalAcrossThreadCountsAndRuns) {
 }
 
 TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
-  // The 1 in cube at 0.0025 in: 1.9 M triangles, the writer's checks and, with .vdb and
-  // layers, the grids held for them. The estimate the budget is checked against must not be
-  // below what the run then takes (it was: 0.89 and 0.65 of the peak), nor far above it.
+  // The 1 in cube at 0.0025 in, plain (--adaptivity 0 --no-sharp-features): 1.9 M
+  // triangles, the writer's checks and, with .vdb and layers, the grids held for them. The
+  // estimate the budget is checked against must not be below what the run then takes (it
+  // was: 0.89 and 0.65 of the peak), nor far above it. The default mesh is estimated as the
+  // plain one (a bounded mesh of voxel-sized features keeps most cells: the Menger sponge,
+  // 74% of them), so there it must cover the peak and stay within 3 times it.
   const std::string d = checks::demoFolder("cli_estimate");
+  const std::string plain = " --adaptivity 0 --no-sharp-features";
   for (const std::string& extra :
-       {std::string(), " --vdb " + d + "/c.vdb --layers " + d + "/c.slc --layer-thickness 0.01"}) {
+       {plain, plain + " --vdb " + d + "/c.vdb --layers " + d + "/c.slc --layer-thickness 0.01",
+        std::string()}) {
     ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q compensate " + d +
                     "/cube_1in.stl --at 0,0 --voxel 0.0025 -o " + d + "/c.stl --report " + d +
                     "/c.json" + extra),
@@ -68,9 +73,12 @@ TEST(CliRobust, TheWholePartEstimateCoversThePeakRss) {
 #ifndef __SANITIZE_ADDRESS__  // AddressSanitizer's shadow memory and quarantine are not counted
     EXPECT_GE(estimate, peak) << extra;
 #endif
-    EXPECT_LE(estimate, 1.5 * peak) << extra;
+    EXPECT_LE(estimate, (extra.empty() ? 3.0 : 1.5) * peak) << extra;
     std::printf("[estimate]%s: %.0f MB estimated, %.0f MB peak RSS\n",
-                extra.empty() ? "" : " with .vdb and layers", estimate / 1e6, peak / 1e6);
+                extra.empty()    ? " default mesh"
+                : extra == plain ? " plain mesh"
+                                 : " plain mesh with .vdb and layers",
+                estimate / 1e6, peak / 1e6);
   }
 }
 
@@ -78,12 +86,14 @@ TEST(CliRobust, TheCurvedAndSharpFeaturesEstimatesCoverTheirPeaks) {
   // A sphere is curved everywhere: its mesh has 1.5 times the triangles per unit of area of
   // an axis-aligned part (2.9 per voxel face, where the estimate counted 2.2 and stayed 3%
   // under the peak), and every leaf of the erosion's Hermite normals is a full leaf, held by
-  // --sharp-features through the mesh's stage (not counted before either).
+  // sharp features through the mesh's stage (not counted before either). Both runs are
+  // at adaptivity 0, whose mesh the estimate counts.
   const std::string d = checks::scratchDir("cli_estimate_sharp");
   writeStl(makeSphere({0, 0, 0.4}, 0.4, 6), d + "/sphere.stl");
   double estimates[2] = {0, 0}, peaks[2] = {0, 0};
   for (int sharp = 0; sharp < 2; ++sharp) {
-    const std::string flag = sharp ? " --sharp-features" : "";
+    const std::string flag =
+        std::string(" --adaptivity 0") + (sharp ? " --sharp-features" : " --no-sharp-features");
     ASSERT_EQ(shell(std::string(NUOFFSET_CLI) + " -q compensate " + d +
                     "/sphere.stl --at 3,3 --voxel 0.002 -o " + d + "/s.stl --report " + d +
                     "/s.json" + flag),

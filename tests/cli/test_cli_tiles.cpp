@@ -13,8 +13,12 @@ namespace fs = std::filesystem;
 using checks::demoFolder;
 
 TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
+  // The plain mesh (adaptivity 0, no sharp features), whose tiles are the one tile's
+  // triangles; the default (bounded) mesh then gives the same layers and a valid STL.
   const std::string d = demoFolder("cli_tiles");
-  const std::string common = "-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.005 ";
+  const std::string common = "-q compensate " + d +
+                             "/frame.stl --at -13,-10 --voxel 0.005 --adaptivity 0 "
+                             "--no-sharp-features ";
   for (const char* run : {"one", "tiled"}) {
     const std::string size = std::string(run) == "one" ? "100" : "0.25";
     const auto r = checks::runCli(
@@ -34,6 +38,24 @@ TEST(CliTiles, TilesGiveTheOneTileLayersByteForByte) {
   EXPECT_EQ(one["triangles"], tiled["triangles"]);
   EXPECT_NEAR(one["volume"].get<double>(), tiled["volume"].get<double>(),
               1e-9 * one["volume"].get<double>());
+  // The default mesh, in one tile and in tiles: the volumes agree within 5e-4 (1.3e-4
+  // measured, a mean of 0.002 voxel over the frame's 3.2 in^2: the seams' cells are not
+  // merged or simplified; the sharp edges make both larger than the plain mesh's bevels).
+  for (const char* run : {"bounded_one", "bounded"}) {
+    const std::string size = std::string(run) == "bounded" ? "0.25" : "100";
+    const auto r =
+        checks::runCli("-q compensate " + d + "/frame.stl --at -13,-10 --voxel 0.005 " +
+                       "--tile-size " + size + " -o " + d + "/" + run + ".stl --layers " + d + "/" +
+                       run + ".slc --layer-thickness 0.005 --report " + d + "/" + run + ".json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(checks::slurp(d + "/one.slc"), checks::slurp(d + "/" + run + ".slc")) << run;
+    EXPECT_EQ(checks::stlSlicerDefects(d + "/" + run + ".stl"), "") << run;
+  }
+  const auto whole = nlohmann::json::parse(checks::slurp(d + "/bounded_one.json"))["output"];
+  const auto bounded = nlohmann::json::parse(checks::slurp(d + "/bounded.json"))["output"];
+  EXPECT_LT(bounded["triangles"].get<size_t>(), one["triangles"].get<size_t>() / 5);
+  EXPECT_NEAR(whole["volume"].get<double>(), bounded["volume"].get<double>(),
+              5e-4 * whole["volume"].get<double>());
 }
 
 TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {
@@ -50,12 +72,13 @@ TEST(CliTiles, BadTileUseExitsTwoAndWritesNothing) {
 }
 
 TEST(CliTiles, TheStreamedStlIsRepairedAsTheWholeMeshWriterRepairsIt) {
-  // The demo frame at (10, 8) in 0.25 in tiles: its toolpath has two zero-area triangles
+  // The demo frame at (10, 8) in 0.25 in tiles, plain: its toolpath has two zero-area triangles
   // whose removal also mends two pinched vertices. The STL is streamed tile by tile; a 3MF
   // is still written by the whole-mesh writer: both must find and repair the same.
   const std::string d = demoFolder("cli_tiles_repair");
-  const std::string common =
-      "-q compensate " + d + "/frame.stl --at 10,8 --voxel 0.004 " + "--tile-size 0.25 ";
+  const std::string common = "-q compensate " + d +
+                             "/frame.stl --at 10,8 --voxel 0.004 --tile-size 0.25 " +
+                             "--adaptivity 0 --no-sharp-features ";
   for (const char* out : {"t.stl", "t.3mf"}) {
     const auto r =
         checks::runCli(common + "-o " + d + "/" + out + " --report " + d + "/" + out + ".json");

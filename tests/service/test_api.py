@@ -71,7 +71,9 @@ class ApiTest(unittest.TestCase):
             self.assertEqual(sha256(r.body), f["sha256"], f["name"])
             self.assertEqual(r.headers.get("ETag"), '"' + f["sha256"] + '"')
         stl = self.server.get(f"/v1/jobs/{jid}/files/cube.stl").body
-        self.assertGreater(read_stl_triangles(stl), 100)
+        report = json.loads(self.server.get(f"/v1/jobs/{jid}/files/job_report.json").body)
+        self.assertEqual(read_stl_triangles(stl), report["parts"][0]["output"]["triangles"])
+        self.assertGreater(read_stl_triangles(stl), 12)
         report = self.server.get(f"/v1/jobs/{jid}/files/job_report.json").json()
         self.assertEqual(report["parts"][0]["name"], "cube")
         self.assertEqual(report["parts"][0]["output"]["file"], "cube.stl")  # no server paths

@@ -209,7 +209,7 @@ class FullDiskTest(unittest.TestCase):
             self.assertEqual(r.status, 201, r.body)
             final = server.wait(r.json()["id"])
             self.assertEqual(final["state"], "failed")
-            self.assertRegex(final["error"]["error"], r"^cube\.(stl|vdb): .*(disk full|No space left)")
+            self.assertRegex(final["error"]["error"], r"^(cube\.(stl|vdb)|job_report\.json): .*(disk full|No space left)")
             self.assertNotIn(mnt, final["error"]["error"])
             self.assertEqual(server.get(f"/v1/jobs/{final['id']}/files").json()["files"], [])
             # The space is given back: a small job runs afterwards.

@@ -18,10 +18,10 @@ struct CompensateFlags {
   LayerFlags layers;
   PlacementFlags placement;
   ResolutionFlags resolution;
-  double adaptivity = std::nan("");  ///< NaN: not given
-  double maxDeviation = 0;           ///< 0: no bound
-  double tileSize = 0;               ///< 0: tiles only when the part does not fit the budget
-  bool sharpFeatures = false;
+  double adaptivity = std::nan("");    ///< NaN: not given
+  double maxDeviation = std::nan("");  ///< NaN: not given (a tenth of a voxel)
+  double tileSize = 0;                 ///< 0: tiles only when the part does not fit the budget
+  bool sharpFeatures = true;
   bool noSimplify = false;
   bool uniform = false;
   bool skipSelfIntersections = false;
@@ -64,8 +64,13 @@ int runCompensate(const CompensateFlags& f, const GlobalFlags& g) {
 
   CompensateOptions o;
   f.resolution.apply(o, machine);
-  if (!std::isnan(f.adaptivity)) o.adaptivity = f.adaptivity;
-  o.maxDeviation = f.maxDeviation;
+  if (!std::isnan(f.adaptivity))
+    o.adaptivity = f.adaptivity;
+  else if (!std::isnan(f.maxDeviation))
+    o.maxDeviation = f.maxDeviation;
+  else
+    o.maxDeviation =
+        kDefaultMaxDeviationVoxels * resolvedVoxelSize(o, *shape, loaded.mesh.bounds());
   o.sharpFeatures = f.sharpFeatures;
   o.simplify = !f.noSimplify;
   o.untangle = !f.skipSelfIntersections;
@@ -117,22 +122,24 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
   flags->resolution.add(*sub);
   CLI::Option* bound =
       sub->add_option("--max-deviation", flags->maxDeviation,
-                      "Adaptive mesh: bound on the toolpath mesh's distance from its level "
-                      "set's zero set (profile unit; a tenth of a voxel is a good value): cells "
-                      "merge into larger triangles only within it")
+                      "Bound on the toolpath mesh's distance from its level set's zero set "
+                      "(profile unit; default a tenth of a voxel): the mesh is adaptive and "
+                      "simplified only within it")
           ->check(CLI::PositiveNumber);
-  sub->add_option("--adaptivity", flags->adaptivity,
-                  "Expert override: OpenVDB mesh adaptivity in [0, 1], used as it is instead "
-                  "of --max-deviation (0: one vertex per surface voxel)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->excludes(bound);
+  CLI::Option* adaptivity =
+      sub->add_option("--adaptivity", flags->adaptivity,
+                      "Expert override: OpenVDB mesh adaptivity in [0, 1], used as it is instead "
+                      "of --max-deviation, with no bound (0: one vertex per surface voxel)")
+          ->check(CLI::Range(0.0, 1.0))
+          ->excludes(bound);
   sub->add_flag("--no-mesh-simplify", flags->noSimplify,
                 "Expert: write the bounded mesher's mesh as it is, without the error-bounded "
-                "simplification that follows --max-deviation")
-      ->needs(bound);
-  sub->add_flag("--sharp-features", flags->sharpFeatures,
+                "simplification within the bound")
+      ->excludes(adaptivity);
+  sub->add_flag("--sharp-features,!--no-sharp-features", flags->sharpFeatures,
                 "Put vertices on the toolpath's sharp edges and corners (quadratic-error "
-                "points of the erosion's Hermite normals) instead of bevelling them");
+                "points of the erosion's Hermite normals; the default). --no-sharp-features: "
+                "place them at the mean of the cell's crossings, which bevels the edges");
   sub->add_option("--tile-size", flags->tileSize,
                   "Compute the toolpath in square tiles of this side (profile unit), one at a "
                   "time; without it a part tiles itself only when it does not fit "
@@ -140,10 +147,12 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
       ->check(CLI::PositiveNumber);
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
-  sub->add_flag("--no-self-intersection-check", flags->skipSelfIntersections,
-                "Neither look for self-intersecting triangles in the input and the toolpath nor "
-                "refuse a toolpath that has them, and do not untangle it (faster on large "
-                "meshes; --sharp-features and --max-deviation still untangle what they move)");
+  sub->add_flag(
+      "--no-self-intersection-check", flags->skipSelfIntersections,
+      "Neither look for self-intersecting triangles in the input and the toolpath nor "
+      "refuse a toolpath that has them, and do not untangle it (faster on large "
+      "meshes; sharp features and the bound, both on by default, still untangle what they "
+      "move)");
   flags->layers.add(*sub, "--layers");
   return [flags, &global] { return runCompensate(*flags, global); };
 }

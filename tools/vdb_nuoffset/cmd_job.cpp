@@ -227,6 +227,7 @@ class JobRun {
       voxels_.push_back(voxel);
       // Whole, with the grids the job keeps (.vdb, layers) held while the mesh is written.
       o.voxelSize = voxel;
+      o.sharpFeatures = job_.sharpFeatures;  // its normals grid counts
       o.keepGrids = job_.vdb;
       o.keepToolpathField = layers_.wanted();
       estimates_.push_back(estimateCompensateBytes(mesh, *shape_, o));
@@ -384,6 +385,7 @@ class JobRun {
           o.voxelSize = voxels_[i];
           o.memoryBudget = budget_;
           o.tileWhenNeeded = true;
+          o.sharpFeatures = job_.sharpFeatures;
           o.keepGrids = job_.vdb;  // what the tiles assemble counts (run() asks the same)
           o.keepToolpathField = layers_.wanted();
           if (layers_.wanted()) o.layersByTile = layers_.thickness;  // as compensateAndWrite
@@ -517,7 +519,9 @@ class JobRun {
     CompensateOptions o;
     o.voxelSize = voxels_[i];
     o.adaptivity = job_.adaptivity;
-    o.maxDeviation = job_.maxDeviation;
+    if (!job_.adaptivity)
+      o.maxDeviation =
+          job_.maxDeviation > 0 ? job_.maxDeviation : kDefaultMaxDeviationVoxels * voxels_[i];
     o.sharpFeatures = job_.sharpFeatures;
     o.measureDeviation = true;  // the job report states every part's
     o.keepGrids = job_.vdb;

@@ -65,9 +65,10 @@ struct JobSpec {
   std::string outputDir;  ///< resolved
   std::optional<Unit> unit;
   double voxel = 0, tolerance = 0;  ///< world units
-  /// Bound on the toolpath meshes' deviation (world units; 0: none, adaptivity 0).
+  /// Bound on the toolpath meshes' deviation (world units; 0: not given, a tenth of each
+  /// part's voxel, kDefaultMaxDeviationVoxels, unless adaptivity is given).
   double maxDeviation = 0;
-  bool sharpFeatures = false;        ///< vertices on sharp edges (CompensateOptions::sharpFeatures)
+  bool sharpFeatures = true;         ///< vertices on sharp edges (CompensateOptions::sharpFeatures)
   std::optional<double> adaptivity;  ///< expert override in [0, 1] (no bound)
   bool vdb = true;
   std::string meshFormat = "stl";  ///< toolpath meshes: "stl" or "3mf" (with unit and metadata)
