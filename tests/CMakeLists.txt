@@ -51,9 +51,9 @@ nuoffset_test(test_job job/test_job_file.cpp)
 if(TARGET bench_mesh_validity)
   add_test(NAME pipeline.mesh_validity_sample
     COMMAND bench_mesh_validity --sample --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
-  # COST: the longest test (seconds at dc05c76), started first on a run with no cost data.
+  # COST: the longest test (seconds, 0adfe41), started first on a run with no cost data.
   set_tests_properties(pipeline.mesh_validity_sample PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
-    COST 485)
+    COST 210)
   # The default mesher (sharp features, the bound a tenth of a voxel) on the part whose
   # merged cells crossed: refused twice in 8 runs while one split of crossing cells was all
   # there was (a split made a new crossing next to the old one).
