@@ -122,6 +122,10 @@ TEST(Cli, BadInputsExitTwoAndWriteNothing) {
       {"compensate " + d + "/cube.stl --cure-depth -1" + out, "cure_depth", 2},
       {"compensate " + d + "/cube.stl --mirror-height -5" + out, "mirror", 2},
       {"compensate " + d + "/cube.stl --machine nope" + out, "unknown machine", 2},
+      // A voxel or tolerance that is not a positive length was once taken as "not given".
+      {"compensate " + d + "/cube.stl --voxel -1" + out, "--voxel", 2},
+      {"compensate " + d + "/cube.stl --voxel 0" + out, "--voxel", 2},
+      {"compensate " + d + "/cube.stl --tolerance -0.001" + out, "--tolerance", 2},
       {"compensate " + d + "/cube.stl --voxel 0.00002 --memory-budget 1" + out, "GiB", 3},
   };
   for (const Case& c : cases) {

@@ -110,12 +110,34 @@ nuoffset::Unit PlacementFlags::meshUnit(const nuoffset::MachineProfile& p) const
   return units.empty() ? p.unit : nuoffset::parseUnit(units);
 }
 
+namespace {
+
+CLI::Validator numberCheck(bool strict) {
+  return CLI::Validator(
+      [strict](std::string& text) -> std::string {
+        double x = 0;
+        if (!CLI::detail::lexical_cast(text, x) || !std::isfinite(x))
+          return "must be a number, not '" + text + "'";
+        if (strict ? !(x > 0) : !(x >= 0))
+          return std::string(strict ? "must be positive" : "must be zero or positive") + ", not " +
+                 text;
+        return {};
+      },
+      strict ? "POSITIVE" : "NONNEGATIVE");
+}
+
+}  // namespace
+
+const CLI::Validator kPositive = numberCheck(true);
+const CLI::Validator kNonNegative = numberCheck(false);
+
 void ResolutionFlags::add(CLI::App& app, bool withTolerance) {
-  auto* v =
-      app.add_option("--voxel", voxel, "Voxel size (profile unit; default beam radius / 2.5)");
+  auto* v = app.add_option("--voxel", voxel, "Voxel size (profile unit; default beam radius / 2.5)")
+                ->check(kPositive);
   if (!withTolerance) return;
   app.add_option("--tolerance", tolerance,
                  "Pick the voxel for this accuracy (profile unit): voxel = min(EPS, min(a, c)/2)")
+      ->check(kPositive)
       ->excludes(v);
 }
 

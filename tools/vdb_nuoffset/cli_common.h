@@ -45,6 +45,11 @@ inline double defaultVoxelSize(const nuoffset::MachineProfile& m) {
   return m.beamRadius / 2.5;
 }
 
+/// Checks of a flag's number, with a message a user reads ("--voxel: must be positive, not
+/// -1"); CLI11's PositiveNumber spells out the whole range of double instead.
+extern const CLI::Validator kPositive;     ///< > 0
+extern const CLI::Validator kNonNegative;  ///< >= 0
+
 /// --voxel and --tolerance (profile unit; exclusive), the one place of the default rule.
 struct ResolutionFlags {
   double voxel = 0, tolerance = 0;

@@ -125,7 +125,7 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
                       "Bound on the toolpath mesh's distance from its level set's zero set "
                       "(profile unit; default a tenth of a voxel): the mesh is adaptive and "
                       "simplified only within it")
-          ->check(CLI::PositiveNumber);
+          ->check(kPositive);
   CLI::Option* adaptivity =
       sub->add_option("--adaptivity", flags->adaptivity,
                       "Expert override: OpenVDB mesh adaptivity in [0, 1], used as it is instead "
@@ -144,7 +144,7 @@ Runner addCompensate(CLI::App& app, const GlobalFlags& global) {
                   "Compute the toolpath in square tiles of this side (profile unit), one at a "
                   "time; without it a part tiles itself only when it does not fit "
                   "--memory-budget")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_flag("--uniform", flags->uniform,
                 "Use the platform-centre shape everywhere (today's practice), for comparison");
   sub->add_flag(

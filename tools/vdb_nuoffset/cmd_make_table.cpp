@@ -25,11 +25,11 @@ Runner addMakeTable(CLI::App& app, const GlobalFlags& global) {
       "Sample the machine's cure model on a grid over the platform as a calibration table (CSV)");
   sub->add_option("-o,--output", f->output, "Table to write (.csv)")->required();
   sub->add_option("--spacing", f->spacing, "Node spacing (profile unit; default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_flag("--profiles", f->profiles,
                 "Write sampled cure profiles (x,y,px,py,pz boundary points) instead of a table");
   sub->add_option("--rings", f->rings, "With --profiles: latitude rings per node (default 6)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_option("--per-ring", f->perRing,
                   "With --profiles: points per ring and on the rim (default 24)")
       ->check(CLI::Range(3, 10000));

@@ -29,23 +29,22 @@ Runner addServe(CLI::App& app, const GlobalFlags& global) {
                   "Bearer tokens, one per line; required to bind beyond loopback")
       ->check(CLI::ExistingFile);
   sub->add_option("--max-queue", o.maxQueue, "Queued jobs before new ones get 429 (default 1000)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_option("--max-upload", f->maxUploadMiB, "Largest request in MiB (default 256)")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--max-parts", o.maxParts, "Parts per job (default 100)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
+  sub->add_option("--max-parts", o.maxParts, "Parts per job (default 100)")->check(kPositive);
   sub->add_option("--max-triangles", o.maxTriangles, "Triangles per mesh (default 20000000)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_option("--max-running", o.maxRunning, "Jobs running at once at most (default 2)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   sub->add_option(
          "--drain-seconds", o.drainSeconds,
          "On SIGTERM, wait this long for running jobs before re-queueing them (default 60)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   sub->add_option("--keep-days", o.keepDays,
                   "Delete finished jobs and their files this many days after they end "
                   "(default 0: keep them)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   return [f, &global] {
     nuoffset::ServeOptions o = f->options;
     o.memoryBudget = global.memoryBudgetBytes();

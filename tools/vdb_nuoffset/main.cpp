@@ -51,11 +51,11 @@ int run(int argc, char** argv) {
   cli::GlobalFlags global;
   app.add_flag("-q,--quiet", global.quiet, "No progress on stderr")->configurable(false);
   app.add_option("--threads", global.threads, "Worker threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::kNonNegative);
   app.add_option(
          "--memory-budget", global.memoryBudgetGiB,
          "Refuse jobs estimated to need more than this many GiB (default: 90% of free memory)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::kPositive);
   app.add_flag("--progress-json", global.progressJson,
                "Progress as JSON lines on stderr (for the service's worker processes)")
       ->configurable(false);
