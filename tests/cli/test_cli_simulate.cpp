@@ -73,13 +73,20 @@ TEST(CliSimulate, ToolpathOfACubePredictsTheCube) {
   const TriangleMesh layered = readMesh(d + "/layered.stl");
   EXPECT_EQ(checks::watertightOutward(layered), "");
   EXPECT_LE(layered.bounds().max.z, 0.5 + 0.0005);
-  // --sharp-features: the same bounds, valid; refused with --layered, nothing written.
-  ASSERT_EQ(runCli("-q simulate " + d + "/tp.stl --sharp-features -o " + d + "/sharp.stl", &err), 0)
+  // Sharp features are the default: --sharp-features gives the same bytes as no flag (the
+  // last prediction above, from the .vdb); --no-sharp-features another mesh with the same
+  // bounds, valid. --sharp-features is refused with --layered, nothing written.
+  ASSERT_EQ(runCli("-q simulate " + d + "/tp.vdb --sharp-features -o " + d + "/sharp.stl", &err), 0)
       << err;
-  const TriangleMesh sharp = readMesh(d + "/sharp.stl");
-  EXPECT_EQ(checks::watertightOutward(sharp), "");
-  EXPECT_NEAR(sharp.bounds().max.z, 0.5, 0.0015);
-  EXPECT_NEAR(sharp.bounds().min.x, 13.75, 0.0015);
+  EXPECT_TRUE(checks::slurp(d + "/sharp.stl") == checks::slurp(d + "/pred.stl"));
+  ASSERT_EQ(runCli("-q simulate " + d + "/tp.vdb --no-sharp-features -o " + d + "/plain.stl", &err),
+            0)
+      << err;
+  EXPECT_FALSE(checks::slurp(d + "/plain.stl") == checks::slurp(d + "/sharp.stl"));
+  const TriangleMesh plain = readMesh(d + "/plain.stl");
+  EXPECT_EQ(checks::watertightOutward(plain), "");
+  EXPECT_NEAR(plain.bounds().max.z, 0.5, 0.0015);
+  EXPECT_NEAR(plain.bounds().min.x, 13.75, 0.0015);
   EXPECT_EQ(
       runCli("-q simulate " + d + "/tp.stl --sharp-features --layered 0.004 -o " + d + "/bad.stl",
              &err),

@@ -1,6 +1,5 @@
 // vdb_nuoffset simulate TOOLPATH -o PREDICTED.stl [--layered T] [--vdb F]
 #include <filesystem>
-#include <optional>
 
 #include "commands.h"
 #include "nuoffset/atomic_file.h"
@@ -22,8 +21,9 @@ struct SimulateFlags {
   MachineFlags machine;
   std::string units;
   double voxel = 0, layered = 0, firstLayer = 0;
-  /// Unset: on for the continuous dilation, off for the layered one (no Hermite normals).
-  std::optional<bool> sharpFeatures;
+  /// Sharp features: asked for, or refused; neither: on for the continuous dilation, off for
+  /// the layered one (no Hermite normals).
+  bool sharpFeatures = false, noSharpFeatures = false;
 };
 
 bool isVdb(const std::string& path) {
@@ -39,7 +39,7 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   auto shape = makeCureShape(machine, false);
   const ProgressFn progress = makeProgress(g);
   if (f.layered < 0 || f.voxel < 0) throw BadInput("--layered and --voxel must be positive");
-  if (f.sharpFeatures.value_or(false) && f.layered > 0)
+  if (f.sharpFeatures && f.layered > 0)
     throw BadInput(
         "--sharp-features: the layered prediction has no Hermite normals; use it "
         "with the continuous dilation");
@@ -68,7 +68,7 @@ int runSimulate(const SimulateFlags& f, const GlobalFlags& g) {
   o.voxelSize = voxel;
   o.layerThickness = f.layered;
   o.firstLayer = f.firstLayer;
-  o.sharpFeatures = f.sharpFeatures.value_or(!(f.layered > 0));
+  o.sharpFeatures = f.sharpFeatures || (!f.noSharpFeatures && !(f.layered > 0));
   o.memoryBudget = g.memoryBudgetBytes();
   o.progress = progress;
   const double back = unitScale(machine.unit, unit);
@@ -119,10 +119,14 @@ Runner addSimulate(CLI::App& app, const GlobalFlags& global) {
                   "the layer steps. Default: the continuous dilation");
   sub->add_option("--first-layer", flags->firstLayer,
                   "With --layered: height of the plane k = 0 (profile unit, default 0)");
-  sub->add_flag("--sharp-features,!--no-sharp-features", flags->sharpFeatures,
-                "Put the predicted part's vertices on its sharp edges and corners (the "
-                "dilation's Hermite normals; continuous dilation only, where it is the "
-                "default). --no-sharp-features: the mean of each cell's crossings");
+  CLI::Option* sharp =
+      sub->add_flag("--sharp-features", flags->sharpFeatures,
+                    "Put the predicted part's vertices on its sharp edges and corners (the "
+                    "dilation's Hermite normals; continuous dilation only, where it is the "
+                    "default)");
+  sub->add_flag("--no-sharp-features", flags->noSharpFeatures,
+                "Place the predicted part's vertices at the mean of each cell's crossings")
+      ->excludes(sharp);
   return [flags, &global] { return runSimulate(*flags, global); };
 }
 
