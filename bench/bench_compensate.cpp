@@ -188,6 +188,23 @@ int main(int argc, char** argv) {
     tTiles = since(t);
   }
 
+  // The CLI's default toolpath mesh (issue 15): sharp features, bounded within a tenth of a
+  // voxel, simplified; its mesh stage against the plain one's (r's) in this run. The goal:
+  // at most 1.3 times.
+  auto meshStage = [](const CompensateResult& c) {
+    double s = 0;
+    for (const StageTiming& st2 : c.timings) s += st2.stage == "mesh" ? st2.seconds : 0.0;
+    return s;
+  };
+  CompensateResult bounded;
+  {
+    CompensateOptions cd = co;
+    cd.keepToolpathField = false;
+    cd.sharpFeatures = true;
+    cd.maxDeviation = kDefaultMaxDeviationVoxels * voxel;
+    bounded = compensate(part, *shape, cd);
+  }
+
   // Laser layers: 250 layers over the part's height, cut from the eroded field.
   SliceOptions so;
   so.layerThickness = 1.0 / 250;
@@ -261,6 +278,15 @@ int main(int argc, char** argv) {
   std::printf("ratio one tile / whole-part run                  %.3f\n", tOneTile / tEnd);
   std::printf("ratio tiles / one tile (per-voxel cost of tiling) %.3f  (goal <= 1.15)\n",
               tTiles / tOneTile);
+  std::printf("mesh stage, plain      %7.2f s  (%zu triangles)\n", meshStage(r),
+              r.toolpath.triangles.size());
+  std::printf("mesh stage, default    %7.2f s  (%zu triangles; sharp features, bound 0.1 voxel,",
+              meshStage(bounded), bounded.toolpath.triangles.size());
+  for (const StageTiming& ph : bounded.mesh.phases)
+    std::printf(" %s %.2f", ph.stage.c_str(), ph.seconds);
+  std::printf(")\n");
+  std::printf("ratio default mesh stage / plain mesh stage     %.3f  (goal <= 1.3)\n",
+              meshStage(bounded) / meshStage(r));
   std::printf("slice 250 layers       %7.2f s  (%zu layers, %zu contour points)\n", tSlice,
               layers.size(), points);
   if (meshSimulate) {

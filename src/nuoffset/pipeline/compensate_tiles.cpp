@@ -363,6 +363,7 @@ class TiledRun {
     w.foldTriangles = xs.foldTriangles;
     w.crossingPairsFound = xs.crossingPairsFound;
     w.crossingPairsLeft = xs.crossingPairsLeft;
+    w.meshPhases = xs.phases;
     w.toolpathVoxels = activeVoxelsIn(*eroded, tile);
     if (o_.simplify && r_.maxDeviation > 0 && r_.adaptivity > 0) {
       // The owned triangles, open at the seams: a vertex the neighbour's triangles use has an
@@ -403,6 +404,7 @@ class TiledRun {
       r_.mesh.foldTriangles += w.foldTriangles;
       r_.mesh.crossingPairsFound += w.crossingPairsFound;
       r_.mesh.crossingPairsLeft += w.crossingPairsLeft;
+      addPhases(r_.mesh.phases, w.meshPhases);
       addSimplification(r_.mesh.simplification, w.simplification);
       if (!o_.streamToolpath) append(r_.toolpath, w.owned);
       r_.toolpathActiveVoxels += w.toolpathVoxels;

@@ -36,6 +36,13 @@ nlohmann::json simplificationJson(const SimplifyReport& s) {
           {"kept", s.kept}};
 }
 
+/// The mesh stage's phases (ExtractStats::phases), in seconds, summed over tiles.
+nlohmann::json phasesJson(const std::vector<StageTiming>& phases) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const StageTiming& p : phases) j[p.stage] = p.seconds;
+  return j;
+}
+
 nlohmann::json defects(const MeshDefects& d) {
   using nlohmann::json;
   return {{"boundary_edges", d.boundaryEdges},
@@ -148,7 +155,9 @@ nlohmann::json reportJson(const CompensationReport& r) {
           {"crossing_triangles_as_written", r.mesh.crossingTriangles},
           {"quads_flipped", r.mesh.flippedQuads},
           {"simplification", simplificationJson(r.mesh.simplification)},
-          {"cells_kept_unmerged", r.mesh.refinedCells}}},
+          {"cells_kept_unmerged", r.mesh.refinedCells},
+          {"edges_split_to_the_bound", r.mesh.splitEdges},
+          {"phases_seconds", phasesJson(r.mesh.phases)}}},
         {"mesh_defects",
          {{"before_repair", defects(r.meshRepair.before)},
           {"written", defects(r.meshRepair.after)},

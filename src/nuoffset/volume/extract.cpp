@@ -16,32 +16,17 @@
 #include <optional>
 #include <vector>
 
-#include "nuoffset/detail/trilinear.h"
+#include "nuoffset/detail/stage_clock.h"
 #include "nuoffset/mesh/validate_mesh.h"
 #include "nuoffset/volume/kernel/feature_voxels.h"
 #include "nuoffset/volume/kernel/hermite_cell.h"
 #include "nuoffset/volume/kernel/mesh_crossings.h"
+#include "nuoffset/volume/kernel/split_beyond_bound.h"
+#include "nuoffset/volume/kernel/trilinear_field.h"
 
 namespace nuoffset {
 
 namespace {
-
-/// Trilinear value and gradient of a grid at an index-space point.
-struct TrilinearField {
-  openvdb::FloatGrid::ConstAccessor acc;
-  double valueGrad(const openvdb::Vec3d& p, openvdb::Vec3d& g) {
-    const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())),
-                             int(std::floor(p.z())));
-    double c[2][2][2], d[3];
-    for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k) c[i][j][k] = acc.getValue(ijk.offsetBy(i, j, k));
-    const double v =
-        detail::trilinearValueGrad(c, p.x() - ijk.x(), p.y() - ijk.y(), p.z() - ijk.z(), d);
-    g = openvdb::Vec3d(d[0], d[1], d[2]);
-    return v;
-  }
-};
 
 /// volumeToMesh's output: world-space points, triangles and quads (OpenVDB's winding).
 struct RawMesh {
@@ -139,23 +124,15 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
   placed.smooth.resize(options.normals ? raw.points.size() : 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, raw.points.size(), 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
-                      TrilinearField field{grid.getConstAccessor()};
+                      kernel::TrilinearField field{grid.getConstAccessor()};
                       std::optional<openvdb::Vec3SGrid::ConstAccessor> normals;
                       if (options.normals) normals.emplace(options.normals->getConstAccessor());
                       kernel::HermiteCell cell;
                       for (size_t i = r.begin(); i != r.end(); ++i) {
                         const openvdb::Vec3d p0 = xform.worldToIndex(openvdb::Vec3d(raw.points[i]));
-                        openvdb::Vec3d p = p0;
+                        const openvdb::Vec3d p =
+                            kernel::projectOntoZero(field, p0, options.projectionSteps);
                         const openvdb::Coord c = cellOf(p0);
-                        for (int s = 0; s < options.projectionSteps; ++s) {
-                          openvdb::Vec3d g;
-                          const double f = field.valueGrad(p, g);
-                          const double gg = g.lengthSqr();
-                          if (gg < 1e-6) break;
-                          openvdb::Vec3d q = p - g * (f / gg);
-                          if ((q - p0).length() > 0.75) break;  // stay near the mesher's vertex
-                          p = q;
-                        }
                         const openvdb::Vec3d w = xform.indexToWorld(p);
                         out[i] = {w.x(), w.y(), w.z()};
                         openvdb::Vec3d x;
@@ -379,11 +356,54 @@ openvdb::BoolTree::Ptr kernel::featureVoxels(const openvdb::Vec3SGrid& normals) 
   return mask;
 }
 
+openvdb::BoolTree::Ptr kernel::kinkedVoxels(const openvdb::Vec3SGrid& normals) {
+  openvdb::BoolTree::Ptr mask(new openvdb::BoolTree(false));
+  std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
+  for (auto it = normals.tree().cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+  // Half of the 26 neighbours (the other half compare from the other side).
+  std::vector<openvdb::Coord> ahead;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j)
+      for (int k = -1; k <= 1; ++k)
+        if (i > 0 || (i == 0 && (j > 0 || (j == 0 && k > 0)))) ahead.emplace_back(i, j, k);
+  tbb::enumerable_thread_specific<openvdb::BoolTree> locals(openvdb::BoolTree(false));
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, leaves.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+        openvdb::tree::ValueAccessor<openvdb::BoolTree> out(locals.local());
+        openvdb::Vec3SGrid::ConstAccessor acc = normals.getConstAccessor();
+        for (size_t i = r.begin(); i != r.end(); ++i)
+          for (auto v = leaves[i]->cbeginValueOn(); v; ++v) {
+            const openvdb::Coord c = v.getCoord();
+            const openvdb::Vec3d n(*v);
+            for (const openvdb::Coord& d : ahead) {
+              openvdb::Vec3f m;
+              if (acc.probeValue(c + d, m) && n.dot(openvdb::Vec3d(m)) < kFeatureCos) {
+                out.setValueOn(c);
+                out.setValueOn(c + d);
+              }
+            }
+          }
+      });
+  for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
+  return mask;
+}
+
 openvdb::BoolTree::Ptr kernel::nearFeatureVoxels(const openvdb::BoolTree& features) {
   openvdb::BoolTree::Ptr near(new openvdb::BoolTree(features));
   openvdb::tools::dilateActiveValues(*near, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                      openvdb::tools::IGNORE_TILES);
   return near;
+}
+
+void addPhases(std::vector<StageTiming>& total, const std::vector<StageTiming>& laps) {
+  for (const StageTiming& lap : laps) {
+    auto it = std::find_if(total.begin(), total.end(),
+                           [&](const StageTiming& p) { return p.stage == lap.stage; });
+    if (it == total.end())
+      total.push_back(lap);
+    else
+      it->seconds += lap.seconds;
+  }
 }
 
 double adaptivityForDeviation(double maxDeviationVoxels) {
@@ -395,6 +415,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   initializeOpenVdb();
   reportProgress(options.progress, "mesh", 0.0);
   ExtractStats st;
+  std::vector<StageTiming> laps;
+  detail::StageClock clock(laps);
   // Sharp features stay unmerged: their vertices go to quadratic-error points, and a merged
   // region there would bridge the edge with one large triangle.
   openvdb::BoolTree::Ptr keep, features, nearFeatures;
@@ -407,12 +429,52 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     if (!keep) keep = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
     keep->topologyUnion(*options.unmerged);
   }
+  openvdb::BoolTree::Ptr kinks;  // for the measure
+  if (options.normals && options.maxDeviation > 0) kinks = kernel::kinkedVoxels(*options.normals);
+  clock.stop("features");
   TriangleMesh out;
   const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
   std::vector<float> perTriangle;  // the last measure's, per triangle of out
+  // Few triangles beyond the bound, none crossing, out of a tile: split them where they are
+  // (kernel::splitBeyondBound) rather than mesh the whole grid again (the 1 in cube turned
+  // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). Kept only if
+  // nothing is left beyond and nothing crosses as written; else \return false and out and
+  // perTriangle are as they were.
+  bool partlyMeasured = false;  // st.deviation holds only the split mesh's max
+  auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing) {
+    if (beyond.empty() || !noneCrossing || options.unmerged || !options.pinned.empty() ||
+        beyond.size() > kMaxSplitShare * double(out.triangles.size()))
+      return false;
+    const TriangleMesh before = out;
+    const std::vector<float> measured = perTriangle;
+    kernel::SplitContext sc;
+    sc.grid = &grid;
+    sc.maxDeviation = options.maxDeviation;
+    sc.projectionSteps = options.projectionSteps;
+    sc.normals = options.normals;
+    sc.nearFeatures = nearFeatures.get();
+    sc.kinks = kinks.get();
+    const kernel::SplitStats split = kernel::splitBeyondBound(out, perTriangle, beyond, sc);
+    if (!split.beyond &&
+        (!options.untangle || kernel::crossingTriangles(out, options.writtenScale).empty())) {
+      st.splitEdges = split.edges;
+      // Its largest sample off the features is its triangles' largest (each holds its own
+      // and its corners'), which is all the simplification reads; the whole measure waits
+      // until it is known which mesh is kept.
+      st.deviation->max = *std::max_element(perTriangle.begin(), perTriangle.end());
+      partlyMeasured = true;
+      clock.stop("split");
+      return true;
+    }
+    out = before;
+    perTriangle = measured;
+    clock.stop("split");
+    return false;
+  };
   for (int round = 0;; ++round) {
     RawMesh raw = meshPolygons(grid, options.adaptivity, keep);
     ++st.meshings;
+    clock.stop("volume_to_mesh");
     reportProgress(options.progress, "mesh", 0.3 + 0.2 * round);
     out = TriangleMesh{};
     Placement placed;
@@ -424,6 +486,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
         placed.counted[v] = options.countedIn->containsHalfOpen({p.x(), p.y(), p.z()});
       });
     }
+    clock.stop("place");
     // Only untangling and refinement read the mesher's points again; otherwise the peak is
     // the triangle list being filled.
     if (!options.untangle && options.maxDeviation <= 0)
@@ -441,6 +504,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.crossingPairsFound = u.found;
       st.crossingPairsLeft = u.left;
     }
+    clock.stop("untangle");
     st.sharpVertices = placed.sharpCount();
     // Cells to keep from merging in the next meshing: those of the triangles that cross
     // another, and of those beyond the bound.
@@ -455,15 +519,18 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.crossingTriangles += crossing.size();
       if (round < kMaxCrossingRefinements)
         for (uint32_t t : crossing) splitCellsOf(t);
+      clock.stop("crossings");
     }
     if (options.maxDeviation > 0) {
-      st.deviation =
-          measureMeshDeviation(out, grid, options.normals, &perTriangle, nearFeatures.get());
+      st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle,
+                                          nearFeatures.get(), kinks.get());
+      clock.stop("measure");
       // The cells of every vertex of a triangle beyond the bound, unless all of them lie at a
       // sharp feature or next to one: the measure reads the trilinear field, which is
       // bevelled there, and meshing those cells again did not lower it (on the 4 x 4 x 1 in
       // block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
-      if (bounded && st.deviation->max > options.maxDeviation && !last) {
+      if (bounded && st.deviation->max > options.maxDeviation) {
+        std::vector<uint32_t> beyond;
         std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
         if (nearFeatures) atFeature.emplace(*nearFeatures);
         for (size_t t = 0; t < perTriangle.size(); ++t) {
@@ -472,8 +539,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
           for (int k = 0; k < 3 && allAtFeatures; ++k)
             allAtFeatures = kernel::cellNearFeature(
                 *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
-          if (!allAtFeatures) splitCellsOf(uint32_t(t));
+          if (!allAtFeatures) beyond.push_back(uint32_t(t));
         }
+        if (!splitLocally(beyond, crossing.empty()) && !last)
+          for (uint32_t t : beyond) splitCellsOf(t);
       }
     }
     if (!split.empty()) {
@@ -496,15 +565,25 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.crossingPairsLeft = u.left;
       st.sharpVertices = placed.sharpCount();
       if (u.left) st.flippedQuads = kernel::flipCrossingQuads(out, quadStart, options.writtenScale);
-      if (options.maxDeviation > 0)
-        st.deviation =
-            measureMeshDeviation(out, grid, options.normals, &perTriangle, nearFeatures.get());
+      clock.stop("untangle");
+      if (options.maxDeviation > 0) {
+        st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle,
+                                            nearFeatures.get(), kinks.get());
+        clock.stop("measure");
+      }
     }
     break;
   }
   if (bounded && options.simplify)
-    simplifyMeasured(out, perTriangle, grid, options, nearFeatures.get(), st.deviation,
+    simplifyMeasured(out, perTriangle, grid, options, nearFeatures.get(), kinks.get(), st.deviation,
                      st.simplification);
+  clock.stop("simplify");
+  if (partlyMeasured && !st.simplification.kept) {
+    st.deviation =
+        measureMeshDeviation(out, grid, options.normals, nullptr, nearFeatures.get(), kinks.get());
+    clock.stop("measure");
+  }
+  addPhases(st.phases, laps);
   reportProgress(options.progress, "mesh", 1.0);
   if (stats) *stats = st;
   return out;

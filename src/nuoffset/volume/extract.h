@@ -23,8 +23,9 @@ struct ExtractOptions {
   /// untangled in place.
   double adaptivity = 0.0;
   /// World units; > 0 bounds the mesh: every triangle whose sampled distance to the zero set
-  /// (measureMeshDeviation, with the normals if given) exceeds it is meshed again without
-  /// merging around its vertices, up to kMaxRefinements times. 0: adaptivity as given.
+  /// (measureMeshDeviation, with the normals if given) exceeds it is split where it is, when
+  /// few are (kMaxSplitShare), or else meshed again without merging around its vertices, up
+  /// to kMaxRefinements times. 0: adaptivity as given.
   double maxDeviation = 0.0;
   /// Hermite normals of the grid (erodeByCureShape / dilateByCureShape): vertices in
   /// sharp-feature cells go to their cell's quadratic-error point, on the edge or corner,
@@ -69,6 +70,10 @@ struct ExtractOptions {
 
 /// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
 constexpr int kMaxRefinements = 1;
+/// With at most this share of its triangles beyond the bound (and none crossing another),
+/// extractSurface splits them where they are (up to kernel::kSplitRounds times) instead of
+/// meshing again; it meshes again if any is left beyond or a split one crosses another.
+constexpr double kMaxSplitShare = 0.05;
 /// How many times it meshes again, at most, to split merged cells whose triangles cross
 /// (a split can make a new crossing next to the old one).
 constexpr int kMaxCrossingRefinements = 3;
@@ -101,10 +106,20 @@ struct ExtractStats {
   /// Voxels kept from merging: sharp-feature voxels and the cells of triangles beyond the
   /// bound or crossing another.
   size_t refinedCells = 0;
+  /// Edges split at their midpoints to bring triangles within the bound without meshing
+  /// again (kMaxSplitShare; 0 in tiles, which mesh again).
+  size_t splitEdges = 0;
   SimplifyReport simplification;
+  /// Wall time of each phase, summed over the meshings (and over tiles, addPhases): "features",
+  /// "volume_to_mesh", "place", "untangle", "crossings", "measure", "split", "simplify" (its own
+  /// measures included).
+  std::vector<StageTiming> phases;
   /// The final mesh's distance to the zero set (only with maxDeviation > 0).
   std::optional<MeshDeviation> deviation;
 };
+
+/// Add each of @a laps to @a total's entry of the same name (appended if new).
+void addPhases(std::vector<StageTiming>& total, const std::vector<StageTiming>& laps);
 
 /// The adaptivity whose merged cells stay within @a maxDeviationVoxels (voxels) of a smooth
 /// surface: a region of L <= 8 voxels merges when its normals agree within angle theta,

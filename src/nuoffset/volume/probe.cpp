@@ -6,6 +6,7 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tree/LeafManager.h>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -147,7 +148,7 @@ namespace {
 class SampleDistance {
  public:
   SampleDistance(const openvdb::FloatGrid& grid, const openvdb::Vec3SGrid* normals,
-                 const openvdb::BoolTree* nearFeatures)
+                 const openvdb::BoolTree* nearFeatures, const openvdb::BoolTree* kinks)
       : acc_(grid.getConstAccessor()),
         xform_(grid.transform()),
         dx_(grid.voxelSize()[0]),
@@ -156,13 +157,18 @@ class SampleDistance {
                      : std::nullopt),
         cache_(normals ? 256 : 0) {
     if (nearFeatures) near_.emplace(*nearFeatures);
+    if (kinks) kinks_.emplace(*kinks);
   }
 
   /// Distance of @a p (world units); @a feature tells whether it was measured in a
   /// sharp-feature cell against the Hermite planes, or in a cell next to one.
   double operator()(const Vec3& p, bool& feature) {
+    return atIndex(xform_.worldToIndex(toVdb(p)), feature);
+  }
+
+  /// The same for the index-space point @a q.
+  double atIndex(const openvdb::Vec3d& q, bool& feature) {
     feature = false;
-    const openvdb::Vec3d q = xform_.worldToIndex(toVdb(p));
     const openvdb::Coord ijk(int(std::floor(q.x())), int(std::floor(q.y())),
                              int(std::floor(q.z())));
     if (normals_) {
@@ -173,7 +179,8 @@ class SampleDistance {
       if (!e.valid || e.ijk != ijk) {
         e.valid = true;
         e.ijk = ijk;
-        e.feature = e.cell.gather(acc_, *normals_, ijk, 1.0 / dx_) && e.cell.feature() &&
+        e.feature = (!kinks_ || kernel::cellMayBeFeature(*kinks_, ijk)) &&
+                    e.cell.gather(acc_, *normals_, ijk, 1.0 / dx_) && e.cell.feature() &&
                     e.cell.solve(ijk.asVec3d() + openvdb::Vec3d(0.5), e.sharp);
         e.nearFeature = near_ && kernel::cellNearFeature(*near_, ijk);
       }
@@ -184,9 +191,7 @@ class SampleDistance {
       feature = e.nearFeature;
     }
     detail::CellCorners c;
-    for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k) c[i][j][k] = acc_.getValue(ijk.offsetBy(i, j, k));
+    corners(ijk, c);
     double g[3];
     const double f =
         detail::trilinearValueGrad(c, q.x() - ijk.x(), q.y() - ijk.y(), q.z() - ijk.z(), g);
@@ -195,11 +200,29 @@ class SampleDistance {
   }
 
  private:
+  /// The grid's values at the corners of cell @a ijk: from one leaf's buffer when the cell
+  /// lies inside it, else through the accessor.
+  void corners(const openvdb::Coord& ijk, detail::CellCorners& c) {
+    using Leaf = openvdb::FloatTree::LeafNodeType;
+    if ((ijk.x() & 7) < 7 && (ijk.y() & 7) < 7 && (ijk.z() & 7) < 7)
+      if (const Leaf* leaf = acc_.probeConstLeaf(ijk)) {
+        const float* data = leaf->buffer().data();
+        const openvdb::Index o = Leaf::coordToOffset(ijk);
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) c[i][j][k] = data[o + (i << 6) + (j << 3) + k];
+        return;
+      }
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) c[i][j][k] = acc_.getValue(ijk.offsetBy(i, j, k));
+  }
+
   openvdb::FloatGrid::ConstAccessor acc_;
   const openvdb::math::Transform& xform_;
   double dx_;
   std::optional<openvdb::Vec3SGrid::ConstAccessor> normals_;
-  std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> near_;
+  std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> near_, kinks_;
   struct Cached {
     bool valid = false, feature = false, nearFeature = false;
     openvdb::Coord ijk;
@@ -211,10 +234,15 @@ class SampleDistance {
 
 }  // namespace
 
+/// Most sample steps along a triangle's row, or rows across it (a triangle of more than
+/// 65,536 voxels a side is sampled more coarsely).
+constexpr double kMaxSampleSteps = 65536;
+
 MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
                                    const openvdb::Vec3SGrid* normals,
                                    std::vector<float>* perTriangle,
-                                   const openvdb::BoolTree* nearFeatures) {
+                                   const openvdb::BoolTree* nearFeatures,
+                                   const openvdb::BoolTree* kinks) {
   const double dx = grid.voxelSize()[0];
   struct Part {
     double max = 0, sum2 = 0, featureMax = 0;
@@ -238,6 +266,11 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
     found = kernel::nearFeatureVoxels(*kernel::featureVoxels(*normals));
     nearFeatures = found.get();
   }
+  openvdb::BoolTree::Ptr kinked;
+  if (normals && !kinks) {
+    kinked = kernel::kinkedVoxels(*normals);
+    kinks = kinked.get();
+  }
   std::vector<float> vertexDistance(perTriangle ? mesh.vertices.size() : 0);
   if (perTriangle) perTriangle->assign(mesh.triangles.size(), 0.f);
   const size_t items = mesh.vertices.size() + mesh.triangles.size();
@@ -246,7 +279,7 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
   // Vertices first (every chunk of them), then triangles, which read the vertices' values.
   auto run = [&](size_t from, size_t to) {
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-      SampleDistance distance(grid, normals, nearFeatures);
+      SampleDistance distance(grid, normals, nearFeatures, kinks);
       Part& out = parts[c];
       const size_t n = to - from;
       for (size_t i = from + n * c / chunks, end = from + n * (c + 1) / chunks; i < end; ++i) {
@@ -262,19 +295,34 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
         const auto& t = mesh.triangles[ti];
         const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &e = mesh.vertices[t[2]];
         double worst = 0;
-        const double longest = std::max({length(b - a), length(e - b), length(a - e)});
-        const int L = int(std::min(256.0, std::ceil(longest / dx)));
-        if (L <= 1) {
-          const double d = distance((a + b + e) * (1.0 / 3), feature);
+        // Rows parallel to the longest edge, at most a voxel apart, each sampled at most a
+        // voxel apart (the corners left out): about two samples per voxel of area, however
+        // thin the triangle.
+        const openvdb::math::Transform& xform = grid.transform();
+        const std::array<openvdb::Vec3d, 3> p{xform.worldToIndex(toVdb(a)),
+                                              xform.worldToIndex(toVdb(b)),
+                                              xform.worldToIndex(toVdb(e))};
+        const std::array<double, 3> edge{length(b - a), length(e - b), length(a - e)};
+        const int base = int(std::max_element(edge.begin(), edge.end()) - edge.begin());
+        const double longest = edge[size_t(base)];
+        if (longest <= dx) {
+          const double d = distance.atIndex((p[0] + p[1] + p[2]) * (1.0 / 3), feature);
           worst = out.add(d, feature);
         } else {
-          for (int u = 0; u <= L; ++u)  // the lattice of spacing longest / L, vertices left out
-            for (int v = 0; u + v <= L; ++v)
-              if (!((u == 0 && v == 0) || (u == L && v == 0) || (u == 0 && v == L))) {
-                const double d =
-                    distance(a + (b - a) * (double(u) / L) + (e - a) * (double(v) / L), feature);
-                worst = std::max(worst, out.add(d, feature));
-              }
+          const openvdb::Vec3d &p0 = p[size_t(base)], &p1 = p[size_t((base + 1) % 3)],
+                     &apex = p[size_t((base + 2) % 3)];
+          const double heightVoxels = (p1 - p0).cross(apex - p0).length() * dx / longest;
+          const int rows = int(std::min(kMaxSampleSteps, std::max(1.0, std::ceil(heightVoxels))));
+          for (int k = 0; k < rows; ++k) {  // row `rows` is the apex alone
+            const double t = double(k) / rows;
+            const openvdb::Vec3d s0 = p0 + (apex - p0) * t, s1 = p1 + (apex - p1) * t;
+            const int n =
+                int(std::min(kMaxSampleSteps, std::max(1.0, std::ceil(longest * (1 - t) / dx))));
+            for (int j = k ? 0 : 1, last = k ? n : n - 1; j <= last; ++j) {
+              const double d = distance.atIndex(s0 + (s1 - s0) * (double(j) / n), feature);
+              worst = std::max(worst, out.add(d, feature));
+            }
+          }
         }
         if (perTriangle)
           (*perTriangle)[ti] = std::max(

@@ -38,8 +38,9 @@ struct MeshDeviation {
 
 /// The distance from @a mesh to the zero set of @a grid (world units), estimated to first
 /// order as |phi| / |grad phi| with the trilinear phi and its gradient in the sample's cell
-/// (exact for a planar zero set of a linear field), at every vertex and at points on each
-/// triangle no more than a voxel apart (the centroid of a small one). Parallel;
+/// (exact for a planar zero set of a linear field), at every vertex and on each triangle in
+/// rows parallel to its longest edge, rows and points no more than a voxel apart (the
+/// centroid of one whose edges are all within a voxel). Parallel;
 /// deterministic. \pre @a grid's values near the zero set vary like a distance (|grad| near 1).
 /// With @a normals (Hermite normals of @a grid, as erodeByCureShape gives them), samples in
 /// sharp-feature cells (corner normals more than 8 degrees apart) are measured against the
@@ -47,13 +48,16 @@ struct MeshDeviation {
 /// trilinear field is bevelled, and counted apart (featureMax, featureSamples), and so are
 /// those of cells next to a feature voxel (kernel::cellNearFeature; measured in the
 /// trilinear field). @a nearFeatures: kernel::nearFeatureVoxels of @a normals' feature
-/// voxels where the caller has them, else they are found here. With @a perTriangle, also
+/// voxels where the caller has them, else they are found here; @a kinks likewise
+/// (kernel::kinkedVoxels: only cells with a corner in it can be sharp-feature cells, so only
+/// theirs are gathered). With @a perTriangle, also
 /// each triangle's largest sample distance off features, its vertices included (world
 /// units).
 MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::FloatGrid& grid,
                                    const openvdb::Vec3SGrid* normals = nullptr,
                                    std::vector<float>* perTriangle = nullptr,
-                                   const openvdb::BoolTree* nearFeatures = nullptr);
+                                   const openvdb::BoolTree* nearFeatures = nullptr,
+                                   const openvdb::BoolTree* kinks = nullptr);
 
 /// A float grid "deviation" with @a a's topology restricted to |phi_a| < band (world units):
 /// phi_a - phi_b, i.e. how far b's surface lies beyond a's (world units, positive where b is

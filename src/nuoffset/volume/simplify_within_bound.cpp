@@ -44,7 +44,7 @@ void freezeAround(const TriangleMesh& mesh, const TriangleMesh& simple,
 
 void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
                       const openvdb::FloatGrid& grid, const ExtractOptions& options,
-                      const openvdb::BoolTree* nearFeatures,
+                      const openvdb::BoolTree* nearFeatures, const openvdb::BoolTree* kinks,
                       std::optional<MeshDeviation>& deviation, SimplifyReport& r) {
   r.trianglesBefore = mesh.triangles.size();
   std::vector<uint8_t> frozen(mesh.vertices.size(), 0);
@@ -65,7 +65,7 @@ void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
     std::vector<uint32_t> bad = kernel::crossingTriangles(simple, options.writtenScale);
     if (bad.empty()) {
       const MeshDeviation d =
-          measureMeshDeviation(simple, grid, options.normals, &beyond, nearFeatures);
+          measureMeshDeviation(simple, grid, options.normals, &beyond, nearFeatures, kinks);
       if (d.max <= limit) {
         mesh = std::move(simple);
         deviation = d;
@@ -83,15 +83,18 @@ void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
 
 MeshDeviation simplifyWithinBound(TriangleMesh& mesh, const openvdb::FloatGrid& grid,
                                   const ExtractOptions& options, SimplifyReport& report) {
-  openvdb::BoolTree::Ptr nearFeatures;
-  if (options.normals)
+  openvdb::BoolTree::Ptr nearFeatures, kinks;
+  if (options.normals) {
     nearFeatures = kernel::nearFeatureVoxels(*kernel::featureVoxels(*options.normals));
+    kinks = kernel::kinkedVoxels(*options.normals);
+  }
   std::vector<float> perTriangle;
-  std::optional<MeshDeviation> deviation =
-      measureMeshDeviation(mesh, grid, options.normals, &perTriangle, nearFeatures.get());
+  std::optional<MeshDeviation> deviation = measureMeshDeviation(
+      mesh, grid, options.normals, &perTriangle, nearFeatures.get(), kinks.get());
   report = {};
   if (options.maxDeviation > 0 && !mesh.triangles.empty())
-    simplifyMeasured(mesh, perTriangle, grid, options, nearFeatures.get(), deviation, report);
+    simplifyMeasured(mesh, perTriangle, grid, options, nearFeatures.get(), kinks.get(), deviation,
+                     report);
   return *deviation;
 }
 

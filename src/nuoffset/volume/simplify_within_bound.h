@@ -37,13 +37,13 @@ MeshDeviation simplifyWithinBound(TriangleMesh& mesh, const openvdb::FloatGrid& 
 
 /// The bounded mesher's last phase (ExtractOptions::simplify): @a mesh, measured
 /// @a perTriangle (and @a deviation, replaced by the kept mesh's; @a nearFeatures: the
-/// measure's near-feature voxels, or null), simplified within the bound and kept if it
-/// crosses nothing as written and measures within the bound (or the mesher's own maximum,
-/// if that is larger); else the mesher's triangles around what crossed or measured beyond
+/// measure's near-feature voxels, @a kinks its kinked voxels, or null), simplified within the bound
+/// and kept if it crosses nothing as written and measures within the bound (or the mesher's own
+/// maximum, if that is larger); else the mesher's triangles around what crossed or measured beyond
 /// are frozen and it is tried again.
 void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
                       const openvdb::FloatGrid& grid, const ExtractOptions& options,
-                      const openvdb::BoolTree* nearFeatures,
+                      const openvdb::BoolTree* nearFeatures, const openvdb::BoolTree* kinks,
                       std::optional<MeshDeviation>& deviation, SimplifyReport& report);
 
 }  // namespace nuoffset

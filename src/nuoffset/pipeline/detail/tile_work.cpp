@@ -98,10 +98,12 @@ std::string tileWorkBytes(const TileWork& w) {
   out.array(w.owned.triangles);
   out.pod(uint8_t(w.deviation.has_value()));
   if (w.deviation) out.pod(*w.deviation);
-  out.pod(uint64_t(w.timings.size()));
-  for (const StageTiming& t : w.timings) {
-    out.text(t.stage);
-    out.pod(t.seconds);
+  for (const std::vector<StageTiming>* list : {&w.timings, &w.meshPhases}) {
+    out.pod(uint64_t(list->size()));
+    for (const StageTiming& t : *list) {
+      out.text(t.stage);
+      out.pod(t.seconds);
+    }
   }
   // Named, in this order; absent grids are left out.
   openvdb::GridPtrVec grids;
@@ -149,12 +151,14 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   w.owned.vertices = in.array<Vec3>();
   w.owned.triangles = in.array<std::array<uint32_t, 3>>();
   if (in.pod<uint8_t>()) w.deviation = in.pod<MeshDeviation>();
-  const uint64_t stages = in.pod<uint64_t>();
-  for (uint64_t i = 0; i < stages; ++i) {
-    StageTiming t;
-    t.stage = in.text();
-    t.seconds = in.pod<double>();
-    w.timings.push_back(t);
+  for (std::vector<StageTiming>* list : {&w.timings, &w.meshPhases}) {
+    const uint64_t stages = in.pod<uint64_t>();
+    for (uint64_t i = 0; i < stages; ++i) {
+      StageTiming t;
+      t.stage = in.text();
+      t.seconds = in.pod<double>();
+      list->push_back(t);
+    }
   }
   const std::string names = in.text();
   const std::string gridBytes = in.text();

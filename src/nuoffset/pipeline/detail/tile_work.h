@@ -35,7 +35,8 @@ struct TileWork {
   size_t foldTriangles = 0;
   size_t crossingPairsFound = 0;
   size_t crossingPairsLeft = 0;
-  SimplifyReport simplification;  ///< of the owned triangles
+  std::vector<StageTiming> meshPhases;  ///< ExtractStats::phases
+  SimplifyReport simplification;        ///< of the owned triangles
   TriangleMesh owned;
   std::optional<MeshDeviation> deviation;  ///< when measured
   std::vector<StageTiming> timings;

@@ -1,0 +1,179 @@
+// The bounded mesher's local refinement (kernel/split_beyond_bound.h): mark the edges of the
+// triangles beyond the bound, place their midpoints, split every triangle on a marked edge,
+// measure the pieces, and go again on what is still beyond.
+#include "nuoffset/volume/kernel/split_beyond_bound.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <unordered_map>
+
+#include "nuoffset/volume/kernel/feature_voxels.h"
+#include "nuoffset/volume/kernel/trilinear_field.h"
+#include "nuoffset/volume/probe.h"
+
+namespace nuoffset::kernel {
+namespace {
+
+uint64_t edgeKey(uint32_t a, uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (uint64_t(a) << 32) | b;
+}
+
+openvdb::Coord cellOf(const openvdb::math::Transform& xform, const Vec3& world) {
+  const openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(world.x, world.y, world.z));
+  return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+}
+
+class SplitBeyondBound {
+ public:
+  SplitBeyondBound(TriangleMesh& mesh, std::vector<float>& perTriangle, const SplitContext& c)
+      : mesh_(mesh), perTriangle_(perTriangle), c_(c) {}
+
+  SplitStats run(std::vector<uint32_t> beyond) {
+    SplitStats st;
+    for (; st.rounds < kSplitRounds && !beyond.empty(); ++st.rounds) {
+      mark_edges(beyond);
+      place_midpoints();
+      std::vector<uint32_t> pieces = split_triangles();
+      st.edges += midpoints_.size();
+      beyond = still_beyond(measure_pieces(pieces));
+    }
+    st.beyond = beyond.size();
+    return st;
+  }
+
+ private:
+  /// Every edge of @a beyond gets a midpoint slot (its vertex index, in first-seen order).
+  void mark_edges(const std::vector<uint32_t>& beyond) {
+    midpoints_.clear();
+    order_.clear();
+    for (uint32_t t : beyond)
+      for (int k = 0; k < 3; ++k) {
+        const auto& tri = mesh_.triangles[t];
+        const uint64_t key = edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]);
+        if (midpoints_.emplace(key, uint32_t(mesh_.vertices.size() + order_.size())).second)
+          order_.push_back(key);
+      }
+  }
+
+  /// The midpoints, moved onto the trilinear zero crossing, appended to the vertices.
+  void place_midpoints() {
+    const openvdb::math::Transform& xform = c_.grid->transform();
+    const size_t first = mesh_.vertices.size();
+    mesh_.vertices.resize(first + order_.size());
+    tbb::parallel_for(size_t(0), order_.size(), [&](size_t i) {
+      TrilinearField field{c_.grid->getConstAccessor()};
+      const Vec3 mid = (mesh_.vertices[uint32_t(order_[i] >> 32)] +
+                        mesh_.vertices[uint32_t(order_[i] & 0xffffffffu)]) *
+                       0.5;
+      const openvdb::Vec3d p = projectOntoZero(
+          field, xform.worldToIndex(openvdb::Vec3d(mid.x, mid.y, mid.z)), c_.projectionSteps);
+      const openvdb::Vec3d w = xform.indexToWorld(p);
+      mesh_.vertices[first + i] = {w.x(), w.y(), w.z()};
+    });
+  }
+
+  /// Every triangle with a marked edge replaced in place by its pieces (the corner triangles
+  /// of its split edges and what is left between). \return the pieces' indices.
+  std::vector<uint32_t> split_triangles() {
+    std::vector<std::array<uint32_t, 3>> triangles;
+    std::vector<float> error;
+    std::vector<uint32_t> pieces;
+    triangles.reserve(mesh_.triangles.size() + 3 * midpoints_.size());
+    error.reserve(triangles.capacity());
+    auto add = [&](uint32_t a, uint32_t b, uint32_t e) {
+      pieces.push_back(uint32_t(triangles.size()));
+      triangles.push_back({a, b, e});
+      error.push_back(0.f);
+    };
+    for (size_t t = 0; t < mesh_.triangles.size(); ++t) {
+      const auto& v = mesh_.triangles[t];
+      std::array<int64_t, 3> m{};  // midpoint of edge (v[k], v[k+1]), or -1
+      int marked = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto it = midpoints_.find(edgeKey(v[size_t(k)], v[size_t((k + 1) % 3)]));
+        m[size_t(k)] = it == midpoints_.end() ? -1 : int64_t(it->second);
+        marked += it != midpoints_.end();
+      }
+      if (!marked) {
+        triangles.push_back(v);
+        error.push_back(perTriangle_[t]);
+        continue;
+      }
+      // Turn the corners so that edge 0 is marked and, with two marked, edge 2 is not.
+      int r = 0;
+      while (m[size_t(r)] < 0 || (marked == 2 && m[size_t((r + 1) % 3)] < 0)) ++r;
+      const uint32_t a = v[size_t(r)], b = v[size_t((r + 1) % 3)], e = v[size_t((r + 2) % 3)];
+      const uint32_t mab = uint32_t(m[size_t(r)]);
+      if (marked == 1) {
+        add(a, mab, e), add(mab, b, e);
+      } else if (marked == 2) {
+        const uint32_t mbe = uint32_t(m[size_t((r + 1) % 3)]);
+        add(mab, b, mbe), add(a, mab, mbe), add(a, mbe, e);
+      } else {
+        const uint32_t mbe = uint32_t(m[size_t((r + 1) % 3)]);
+        const uint32_t mea = uint32_t(m[size_t((r + 2) % 3)]);
+        add(a, mab, mea), add(mab, b, mbe), add(mea, mbe, e), add(mab, mbe, mea);
+      }
+    }
+    mesh_.triangles.swap(triangles);
+    perTriangle_.swap(error);
+    return pieces;
+  }
+
+  /// The pieces' measured deviation (world units), into perTriangle; \return the pieces.
+  const std::vector<uint32_t>& measure_pieces(const std::vector<uint32_t>& pieces) {
+    TriangleMesh sub;  // the pieces on their own vertices
+    std::unordered_map<uint32_t, uint32_t> local;
+    for (uint32_t t : pieces) {
+      std::array<uint32_t, 3> tri{};
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = mesh_.triangles[t][size_t(k)];
+        const auto [it, fresh] = local.emplace(v, uint32_t(sub.vertices.size()));
+        if (fresh) sub.vertices.push_back(mesh_.vertices[v]);
+        tri[size_t(k)] = it->second;
+      }
+      sub.triangles.push_back(tri);
+    }
+    std::vector<float> per;
+    measureMeshDeviation(sub, *c_.grid, c_.normals, &per, c_.nearFeatures, c_.kinks);
+    for (size_t i = 0; i < pieces.size(); ++i) perTriangle_[pieces[i]] = per[i];
+    return pieces;
+  }
+
+  /// The pieces beyond the bound, except where every corner's cell lies at a sharp feature
+  /// or next to one (the sharp-feature rule bounds those).
+  std::vector<uint32_t> still_beyond(const std::vector<uint32_t>& pieces) const {
+    std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> near;
+    if (c_.nearFeatures) near.emplace(*c_.nearFeatures);
+    std::vector<uint32_t> out;
+    for (uint32_t t : pieces) {
+      if (perTriangle_[t] <= c_.maxDeviation) continue;
+      bool allAtFeatures = bool(near);
+      for (int k = 0; k < 3 && allAtFeatures; ++k)
+        allAtFeatures = cellNearFeature(
+            *near, cellOf(c_.grid->transform(), mesh_.vertices[mesh_.triangles[t][size_t(k)]]));
+      if (!allAtFeatures) out.push_back(t);
+    }
+    return out;
+  }
+
+  TriangleMesh& mesh_;
+  std::vector<float>& perTriangle_;
+  const SplitContext& c_;
+  std::unordered_map<uint64_t, uint32_t> midpoints_;  ///< edge -> its midpoint's vertex
+  std::vector<uint64_t> order_;                       ///< the marked edges, in order
+};
+
+}  // namespace
+
+SplitStats splitBeyondBound(TriangleMesh& mesh, std::vector<float>& perTriangle,
+                            std::vector<uint32_t> beyond, const SplitContext& context) {
+  return SplitBeyondBound(mesh, perTriangle, context).run(std::move(beyond));
+}
+
+}  // namespace nuoffset::kernel

@@ -1,0 +1,50 @@
+/// @file split_beyond_bound.h
+/// @brief (internal, volume/) The bounded mesher's local refinement: the triangles beyond the
+/// bound split at their edges' midpoints, moved onto the zero crossing, instead of meshing
+/// the whole grid again. Used by volume/extract. OpenVDB core only.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "nuoffset/mesh/triangle_mesh.h"
+
+namespace nuoffset::kernel {
+
+/// Rounds of splitBeyondBound at most (each halves the edges of what is still beyond).
+constexpr int kSplitRounds = 3;
+
+/// What splitBeyondBound did.
+struct SplitStats {
+  size_t edges = 0;   ///< edges split (vertices added)
+  int rounds = 0;     ///< rounds run
+  size_t beyond = 0;  ///< triangles left beyond the bound (off the sharp features)
+};
+
+/// Where the bound is measured, and how a midpoint is placed.
+struct SplitContext {
+  const openvdb::FloatGrid* grid = nullptr;
+  /// World units: the bound (ExtractOptions::maxDeviation).
+  double maxDeviation = 0;
+  /// Newton steps that move a midpoint onto the trilinear zero crossing (projectOntoZero).
+  int projectionSteps = 3;
+  /// The measure's masks (measureMeshDeviation): normals, near-feature and kinked voxels.
+  const openvdb::Vec3SGrid* normals = nullptr;
+  const openvdb::BoolTree* nearFeatures = nullptr;
+  const openvdb::BoolTree* kinks = nullptr;
+};
+
+/// Split the edges of the triangles @a beyond of @a mesh (sorted indices) at their midpoints,
+/// each moved onto the grid's zero crossing, every triangle on a split edge into 2, 3 or 4
+/// with its orientation (an edge's triangles all split it alike, so the mesh stays closed and
+/// manifold where it was); measure the new triangles and split those still beyond the bound,
+/// unless every corner's cell lies at a sharp feature or next to one (cellNearFeature), up to
+/// kSplitRounds times. @a perTriangle (world units, one per triangle) is kept in step: the
+/// new triangles get their measured deviation. Triangles keep their order, each replaced in
+/// place by its pieces; new vertices are appended.
+SplitStats splitBeyondBound(TriangleMesh& mesh, std::vector<float>& perTriangle,
+                            std::vector<uint32_t> beyond, const SplitContext& context);
+
+}  // namespace nuoffset::kernel
