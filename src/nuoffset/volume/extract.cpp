@@ -445,7 +445,9 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     if (beyond.empty() || !noneCrossing || options.unmerged || !options.pinned.empty() ||
         beyond.size() > kMaxSplitShare * double(out.triangles.size()))
       return false;
-    const TriangleMesh before = out;
+    // The split appends vertices and replaces the triangle list: what undoes it.
+    const size_t vertices = out.vertices.size();
+    const std::vector<std::array<uint32_t, 3>> triangles = out.triangles;
     const std::vector<float> measured = perTriangle;
     kernel::SplitContext sc;
     sc.grid = &grid;
@@ -466,7 +468,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       clock.stop("split");
       return true;
     }
-    out = before;
+    out.vertices.resize(vertices);
+    out.triangles = triangles;
     perTriangle = measured;
     clock.stop("split");
     return false;

@@ -1,0 +1,94 @@
+// The bounded mesher's local refinement (volume/kernel/split_beyond_bound): a coarse adaptive
+// mesh of a sphere's level set, its triangles beyond the bound split in place, against the
+// analytic sphere and the measure run afresh.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "helpers/mesh_checks.h"
+#include "nuoffset/mesh/primitives.h"
+#include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/kernel/split_beyond_bound.h"
+#include "nuoffset/volume/probe.h"
+#include "nuoffset/volume/voxelize.h"
+
+using namespace nuoffset;
+
+TEST(SplitBeyondBound, ASphereMeshedCoarselyComesWithinTheBoundClosedAndOutward) {
+  const double dx = 0.01, radius = 0.25;  // 25 voxels
+  const Vec3 c{0.013, -0.007, 0.004};
+  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
+  ExtractOptions xo;
+  xo.adaptivity = 0.05;  // merged regions whose chords sag beyond 0.1 voxel
+  TriangleMesh mesh = extractSurface(*grid, xo);
+  const double bound = 0.1 * dx;
+  std::vector<float> per;
+  const MeshDeviation before = measureMeshDeviation(mesh, *grid, nullptr, &per);
+  std::vector<uint32_t> beyond;
+  for (uint32_t t = 0; t < per.size(); ++t)
+    if (per[t] > bound) beyond.push_back(t);
+  ASSERT_GT(beyond.size(), 10u) << "the coarse mesh should have triangles beyond the bound";
+  const size_t vertices = mesh.vertices.size(), triangles = mesh.triangles.size();
+  const double volume = mesh.signedVolume();
+
+  kernel::SplitContext sc;
+  sc.grid = grid.get();
+  sc.maxDeviation = bound;
+  const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
+  std::printf(
+      "sphere of 25 voxels at adaptivity 0.05: %zu triangles, %zu beyond %.1f voxel (max %.3f "
+      "voxel); %d rounds split %zu edges: %zu triangles, %zu left beyond\n",
+      triangles, beyond.size(), bound / dx, before.max / dx, st.rounds, st.edges,
+      mesh.triangles.size(), st.beyond);
+
+  // Closed, manifold, outward, one shell, and nearer the sphere's volume (the chords sag
+  // inward; measured: 1.05% short before, 0.47% after).
+  EXPECT_EQ(checks::watertightOutward(mesh), "");
+  const double exact = 4.0 / 3.0 * M_PI * radius * radius * radius;
+  std::printf("  volume %.4f%% of the sphere's before, %.4f%% after\n", 100 * volume / exact,
+              100 * mesh.signedVolume() / exact);
+  EXPECT_LT(std::fabs(mesh.signedVolume() - exact), std::fabs(volume - exact));
+  EXPECT_EQ(mesh.vertices.size(), vertices + st.edges);
+  EXPECT_GT(mesh.triangles.size(), triangles);
+  // The triangles' deviations are kept in step: a fresh measure gives the same figures, and
+  // what is left beyond is what the split reports.
+  std::vector<float> fresh;
+  const MeshDeviation after = measureMeshDeviation(mesh, *grid, nullptr, &fresh);
+  ASSERT_EQ(fresh.size(), per.size());
+  size_t left = 0, changed = 0;
+  for (size_t t = 0; t < fresh.size(); ++t) {
+    left += fresh[t] > bound;
+    changed += std::fabs(fresh[t] - per[t]) > 1e-6f * float(dx);
+  }
+  EXPECT_EQ(changed, 0u);
+  EXPECT_EQ(left, st.beyond);
+  EXPECT_LT(after.max, before.max);
+  EXPECT_EQ(st.beyond, 0u) << "a sphere of 25 voxels comes within 0.1 voxel (one round)";
+  // Every new vertex lies on the sphere: the trilinear zero crossing of its level set, within
+  // the voxelization's and the interpolation's hundredths of a voxel (measured 0.0103).
+  double worst = 0;
+  for (size_t v = vertices; v < mesh.vertices.size(); ++v)
+    worst = std::max(worst, std::fabs(length(mesh.vertices[v] - c) - radius) / dx);
+  std::printf("  new vertices: within %.4f voxel of the sphere\n", worst);
+  EXPECT_LT(worst, 0.05);
+}
+
+TEST(SplitBeyondBound, NothingBeyondChangesNothing) {
+  const double dx = 0.01;
+  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere({0, 0, 0}, 0.2, 6), dx, BandWidths{});
+  TriangleMesh mesh = extractSurface(*grid);
+  const TriangleMesh copy = mesh;
+  std::vector<float> per;
+  measureMeshDeviation(mesh, *grid, nullptr, &per);
+  kernel::SplitContext sc;
+  sc.grid = grid.get();
+  sc.maxDeviation = 0.1 * dx;
+  const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, {}, sc);
+  EXPECT_EQ(st.edges, 0u);
+  EXPECT_EQ(st.rounds, 0);
+  EXPECT_EQ(mesh.triangles, copy.triangles);
+  EXPECT_EQ(mesh.vertices.size(), copy.vertices.size());
+}
