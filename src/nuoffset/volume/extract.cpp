@@ -59,14 +59,9 @@ RawMesh meshPolygons(const openvdb::FloatGrid& grid, double adaptivity,
   return m;
 }
 
-/// The cell (lowest corner) of an index-space point.
-openvdb::Coord cellOf(const openvdb::Vec3d& p) {
-  return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
-}
-
 /// The cell of a mesher point (world space).
 openvdb::Coord cellOf(const openvdb::Vec3s& world, const openvdb::math::Transform& xform) {
-  return cellOf(xform.worldToIndex(openvdb::Vec3d(world)));
+  return kernel::cellOf(xform.worldToIndex(openvdb::Vec3d(world)));
 }
 
 /// Cells that hold more than one mesher point (several sheets: no single quadratic-error
@@ -132,7 +127,7 @@ void placeVertices(const openvdb::FloatGrid& grid, const RawMesh& raw,
                         const openvdb::Vec3d p0 = xform.worldToIndex(openvdb::Vec3d(raw.points[i]));
                         const openvdb::Vec3d p =
                             kernel::projectOntoZero(field, p0, options.projectionSteps);
-                        const openvdb::Coord c = cellOf(p0);
+                        const openvdb::Coord c = kernel::cellOf(p0);
                         const openvdb::Vec3d w = xform.indexToWorld(p);
                         out[i] = {w.x(), w.y(), w.z()};
                         openvdb::Vec3d x;

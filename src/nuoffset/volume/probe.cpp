@@ -310,7 +310,7 @@ MeshDeviation measureMeshDeviation(const TriangleMesh& mesh, const openvdb::Floa
           worst = out.add(d, feature);
         } else {
           const openvdb::Vec3d &p0 = p[size_t(base)], &p1 = p[size_t((base + 1) % 3)],
-                     &apex = p[size_t((base + 2) % 3)];
+                               &apex = p[size_t((base + 2) % 3)];
           const double heightVoxels = (p1 - p0).cross(apex - p0).length() * dx / longest;
           const int rows = int(std::min(kMaxSampleSteps, std::max(1.0, std::ceil(heightVoxels))));
           for (int k = 0; k < rows; ++k) {  // row `rows` is the apex alone

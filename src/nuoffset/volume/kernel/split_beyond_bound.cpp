@@ -24,8 +24,7 @@ uint64_t edgeKey(uint32_t a, uint32_t b) {
 }
 
 openvdb::Coord cellOf(const openvdb::math::Transform& xform, const Vec3& world) {
-  const openvdb::Vec3d p = xform.worldToIndex(openvdb::Vec3d(world.x, world.y, world.z));
-  return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+  return kernel::cellOf(xform.worldToIndex(openvdb::Vec3d(world.x, world.y, world.z)));
 }
 
 class SplitBeyondBound {

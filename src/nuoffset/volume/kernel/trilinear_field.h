@@ -13,14 +13,18 @@
 
 namespace nuoffset::kernel {
 
+/// The cell (its lowest corner) that holds an index-space point.
+inline openvdb::Coord cellOf(const openvdb::Vec3d& p) {
+  return openvdb::Coord(int(std::floor(p.x())), int(std::floor(p.y())), int(std::floor(p.z())));
+}
+
 /// Trilinear value and gradient of a grid at an index-space point.
 struct TrilinearField {
   openvdb::FloatGrid::ConstAccessor acc;
   /// \return the value (the grid's unit) at @a p (index space); @a g gets the gradient (per
   ///         voxel).
   double valueGrad(const openvdb::Vec3d& p, openvdb::Vec3d& g) {
-    const openvdb::Coord ijk(int(std::floor(p.x())), int(std::floor(p.y())),
-                             int(std::floor(p.z())));
+    const openvdb::Coord ijk = cellOf(p);
     double c[2][2][2], d[3];
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < 2; ++j)
