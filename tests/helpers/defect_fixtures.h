@@ -61,6 +61,30 @@ inline nuoffset::TriangleMesh boxWithCapOnASliver(double height) {
   return m;
 }
 
+/// A unit box centred at the origin whose first triangle (p, q, r) is fanned from its inner
+/// point c = (p + q) / 4 + r / 2 into (p, q, c), (q, r, c) and (r, p, c), the last folded:
+/// its corner r runs on through c to the tip b, @a beyond of the way from r to c further on,
+/// and back (with a power of two for @a beyond, every point is exact in float). The fold is
+/// the neighbour (b, r, p), the zero-area cap (r, b, c) (c lies on the segment rb) and the fin
+/// (p, c, b) over the neighbour, and b's whole fan is these three: the pocket volumeToMesh left
+/// on fandisk in tiles at 0.002 in. Splitting the neighbour at c would make (b, c, p), the
+/// fin's mirror image. 16 triangles, closed, manifold and oriented, volume 1.
+inline nuoffset::TriangleMesh boxWithFoldedCap(double beyond) {
+  nuoffset::TriangleMesh m = nuoffset::makeBox({0, 0, 0}, {1, 1, 1});
+  const auto t = m.triangles[0];
+  const uint32_t p = t[0], q = t[1], r = t[2];
+  const uint32_t c = uint32_t(m.vertices.size()), b = c + 1;
+  const auto pc = (m.vertices[p] + m.vertices[q]) * 0.25 + m.vertices[r] * 0.5;
+  m.vertices.push_back(pc);
+  m.vertices.push_back(pc + (pc - m.vertices[r]) * beyond);
+  m.triangles[0] = {p, q, c};
+  m.triangles.push_back({q, r, c});
+  m.triangles.push_back({b, r, p});
+  m.triangles.push_back({r, b, c});
+  m.triangles.push_back({p, c, b});
+  return m;
+}
+
 /// A unit box centred at the origin whose first triangle (a, b, c) holds, around its
 /// centroid g, @a rings nested triangles similar to it, the k-th (k = 1 .. rings, inmost
 /// last) scaled by @a size * (rings + 1 - k) about g, joined ring to ring by quadrilaterals

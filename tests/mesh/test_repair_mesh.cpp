@@ -121,6 +121,29 @@ TEST(RepairMesh, ACapOnASliverIsRemovedWithTheSliver) {
   EXPECT_NEAR(m.signedVolume(), 1.0, 1e-9);
 }
 
+TEST(RepairMesh, ACapFoldedUnderAFinIsRemovedWithTheFold) {
+  // Splitting the neighbour at the cap's middle vertex would use the edge from it to the
+  // neighbour's far corner four times (fandisk in tiles at 0.002 in: the file was refused).
+  const TriangleMesh m0 = checks::boxWithFoldedCap(1.0 / 64);
+  const MeshDefects d = findDefects(m0, /*countSelfIntersections=*/false);
+  ASSERT_EQ(d.zeroAreaTriangles, 1u) << d.describe();
+  ASSERT_FALSE(d.topological()) << d.describe();
+  TriangleMesh m = m0;
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  EXPECT_EQ(r.splitTriangles, 1u);
+  // What is left is the box with its first triangle fanned from c: no tip.
+  EXPECT_EQ(m.triangles.size(), 14u);
+  EXPECT_EQ(m.vertices.size(), 9u);
+  EXPECT_EQ(largestMove(m0, m), 0.0);
+  EXPECT_NEAR(m.signedVolume(), 1.0, 1e-12);
+  const std::string dir = checks::scratchDir("repair_folded_cap");
+  writeValidStl(m0, dir + "/folded.stl", 1.0, "folded cap", 1e-3);
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(dir + "/folded.stl", &n), "");
+  EXPECT_EQ(n, 14u);
+}
+
 TEST(RepairMesh, ATriangleWithACollapsedEdgeIsDropped) {
   // A box whose top-face vertex v is doubled into v and v' at the same point, with the
   // triangle (v, v', w) between them: the needle is removed and v' merged into v.

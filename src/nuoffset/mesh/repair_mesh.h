@@ -61,7 +61,9 @@ struct MeshRepair {
 ///   sqrt(tol) long, is removed with its neighbour across that edge, the edge collapsed onto
 ///   one end (where the surface stays a 2-manifold and no triangle turns over); a cap, whose
 ///   edges are all longer (its height is then below sqrt(tol)), is removed after its
-///   neighbour across the long edge is split at the middle vertex;
+///   neighbour across the long edge is split at the middle vertex; a piece of that split
+///   which is the mirror image of a triangle already there (a fin folded back over the
+///   neighbour) is removed with that triangle;
 /// - split pinched vertices and edges: where sheets touch at a vertex or along an edge, each
 ///   sheet gets its own copy of the vertex (the triangles around a non-manifold edge are
 ///   paired across the solid's wedges, by angle around the edge). A format with vertex

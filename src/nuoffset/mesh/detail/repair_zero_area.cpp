@@ -1,8 +1,11 @@
 // repairMesh's zero-area phase: coincident corners merged, tiny triangles and needles
-// collapsed along their shortest edge, caps removed with their neighbour split.
+// collapsed along their shortest edge, caps removed with their neighbour split (and a piece of
+// that split removed with its mirror image, where the two fold over each other).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iterator>
 #include <numeric>
 #include <tuple>
@@ -113,6 +116,63 @@ bool collapseShortEdges(TriangleMesh& m, const std::vector<uint32_t>& bad, doubl
   for (auto& tri : m.triangles)
     for (uint32_t& v : tri) v = remap[v];
   return true;
+}
+
+/// The corners of @a t in increasing order: the same for a triangle and its mirror image.
+std::array<uint32_t, 3> cornerSet(std::array<uint32_t, 3> t) {
+  std::sort(t.begin(), t.end());
+  return t;
+}
+
+struct CornerSetHash {
+  size_t operator()(const std::array<uint32_t, 3>& k) const {
+    return std::hash<uint64_t>()((uint64_t(k[0]) << 42) ^ (uint64_t(k[1]) << 21) ^ k[2]);
+  }
+};
+
+/// Whether @a u has @a t's corners the other way round.
+bool mirrored(const std::array<uint32_t, 3>& t, const std::array<uint32_t, 3>& u) {
+  for (int k = 0; k < 3; ++k)
+    if (u[k] == t[0]) return u[(k + 1) % 3] == t[2] && u[(k + 2) % 3] == t[1];
+  return false;
+}
+
+/// Remove each piece of a split whose mirror image is a triangle of @a m, together with that
+/// triangle. This happens where a cap (a, b, c)'s middle vertex c already shares an edge with
+/// its neighbour (b, a, d)'s far corner d, in a fin (d, c, b) (or (a, c, d)) folded back over
+/// the neighbour: a flat pocket, b's (or a's) whole fan being the cap, the neighbour and the
+/// fin. The pieces (b, c, d) and (c, a, d) would use edge cd four times; without the piece and
+/// its mirror, every edge keeps as many uses each way, and the surface loses only the fold
+/// (what is left, (c, a, d), lies in the neighbour's plane and within it).
+/// @a inPlace: the split neighbours (their first piece in @a m); @a added: the second pieces
+/// (removed from it here); @a remove: m's triangles to drop (the mirrors and pieces set here).
+void removeMirroredPieces(const TriangleMesh& m, const std::vector<uint32_t>& inPlace,
+                          std::vector<std::array<uint32_t, 3>>& added,
+                          std::vector<uint8_t>& remove) {
+  // Piece id: a triangle index of m for the first pieces, m.triangles.size() + i for added[i].
+  const uint32_t n = uint32_t(m.triangles.size());
+  std::unordered_map<std::array<uint32_t, 3>, uint32_t, CornerSetHash> pieces;
+  for (uint32_t t : inPlace) pieces.emplace(cornerSet(m.triangles[t]), t);
+  for (uint32_t i = 0; i < added.size(); ++i) pieces.emplace(cornerSet(added[i]), n + i);
+  std::vector<uint8_t> addedGone(added.size(), 0);
+  for (uint32_t u = 0; u < n; ++u) {
+    if (remove[u]) continue;
+    const auto it = pieces.find(cornerSet(m.triangles[u]));
+    if (it == pieces.end() || it->second == u) continue;
+    const uint32_t piece = it->second;
+    const auto& t = piece < n ? m.triangles[piece] : added[piece - n];
+    if (!mirrored(t, m.triangles[u])) continue;
+    remove[u] = 1;
+    if (piece < n)
+      remove[piece] = 1;
+    else
+      addedGone[piece - n] = 1;
+    pieces.erase(it);
+  }
+  size_t kept = 0;
+  for (size_t i = 0; i < added.size(); ++i)
+    if (!addedGone[i]) added[kept++] = added[i];
+  added.resize(kept);
 }
 
 }  // namespace
@@ -228,6 +288,7 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
       if (slivers.empty()) break;
     }
     std::vector<std::array<uint32_t, 3>> added;
+    std::vector<uint32_t> splitInPlace;  // neighbours split: their first piece is in place
     if (!wanted.empty()) {
       for (uint32_t t = 0; t < m.triangles.size(); ++t) {
         if (remove[t]) continue;
@@ -244,6 +305,7 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
           const uint32_t b = tri[k], a = tri[(k + 1) % 3], d = tri[(k + 2) % 3];
           m.triangles[t] = {b, c, d};
           added.push_back({c, a, d});
+          splitInPlace.push_back(t);
           remove[it->second] = 1;
           ++rep.splitTriangles;
           wanted.erase(it);
@@ -251,6 +313,7 @@ void removeZeroAreaTriangles(TriangleMesh& m, MeshRepair& rep, double tol,
         }
       }
     }
+    if (!splitInPlace.empty()) removeMirroredPieces(m, splitInPlace, added, remove);
     size_t kept = 0;
     for (uint32_t t = 0; t < m.triangles.size(); ++t)
       if (!remove[t])
