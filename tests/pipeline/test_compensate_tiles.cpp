@@ -318,6 +318,28 @@ TEST(CompensateTiles, TilesSharedByThreeProcessesGiveTheOneProcessResult) {
   }
 }
 
+TEST(CompensateTiles, TilesSplitTrianglesBeyondTheBoundAwayFromTheirSeams) {
+  // A faceted sphere: after a tile's second meshing some triangles are still beyond the
+  // bound, and the tile splits them where they are, but no edge with an end in a seam strip
+  // (the neighbour meshes those alike): the tiled mesh stays closed across the seams and
+  // within the bound. (Here the bound holds either way, 0.099987 voxel; fandisk at its size
+  // at 0.002 in, in 8 tiles, measured 0.162 voxel without the split and 0.0999 with it.)
+  const double h = 0.004, bound = 0.1 * h;
+  const TriangleMesh part = makeSphere({12.9, 10.3, 0.35}, 0.3, 3);
+  const CompensateResult tiled = run(part, 0.5, 0, false, true, bound);
+  EXPECT_EQ(tiled.tiles, 4u);
+  EXPECT_EQ(checks::watertightOutward(tiled.toolpath), "");
+  EXPECT_EQ(tiled.mesh.crossingPairsLeft, 0u);
+  EXPECT_GT(tiled.mesh.splitEdges, 0u);
+  ASSERT_TRUE(tiled.deviation);
+  std::printf(
+      "faceted sphere of 0.3 in at the corner, %zu tiles: %zu edges split, %zu "
+      "triangles, max %.6f voxel\n",
+      tiled.tiles, tiled.mesh.splitEdges, tiled.toolpath.triangles.size(),
+      tiled.deviation->max / h);
+  EXPECT_LE(tiled.deviation->max, bound * 1.0001);
+}
+
 TEST(CompensateTiles, AsCloseToTheExactToolpathAsTheWholePartRun) {
   // The whole-part run voxelizes with meshToVolume, the tiles with voxelizeRegion (exact
   // distances): against the exact erosion of a rotated box at a corner, the tiles' toolpath

@@ -357,6 +357,7 @@ class TiledRun {
     w.refinedCells = xs.refinedCells;
     w.crossingTriangles = xs.crossingTriangles;
     w.flippedQuads = xs.flippedQuads;
+    w.splitEdges = xs.splitEdges;
     w.sharpVertices = xs.sharpVertices;
     w.untangledVertices = xs.untangledVertices;
     w.unprojectedVertices = xs.unprojectedVertices;
@@ -398,6 +399,7 @@ class TiledRun {
       r_.mesh.refinedCells += w.refinedCells;
       r_.mesh.crossingTriangles += w.crossingTriangles;
       r_.mesh.flippedQuads += w.flippedQuads;
+      r_.mesh.splitEdges += w.splitEdges;
       r_.mesh.sharpVertices += w.sharpVertices;
       r_.mesh.untangledVertices += w.untangledVertices;
       r_.mesh.unprojectedVertices += w.unprojectedVertices;

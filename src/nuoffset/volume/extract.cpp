@@ -430,14 +430,18 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   TriangleMesh out;
   const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
   std::vector<float> perTriangle;  // the last measure's, per triangle of out
-  // Few triangles beyond the bound, none crossing, out of a tile: split them where they are
+  // Few triangles beyond the bound, none crossing: split them where they are
   // (kernel::splitBeyondBound) rather than mesh the whole grid again (the 1 in cube turned
-  // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). Kept only if
-  // nothing is left beyond and nothing crosses as written; else \return false and out and
-  // perTriangle are as they were.
+  // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). In a tile, no
+  // edge with an end in a seam strip (pinned) is split: an edge with both ends outside lies
+  // on one side of every strip, so its triangles and their pieces belong to one tile and the
+  // neighbour never writes them (see pinned's \pre; without strips, a tile does not split).
+  // Kept if nothing crosses as written and nothing is left beyond, or, when @a last (no
+  // meshing follows), fewer are and the largest deviation is no larger; else \return false
+  // and out and perTriangle are as they were.
   bool partlyMeasured = false;  // st.deviation holds only the split mesh's max
-  auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing) {
-    if (beyond.empty() || !noneCrossing || options.unmerged || !options.pinned.empty() ||
+  auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing, bool last) {
+    if (beyond.empty() || !noneCrossing || (options.unmerged && options.pinned.empty()) ||
         beyond.size() > kMaxSplitShare * double(out.triangles.size()))
       return false;
     // The split appends vertices and replaces the triangle list: what undoes it.
@@ -451,14 +455,24 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     sc.normals = options.normals;
     sc.nearFeatures = nearFeatures.get();
     sc.kinks = kinks.get();
+    if (!options.pinned.empty()) sc.frozen = &options.pinned;
     const kernel::SplitStats split = kernel::splitBeyondBound(out, perTriangle, beyond, sc);
-    if (!split.beyond &&
+    const float largest = *std::max_element(perTriangle.begin(), perTriangle.end());
+    const bool better =
+        !split.beyond || (last && split.beyond < beyond.size() &&
+                          largest <= *std::max_element(measured.begin(), measured.end()));
+    if (better &&
         (!options.untangle || kernel::crossingTriangles(out, options.writtenScale).empty())) {
       st.splitEdges = split.edges;
+      if (options.countedIn) {  // a tile's own: its midpoints in its columns
+        st.splitEdges = 0;
+        for (size_t v = vertices; v < out.vertices.size(); ++v)
+          st.splitEdges += options.countedIn->containsHalfOpen(out.vertices[v]);
+      }
       // Its largest sample off the features is its triangles' largest (each holds its own
       // and its corners'), which is all the simplification reads; the whole measure waits
       // until it is known which mesh is kept.
-      st.deviation->max = *std::max_element(perTriangle.begin(), perTriangle.end());
+      st.deviation->max = largest;
       partlyMeasured = true;
       clock.stop("split");
       return true;
@@ -539,7 +553,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
                 *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
           if (!allAtFeatures) beyond.push_back(uint32_t(t));
         }
-        if (!splitLocally(beyond, crossing.empty()) && !last)
+        if (!splitLocally(beyond, crossing.empty(), last) && !last)
           for (uint32_t t : beyond) splitCellsOf(t);
       }
     }

@@ -41,7 +41,11 @@ struct ExtractOptions {
   /// seams, where the neighbouring tile places the same vertices and both copies must stay
   /// bit-identical. A vertex whose mesher point lies in one gets no quadratic-error point
   /// (so untangling never needs to move it back), and untangling leaves every vertex that
-  /// lies in one before untangling where it is. Empty: none.
+  /// lies in one before untangling where it is. The local split of triangles beyond
+  /// maxDeviation splits no edge with an end in one.
+  /// \pre each reaches farther from its seam than a triangle's vertices lie from its
+  /// centroid, so that an edge with no end in one belongs to triangles of one tile only.
+  /// Empty: none.
   std::vector<Box3> pinned;
   /// The writer's scale from world units to the file's (STL, 3MF): untangling tests
   /// crossings on the points as the float file will store them, times this and rounded.
@@ -107,7 +111,8 @@ struct ExtractStats {
   /// bound or crossing another.
   size_t refinedCells = 0;
   /// Edges split at their midpoints to bring triangles within the bound without meshing
-  /// again (kMaxSplitShare; 0 in tiles, which mesh again).
+  /// again (kMaxSplitShare; in a tile, ExtractOptions::countedIn's midpoints, none in the
+  /// seam strips).
   size_t splitEdges = 0;
   SimplifyReport simplification;
   /// Wall time of each phase, summed over the meshings (and over tiles, addPhases): "features",

@@ -90,6 +90,7 @@ std::string tileWorkBytes(const TileWork& w) {
   out.pod(uint64_t(w.refinedCells));
   out.pod(uint64_t(w.crossingTriangles));
   out.pod(uint64_t(w.flippedQuads));
+  out.pod(uint64_t(w.splitEdges));
   for (size_t n : {w.sharpVertices, w.untangledVertices, w.unprojectedVertices, w.foldTriangles,
                    w.crossingPairsFound, w.crossingPairsLeft})
     out.pod(uint64_t(n));
@@ -144,6 +145,7 @@ TileWork tileWorkFromBytes(const std::string& bytes, const std::string& what) {
   w.refinedCells = in.pod<uint64_t>();
   w.crossingTriangles = in.pod<uint64_t>();
   w.flippedQuads = in.pod<uint64_t>();
+  w.splitEdges = in.pod<uint64_t>();
   for (size_t* n : {&w.sharpVertices, &w.untangledVertices, &w.unprojectedVertices,
                     &w.foldTriangles, &w.crossingPairsFound, &w.crossingPairsLeft})
     *n = in.pod<uint64_t>();

@@ -29,6 +29,7 @@ struct TileWork {
   size_t refinedCells = 0;
   size_t crossingTriangles = 0;
   size_t flippedQuads = 0;
+  size_t splitEdges = 0;           ///< the tile's own (ExtractStats)
   size_t sharpVertices = 0;        ///< the tile's own (ExtractOptions::countedIn)
   size_t untangledVertices = 0;    ///< the tile's own
   size_t unprojectedVertices = 0;  ///< the tile's own; untangling's counters (ExtractStats)

@@ -36,23 +36,30 @@ class SplitBeyondBound {
     SplitStats st;
     for (; st.rounds < kSplitRounds && !beyond.empty(); ++st.rounds) {
       mark_edges(beyond);
+      if (order_.empty()) break;  // every edge left is frozen
       place_midpoints();
-      std::vector<uint32_t> pieces = split_triangles();
+      std::vector<uint32_t> whole;  // beyond, with every edge frozen: as they were
+      std::vector<uint32_t> pieces = split_triangles(beyond, whole);
       st.edges += midpoints_.size();
       beyond = still_beyond(measure_pieces(pieces));
+      beyond.insert(beyond.end(), whole.begin(), whole.end());
+      std::sort(beyond.begin(), beyond.end());
     }
     st.beyond = beyond.size();
     return st;
   }
 
  private:
-  /// Every edge of @a beyond gets a midpoint slot (its vertex index, in first-seen order).
+  /// Every edge of @a beyond with no end in a frozen box gets a midpoint slot (its vertex
+  /// index, in first-seen order).
   void mark_edges(const std::vector<uint32_t>& beyond) {
     midpoints_.clear();
     order_.clear();
+    auto frozen = [&](uint32_t v) { return c_.frozen && insideAny(mesh_.vertices[v], *c_.frozen); };
     for (uint32_t t : beyond)
       for (int k = 0; k < 3; ++k) {
         const auto& tri = mesh_.triangles[t];
+        if (frozen(tri[size_t(k)]) || frozen(tri[size_t((k + 1) % 3)])) continue;
         const uint64_t key = edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]);
         if (midpoints_.emplace(key, uint32_t(mesh_.vertices.size() + order_.size())).second)
           order_.push_back(key);
@@ -77,8 +84,12 @@ class SplitBeyondBound {
   }
 
   /// Every triangle with a marked edge replaced in place by its pieces (the corner triangles
-  /// of its split edges and what is left between). \return the pieces' indices.
-  std::vector<uint32_t> split_triangles() {
+  /// of its split edges and what is left between). \return the pieces' indices; @a whole gets
+  /// the new indices of the triangles of @a beyond that have no marked edge.
+  std::vector<uint32_t> split_triangles(const std::vector<uint32_t>& beyond,
+                                        std::vector<uint32_t>& whole) {
+    std::vector<uint8_t> wasBeyond(mesh_.triangles.size(), 0);
+    for (uint32_t t : beyond) wasBeyond[t] = 1;
     std::vector<std::array<uint32_t, 3>> triangles;
     std::vector<float> error;
     std::vector<uint32_t> pieces;
@@ -99,6 +110,7 @@ class SplitBeyondBound {
         marked += it != midpoints_.end();
       }
       if (!marked) {
+        if (wasBeyond[t]) whole.push_back(uint32_t(triangles.size()));
         triangles.push_back(v);
         error.push_back(perTriangle_[t]);
         continue;

@@ -34,9 +34,13 @@ struct SplitContext {
   const openvdb::Vec3SGrid* normals = nullptr;
   const openvdb::BoolTree* nearFeatures = nullptr;
   const openvdb::BoolTree* kinks = nullptr;
+  /// World boxes: an edge with an end in one is never split (a tile's seam strips,
+  /// ExtractOptions::pinned, whose triangles the neighbouring tile meshes from the same bits).
+  const std::vector<Box3>* frozen = nullptr;
 };
 
-/// Split the edges of the triangles @a beyond of @a mesh (sorted indices) at their midpoints,
+/// Split the edges of the triangles @a beyond of @a mesh (sorted indices), but those with an
+/// end in SplitContext::frozen, at their midpoints,
 /// each moved onto the grid's zero crossing, every triangle on a split edge into 2, 3 or 4
 /// with its orientation (an edge's triangles all split it alike, so the mesh stays closed and
 /// manifold where it was); measure the new triangles and split those still beyond the bound,
