@@ -38,6 +38,17 @@ double largestMove(const TriangleMesh& before, const TriangleMesh& after) {
   return worst;
 }
 
+/// Repair @a m (sheet separation 1e-3), which has one zero-area triangle and no topological
+/// defect (its fin or sliver may cross its neighbour), into a mesh with no defect.
+MeshRepair repairOneZeroAreaTriangle(TriangleMesh& m) {
+  const MeshDefects d = findDefects(m, /*countSelfIntersections=*/false);
+  EXPECT_EQ(d.zeroAreaTriangles, 1u) << d.describe();
+  EXPECT_FALSE(d.topological()) << d.describe();
+  const MeshRepair r = repairMesh(m, 1e-3);
+  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  return r;
+}
+
 TEST(RepairMesh, TwoBoxesTouchingAlongAnEdgeArePartedIntoTwoValidSheets) {
   const TriangleMesh m0 =
       joined(makeBox({0.5, 0.5, 0.5}, {1, 1, 1}), makeBox({1.5, 1.5, 0.5}, {1, 1, 1}));
@@ -107,12 +118,8 @@ TEST(RepairMesh, ACapOnASliverIsRemovedWithTheSliver) {
   const double tol = zeroAreaTolerance(box.bounds());
   const Vec3 ab = box.vertices[box.triangles[0][1]] - box.vertices[box.triangles[0][0]];
   const TriangleMesh m0 = checks::boxWithCapOnASliver(4 * tol / length(ab));
-  const MeshDefects d = findDefects(m0);
-  ASSERT_EQ(d.zeroAreaTriangles, 1u) << d.describe();
-  ASSERT_FALSE(d.topological()) << d.describe();
   TriangleMesh m = m0;
-  const MeshRepair r = repairMesh(m, 1e-3);
-  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  const MeshRepair r = repairOneZeroAreaTriangle(m);
   EXPECT_EQ(r.removedTriangles, 2u);
   EXPECT_EQ(r.splitTriangles, 2u);
   EXPECT_EQ(m.triangles.size(), m0.triangles.size());
@@ -125,12 +132,8 @@ TEST(RepairMesh, ACapFoldedUnderAFinIsRemovedWithTheFold) {
   // Splitting the neighbour at the cap's middle vertex would use the edge from it to the
   // neighbour's far corner four times (fandisk in tiles at 0.002 in: the file was refused).
   const TriangleMesh m0 = checks::boxWithFoldedCap(1.0 / 64);
-  const MeshDefects d = findDefects(m0, /*countSelfIntersections=*/false);
-  ASSERT_EQ(d.zeroAreaTriangles, 1u) << d.describe();
-  ASSERT_FALSE(d.topological()) << d.describe();
   TriangleMesh m = m0;
-  const MeshRepair r = repairMesh(m, 1e-3);
-  EXPECT_FALSE(r.after.any()) << r.after.describe();
+  const MeshRepair r = repairOneZeroAreaTriangle(m);
   EXPECT_EQ(r.splitTriangles, 1u);
   // What is left is the box with its first triangle fanned from c: no tip.
   EXPECT_EQ(m.triangles.size(), 14u);
