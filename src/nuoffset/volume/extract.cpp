@@ -440,14 +440,26 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // meshing follows), fewer are and the largest deviation is no larger; else \return false
   // and out and perTriangle are as they were.
   bool partlyMeasured = false;  // st.deviation holds only the split mesh's max
+  // A split kept with triangles still beyond (after the last meshing), and what it replaced.
+  // The simplification may then go as far as the unsplit mesh's maximum (st.deviation keeps
+  // it): held to the split mesh's own, it kept nothing on spot at 0.002 in (883,952
+  // triangles); so, 148,794 triangles within 0.1505 voxel, against 148,380 within 0.209
+  // unsplit. If it still keeps nothing, the unsplit mesh is simplified instead.
+  struct Unsplit {
+    size_t vertices;
+    std::vector<std::array<uint32_t, 3>> triangles;
+    std::vector<float> measured;
+    std::optional<MeshDeviation> deviation;
+  };
+  std::optional<Unsplit> unsplit;
   auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing, bool last) {
     if (beyond.empty() || !noneCrossing || (options.unmerged && options.pinned.empty()) ||
         beyond.size() > kMaxSplitShare * double(out.triangles.size()))
       return false;
     // The split appends vertices and replaces the triangle list: what undoes it.
     const size_t vertices = out.vertices.size();
-    const std::vector<std::array<uint32_t, 3>> triangles = out.triangles;
-    const std::vector<float> measured = perTriangle;
+    std::vector<std::array<uint32_t, 3>> triangles = out.triangles;
+    std::vector<float> measured = perTriangle;
     kernel::SplitContext sc;
     sc.grid = &grid;
     sc.maxDeviation = options.maxDeviation;
@@ -472,7 +484,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       // Its largest sample off the features is its triangles' largest (each holds its own
       // and its corners'), which is all the simplification reads; the whole measure waits
       // until it is known which mesh is kept.
-      st.deviation->max = largest;
+      // Split with some left beyond: the simplification may go as far as the unsplit mesh's
+      // maximum (what it would be allowed without the split), so the max stays.
+      if (split.beyond)
+        unsplit = Unsplit{vertices, std::move(triangles), std::move(measured), st.deviation};
+      else
+        st.deviation->max = largest;
       partlyMeasured = true;
       clock.stop("split");
       return true;
@@ -590,6 +607,20 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     simplifyMeasured(out, perTriangle, grid, options, nearFeatures.get(), kinks.get(), st.deviation,
                      st.simplification);
   clock.stop("simplify");
+  if (unsplit && options.simplify && !st.simplification.kept) {
+    out.vertices.resize(unsplit->vertices);
+    out.triangles = std::move(unsplit->triangles);
+    perTriangle = std::move(unsplit->measured);
+    st.deviation = unsplit->deviation;
+    st.splitEdges = 0;
+    partlyMeasured = false;
+    const int attempts = st.simplification.attempts;
+    st.simplification = {};
+    simplifyMeasured(out, perTriangle, grid, options, nearFeatures.get(), kinks.get(), st.deviation,
+                     st.simplification);
+    st.simplification.attempts += attempts;
+    clock.stop("simplify");
+  }
   if (partlyMeasured && !st.simplification.kept) {
     st.deviation =
         measureMeshDeviation(out, grid, options.normals, nullptr, nearFeatures.get(), kinks.get());
