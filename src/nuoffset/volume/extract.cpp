@@ -439,7 +439,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // Kept if nothing crosses as written and nothing is left beyond, or, when @a last (no
   // meshing follows), fewer are and the largest deviation is no larger; else \return false
   // and out and perTriangle are as they were.
-  bool partlyMeasured = false;  // st.deviation holds only the split mesh's max
+  bool partlyMeasured = false;  // st.deviation holds only a maximum (after a split)
   // A split kept with triangles still beyond (after the last meshing), and what it replaced.
   // The simplification may then go as far as the unsplit mesh's maximum (st.deviation keeps
   // it): held to the split mesh's own, it kept nothing on spot at 0.002 in (883,952
@@ -481,11 +481,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
         for (size_t v = vertices; v < out.vertices.size(); ++v)
           st.splitEdges += options.countedIn->containsHalfOpen(out.vertices[v]);
       }
-      // Its largest sample off the features is its triangles' largest (each holds its own
-      // and its corners'), which is all the simplification reads; the whole measure waits
-      // until it is known which mesh is kept.
-      // Split with some left beyond: the simplification may go as far as the unsplit mesh's
-      // maximum (what it would be allowed without the split), so the max stays.
+      // The whole measure waits until it is known which mesh is kept; the simplification
+      // reads only the maximum. With nothing left beyond, that is the split mesh's
+      // triangles' largest (each holds its own samples and its corners'); with some left,
+      // the unsplit mesh's stays (Unsplit).
       if (split.beyond)
         unsplit = Unsplit{vertices, std::move(triangles), std::move(measured), st.deviation};
       else
