@@ -92,6 +92,5 @@ TEST(CliTiles, TheStreamedStlIsRepairedAsTheWholeMeshWriterRepairsIt) {
   EXPECT_EQ(stl["triangles"], mf["triangles"]);
   size_t n = 0;
   EXPECT_EQ(checks::stlSlicerDefects(d + "/t.stl", &n), "");
-  EXPECT_EQ(n, stl["triangles"].get<size_t>() -
-                   stl["mesh_defects"]["repairs"]["zero_area_triangles_removed"].get<size_t>());
+  EXPECT_EQ(n, stl["triangles"].get<size_t>());  // the report counts what is written
 }

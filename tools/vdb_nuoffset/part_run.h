@@ -42,9 +42,11 @@ struct PartOutcome {
   nlohmann::json report;                         ///< the part's report (if run.report)
   nuoffset::MeshRepair meshRepair;               ///< the toolpath mesh's defects and repairs
   std::optional<nuoffset::OffsetStats> offsets;  ///< measured tile by tile (tiled runs)
-  size_t toolpathTriangles = 0;  ///< of the toolpath mesh (tiled: of the streamed tiles)
-  double toolpathVolume = 0;     ///< its signed volume, world units^3
-  std::string refusal;           ///< why the toolpath was not written ("" = it was)
+  /// Of the toolpath mesh as written, after its repair (refused: before it; tiled: of the
+  /// streamed tiles).
+  size_t toolpathTriangles = 0;
+  double toolpathVolume = 0;  ///< its signed volume, world units^3
+  std::string refusal;        ///< why the toolpath was not written ("" = it was)
 };
 
 /// A part whose toolpath mesh the writer refused (nothing of it written), with the part's
