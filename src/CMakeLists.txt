@@ -48,6 +48,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/renormalize.cpp
   nuoffset/volume/extract.cpp
   nuoffset/volume/simplify_within_bound.cpp
+  nuoffset/volume/kernel/feature_voxels.cpp
   nuoffset/volume/kernel/split_beyond_bound.cpp
   nuoffset/volume/kernel/mesh_crossings.cpp
   nuoffset/volume/probe.cpp

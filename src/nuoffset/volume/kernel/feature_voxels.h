@@ -1,7 +1,7 @@
 /// @file feature_voxels.h
 /// @brief (internal, volume/) Where the Hermite normals of a level set turn sharply: the
 /// voxels the bounded mesher keeps from merging and near which its measure leaves the bound to
-/// the sharp-feature rule. Defined in volume/extract.cpp. OpenVDB core only.
+/// the sharp-feature rule. OpenVDB core only.
 #pragma once
 
 #include <openvdb/openvdb.h>
