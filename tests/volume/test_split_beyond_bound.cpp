@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <tuple>
 
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
@@ -100,7 +102,7 @@ TEST(SplitBeyondBound, NoEdgeWithAnEndInAFrozenBoxIsSplit) {
   const Vec3 c{0.013, -0.007, 0.004};
   openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
   ExtractOptions xo;
-  xo.adaptivity = 0.05;
+  xo.adaptivity = 0.015;
   TriangleMesh mesh = extractSurface(*grid, xo);
   const double bound = 0.1 * dx;
   std::vector<float> per;
@@ -155,4 +157,95 @@ TEST(SplitBeyondBound, NoEdgeWithAnEndInAFrozenBoxIsSplit) {
   EXPECT_GT(left, 0u);
   EXPECT_EQ(left, st.beyond);
   EXPECT_EQ(leftOutside, 0u);
+}
+
+namespace {
+
+/// The triangles of @a mesh whose centroids lie in @a box (as ExtractOptions::countedIn
+/// judges), each as its corners' coordinates, rotated to start at the least: comparable
+/// across meshes whatever their vertex and triangle order.
+std::vector<std::array<Vec3, 3>> trianglesCountedIn(const TriangleMesh& mesh, const Box3& box) {
+  auto less = [](const Vec3& a, const Vec3& b) {
+    return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+  };
+  std::vector<std::array<Vec3, 3>> out;
+  for (const auto& t : mesh.triangles) {
+    const Vec3 centroid = (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+    if (!box.containsHalfOpen(centroid)) continue;
+    std::array<Vec3, 3> p{mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]};
+    const int first = int(std::min_element(p.begin(), p.end(), less) - p.begin());
+    std::rotate(p.begin(), p.begin() + first, p.end());
+    out.push_back(p);
+  }
+  std::sort(out.begin(), out.end(), [&](const auto& a, const auto& b) {
+    return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(), less);
+  });
+  return out;
+}
+
+}  // namespace
+
+TEST(SplitBeyondBound, OnlyTheTrianglesCountedSteerTheRefinement) {
+  // A tile writes only the triangles in its own columns (countedIn). The rest of its grid
+  // (its neighbours' triangles, and the wall where its ring's faces cut the interior) must
+  // not change them: here small spheres outside the columns, so coarse that with them more
+  // than kMaxSplitShare of all the triangles lie beyond the bound. The large sphere's
+  // triangles are what its grid alone gives, bit for bit.
+  const double dx = 0.01, radius = 0.25;
+  const Vec3 c{0.013, -0.007, 0.004};
+  const TriangleMesh large = makeSphere(c, radius, 7);
+  TriangleMesh both = large;  // and 12 spheres of 4 voxels' radius, beyond its columns
+  for (int k = 0; k < 12; ++k) {
+    const TriangleMesh small =
+        makeSphere(c + Vec3{radius + 0.3 + 0.1 * (k % 2), 0.1 * (k / 2) - 0.25, 0}, 0.04, 3);
+    const uint32_t n = uint32_t(both.vertices.size());
+    for (const auto& t : small.triangles) both.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+    both.vertices.insert(both.vertices.end(), small.vertices.begin(), small.vertices.end());
+  }
+  openvdb::FloatGrid::Ptr alone = voxelizeMesh(large, dx, BandWidths{});
+  openvdb::FloatGrid::Ptr withJunk = voxelizeMesh(both, dx, BandWidths{});
+  // The columns hold the large sphere and end 13 voxels short of the small spheres' band: no
+  // leaf that holds a vertex of a counted triangle holds one of their cells.
+  Box3 counted;
+  counted.min = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  counted.max = {c.x + radius + 0.1, HUGE_VAL, HUGE_VAL};
+  ExtractOptions xo;
+  xo.adaptivity = 0.015;
+  xo.maxDeviation = 0.1 * dx;
+  // Beyond the bound as meshed without it: more than kMaxSplitShare of all the triangles.
+  std::vector<float> per;
+  ExtractOptions plain;
+  plain.adaptivity = xo.adaptivity;
+  const TriangleMesh unbounded = extractSurface(*withJunk, plain);
+  measureMeshDeviation(unbounded, *withJunk, nullptr, &per);
+  size_t junkBeyond = 0, largeBeyond = 0;
+  for (size_t t = 0; t < unbounded.triangles.size(); ++t) {
+    const auto& tri = unbounded.triangles[t];
+    const Vec3 centroid =
+        (unbounded.vertices[tri[0]] + unbounded.vertices[tri[1]] + unbounded.vertices[tri[2]]) /
+        3.0;
+    const bool beyond = per[t] > 0.1 * dx;
+    (counted.containsHalfOpen(centroid) ? largeBeyond : junkBeyond) += beyond;
+  }
+  ExtractStats fromAlone, fromBoth;
+  const TriangleMesh a = extractSurface(*alone, xo, &fromAlone);
+  xo.countedIn = counted;
+  const TriangleMesh b = extractSurface(*withJunk, xo, &fromBoth);
+  const auto ta = trianglesCountedIn(a, counted), tb = trianglesCountedIn(b, counted);
+  std::printf(
+      "sphere of 25 voxels: %zu triangles alone (%d meshings, %zu edges split), %zu beside 12 "
+      "small ones (%d); unbounded, %zu of its and %zu of theirs beyond the bound, of %zu\n",
+      ta.size(), fromAlone.meshings, fromAlone.splitEdges, tb.size(), fromBoth.meshings,
+      largeBeyond, junkBeyond, unbounded.triangles.size());
+  ASSERT_GT(largeBeyond + junkBeyond, kMaxSplitShare * double(unbounded.triangles.size()))
+      << "the small spheres should take the share beyond the bound past the split's";
+  ASSERT_GT(fromAlone.splitEdges, 0u) << "the large sphere should need the split";
+  EXPECT_EQ(fromBoth.meshings, fromAlone.meshings);
+  ASSERT_EQ(tb.size(), ta.size());
+  size_t differ = 0;
+  for (size_t t = 0; t < ta.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      differ += !(ta[t][k].x == tb[t][k].x && ta[t][k].y == tb[t][k].y && ta[t][k].z == tb[t][k].z);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_LE(measureMeshDeviation(a, *alone).max, xo.maxDeviation);
 }

@@ -361,6 +361,27 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   TriangleMesh out;
   const bool bounded = options.maxDeviation > 0 && options.adaptivity > 0;
   std::vector<float> perTriangle;  // the last measure's, per triangle of out
+  // In a tile, only the triangles it writes (ExtractOptions::countedIn) steer the refinement:
+  // the others are its neighbours' to write, and where the ring's faces cut the interior the
+  // grid meshes as a wall far beyond the bound (7.2 voxels on spool_holder at 0.002 in),
+  // which made the split fail for the whole tile.
+  auto written = [&](size_t t) {
+    if (!options.countedIn) return true;
+    const auto& tri = out.triangles[t];
+    return options.countedIn->containsHalfOpen(
+        (out.vertices[tri[0]] + out.vertices[tri[1]] + out.vertices[tri[2]]) / 3.0);
+  };
+  auto writtenMax = [&](const std::vector<float>& measured) {
+    float m = 0;
+    for (size_t t = 0; t < measured.size(); ++t)
+      if (written(t)) m = std::max(m, measured[t]);
+    return m;
+  };
+  auto writtenCrossing = [&] {
+    std::vector<uint32_t> c = kernel::crossingTriangles(out, options.writtenScale);
+    c.erase(std::remove_if(c.begin(), c.end(), [&](uint32_t t) { return !written(t); }), c.end());
+    return c;
+  };
   // Few triangles beyond the bound, none crossing: split them where they are
   // (kernel::splitBeyondBound) rather than mesh the whole grid again (the 1 in cube turned
   // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). In a tile, no
@@ -384,8 +405,13 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   };
   std::optional<Unsplit> unsplit;
   auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing, bool last) {
+    size_t counted = out.triangles.size();
+    if (options.countedIn) {
+      counted = 0;
+      for (size_t t = 0; t < out.triangles.size(); ++t) counted += written(t);
+    }
     if (beyond.empty() || !noneCrossing || (options.unmerged && options.pinned.empty()) ||
-        beyond.size() > kMaxSplitShare * double(out.triangles.size()))
+        beyond.size() > kMaxSplitShare * double(counted))
       return false;
     // The split appends vertices and replaces the triangle list: what undoes it.
     const size_t vertices = out.vertices.size();
@@ -400,12 +426,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     sc.kinks = kinks.get();
     if (!options.pinned.empty()) sc.frozen = &options.pinned;
     const kernel::SplitStats split = kernel::splitBeyondBound(out, perTriangle, beyond, sc);
-    const float largest = *std::max_element(perTriangle.begin(), perTriangle.end());
+    const float largest = writtenMax(perTriangle);
     const bool better =
-        !split.beyond || (last && split.beyond < beyond.size() &&
-                          largest <= *std::max_element(measured.begin(), measured.end()));
-    if (better &&
-        (!options.untangle || kernel::crossingTriangles(out, options.writtenScale).empty())) {
+        !split.beyond || (last && split.beyond < beyond.size() && largest <= writtenMax(measured));
+    if (better && (!options.untangle || writtenCrossing().empty())) {
       st.splitEdges = split.edges;
       if (options.countedIn) {  // a tile's own: its midpoints in its columns
         st.splitEdges = 0;
@@ -474,7 +498,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     const bool last = round >= kMaxRefinements;
     std::vector<uint32_t> crossing;
     if (options.untangle && options.adaptivity > 0) {
-      crossing = kernel::crossingTriangles(out, options.writtenScale);
+      crossing = writtenCrossing();
       st.crossingTriangles += crossing.size();
       if (round < kMaxCrossingRefinements)
         for (uint32_t t : crossing) splitCellsOf(t);
@@ -493,7 +517,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
         std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
         if (nearFeatures) atFeature.emplace(*nearFeatures);
         for (size_t t = 0; t < perTriangle.size(); ++t) {
-          if (perTriangle[t] <= options.maxDeviation) continue;
+          if (perTriangle[t] <= options.maxDeviation || !written(t)) continue;
           bool allAtFeatures = bool(atFeature);
           for (int k = 0; k < 3 && allAtFeatures; ++k)
             allAtFeatures = kernel::cellNearFeature(

@@ -52,7 +52,9 @@ struct ExtractOptions {
   double writtenScale = 1.0;
   /// World-space box (ExtractStats counts only vertices v with countedIn.containsHalfOpen(v),
   /// judged where the mesher put them): a tile's own columns, so that tiles whose rings
-  /// overlap count each vertex once. Unset: every vertex.
+  /// overlap count each vertex once. Only the triangles whose centroids lie in it (those the
+  /// tile writes, as ownedTriangles judges) steer the refinement: the bound's split and
+  /// meshing again, and the crossings'. Unset: every vertex and triangle.
   std::optional<Box3> countedIn;
   /// Newton steps moving each other vertex onto the zero of the trilinear field (removes the
   /// mesher's inward bias on curved surfaces; planar faces are unaffected). 0 disables.
@@ -74,7 +76,8 @@ struct ExtractOptions {
 
 /// How many times extractSurface meshes again to meet ExtractOptions::maxDeviation.
 constexpr int kMaxRefinements = 1;
-/// With at most this share of its triangles beyond the bound (and none crossing another),
+/// With at most this share of its triangles beyond the bound (and none crossing another; in a
+/// tile, of the triangles it writes, ExtractOptions::countedIn),
 /// extractSurface splits them where they are (up to kernel::kSplitRounds times) instead of
 /// meshing again; it meshes again if any is left beyond or a split one crosses another.
 constexpr double kMaxSplitShare = 0.05;
