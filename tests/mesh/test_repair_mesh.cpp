@@ -141,10 +141,11 @@ TEST(RepairMesh, ACapFoldedUnderAFinIsRemovedWithTheFold) {
   EXPECT_EQ(largestMove(m0, m), 0.0);
   EXPECT_NEAR(m.signedVolume(), 1.0, 1e-12);
   const std::string dir = checks::scratchDir("repair_folded_cap");
-  writeValidStl(m0, dir + "/folded.stl", 1.0, "folded cap", 1e-3);
+  const MeshRepair w = writeValidStl(m0, dir + "/folded.stl", 1.0, "folded cap", 1e-3);
   size_t n = 0;
   EXPECT_EQ(checks::stlSlicerDefects(dir + "/folded.stl", &n), "");
   EXPECT_EQ(n, 14u);
+  EXPECT_EQ(w.writtenTriangles, n);  // what a report gives as the file's
 }
 
 TEST(RepairMesh, ATriangleWithACollapsedEdgeIsDropped) {

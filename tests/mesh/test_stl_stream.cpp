@@ -198,6 +198,10 @@ TEST(ValidStlStream, AClusterOfTinyTrianglesIsCollapsedAsTheWholeMeshWriterDoes)
   EXPECT_EQ(checks::stlSlicerDefects(dir + "/tiles.stl", &n), "");
   EXPECT_EQ(checks::stlSlicerDefects(dir + "/whole.stl", &nw), "");
   EXPECT_EQ(n, nw);
+  // Each writer's count of what it wrote is the file's (fewer than the mesh's: removed).
+  EXPECT_EQ(r.writtenTriangles, n);
+  EXPECT_EQ(w.writtenTriangles, nw);
+  EXPECT_LT(n, m.triangles.size());
 }
 
 TEST(ValidStlStream, AnOpenMeshIsNotWrittenAndTheDefectIsNamed) {

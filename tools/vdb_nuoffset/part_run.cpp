@@ -185,9 +185,7 @@ PartOutcome compensateAndWrite(const LoadedPart& part, const MachineProfile& mac
     throw PartRefused(e.what(), run.report ? partReport(part, machine, shape, run, out)
                                            : nlohmann::json(nullptr));
   }
-  // As written: the repair removed zero-area triangles and split their neighbours.
-  out.toolpathTriangles =
-      out.toolpathTriangles - out.meshRepair.removedTriangles + out.meshRepair.splitTriangles;
+  out.toolpathTriangles = out.meshRepair.writtenTriangles;  // after the repair, as in the file
   if (!run.vdb.empty()) {
     auto meta = vdbMetadata(machine, shape, part.meshUnit, r.voxelSize, run.input);
     if (!run.name.empty()) meta["part_name"] = run.name;

@@ -52,6 +52,9 @@ struct MeshRepair {
   size_t mergedVertices = 0;    ///< coincident vertices of zero-length edges merged
   size_t collapsedEdges = 0;    ///< short edges of tiny triangles and needles collapsed
   size_t splitVertices = 0;     ///< copies made so that each sheet keeps its own vertex
+  /// Triangles in the file, as written (writeValidStl, ValidStlStream::finish; repairMesh
+  /// leaves it 0).
+  size_t writtenTriangles = 0;
 };
 
 /// Repair @a mesh in place, moving no point of its surface by more than sqrt(tol) (tol =

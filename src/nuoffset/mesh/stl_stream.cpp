@@ -97,6 +97,7 @@ class ValidStlStream::Impl {
     file_.out().seekp(80);
     file_.out().write(reinterpret_cast<const char*>(&n), 4);
     file_.commit();
+    total_.writtenTriangles = written_;
     return total_;
   }
 

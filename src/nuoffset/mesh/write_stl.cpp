@@ -53,6 +53,7 @@ MeshRepair writeValidStl(const TriangleMesh& mesh, const std::string& path, doub
     write3mf(out, path, 1.0, *threeMf);
   else
     writeStl(out, path, 1.0, header);
+  repair.writtenTriangles = out.triangles.size();
   return repair;
 }
 
