@@ -95,14 +95,15 @@ TEST(SplitBeyondBound, NothingBeyondChangesNothing) {
   EXPECT_EQ(mesh.vertices.size(), copy.vertices.size());
 }
 
-TEST(SplitBeyondBound, NoEdgeWithAnEndInAFrozenBoxIsSplit) {
-  // A tile's seam strips: the neighbouring tile meshes their triangles from the same bits,
-  // so an edge there must stay whole; the rest of the sphere is split as without them.
+TEST(SplitBeyondBound, NoTriangleWithACornerOutsideItsBoxChanges) {
+  // A tile's own columns: the neighbouring tile writes the triangles with a corner outside,
+  // so they must stay as they are, and every piece must stay inside; the rest of the sphere
+  // is split as without the box.
   const double dx = 0.01, radius = 0.25;
   const Vec3 c{0.013, -0.007, 0.004};
   openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
   ExtractOptions xo;
-  xo.adaptivity = 0.015;
+  xo.adaptivity = 0.05;
   TriangleMesh mesh = extractSurface(*grid, xo);
   const double bound = 0.1 * dx;
   std::vector<float> per;
@@ -110,53 +111,57 @@ TEST(SplitBeyondBound, NoEdgeWithAnEndInAFrozenBoxIsSplit) {
   std::vector<uint32_t> beyond;
   for (uint32_t t = 0; t < per.size(); ++t)
     if (per[t] > bound) beyond.push_back(t);
-  Box3 strip;  // x within 5 voxels of the sphere's centre, unbounded in y and z
-  strip.min = {c.x - 5 * dx, -HUGE_VAL, -HUGE_VAL};
-  strip.max = {c.x + 5 * dx, HUGE_VAL, HUGE_VAL};
-  const std::vector<Box3> frozen{strip};
-  std::set<std::pair<uint32_t, uint32_t>> frozenEdges;  // directed, as the triangles run
-  size_t frozenBeyond = 0;
-  for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    bool any = false;
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = tri[k], b = tri[(k + 1) % 3];
-      if (insideAny(mesh.vertices[a], frozen) || insideAny(mesh.vertices[b], frozen))
-        frozenEdges.insert({a, b}), any = true;
-    }
-    frozenBeyond += any && per[t] > bound;
-  }
-  ASSERT_GT(frozenBeyond, 0u) << "the strip should hold triangles beyond the bound";
+  Box3 within;  // x below the sphere's centre, unbounded in y and z
+  within.min = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  within.max = {c.x, HUGE_VAL, HUGE_VAL};
+  auto outside = [&](const TriangleMesh& m, const std::array<uint32_t, 3>& t) {
+    return !within.containsHalfOpen(m.vertices[t[0]]) ||
+           !within.containsHalfOpen(m.vertices[t[1]]) || !within.containsHalfOpen(m.vertices[t[2]]);
+  };
+  std::set<std::array<uint32_t, 3>> kept;  // the triangles with a corner outside
+  size_t keptBeyond = 0;
+  for (uint32_t t = 0; t < mesh.triangles.size(); ++t)
+    if (outside(mesh, mesh.triangles[t]))
+      kept.insert(mesh.triangles[t]), keptBeyond += per[t] > bound;
+  ASSERT_GT(keptBeyond, 0u) << "the other half should hold triangles beyond the bound";
+  const size_t vertices = mesh.vertices.size();
   kernel::SplitContext sc;
   sc.grid = grid.get();
   sc.maxDeviation = bound;
-  sc.frozen = &frozen;
+  sc.within = within;
   const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
-  std::printf("frozen strip of 10 voxels: %zu of %zu beyond touch it; %zu edges split, %zu left\n",
-              frozenBeyond, beyond.size(), st.edges, st.beyond);
+  std::printf("half a sphere: %zu of %zu beyond have a corner outside; %zu edges split, %zu left\n",
+              keptBeyond, beyond.size(), st.edges, st.beyond);
   EXPECT_GT(st.edges, 0u);
   EXPECT_EQ(checks::watertightOutward(mesh), "");
-  // Every frozen edge is still an edge of the mesh, run the same way.
-  std::set<std::pair<uint32_t, uint32_t>> edges;
-  for (const auto& tri : mesh.triangles)
-    for (int k = 0; k < 3; ++k) edges.insert({tri[k], tri[(k + 1) % 3]});
-  size_t missing = 0;
-  for (const auto& e : frozenEdges) missing += !edges.count(e);
-  EXPECT_EQ(missing, 0u);
-  // What is left beyond touches the strip: elsewhere the split is as without it.
+  // Every triangle with a corner outside is still there, as it was; every new vertex is in.
+  size_t found = 0;
+  for (const auto& t : mesh.triangles) found += kept.count(t);
+  EXPECT_EQ(found, kept.size());
+  size_t newOutside = 0;
+  for (size_t v = vertices; v < mesh.vertices.size(); ++v)
+    newOutside += !within.containsHalfOpen(mesh.vertices[v]);
+  EXPECT_EQ(newOutside, 0u);
+  // What is left beyond has a corner outside, or an edge of a triangle that has one.
+  std::set<std::pair<uint32_t, uint32_t>> blocked;  // undirected
+  for (const auto& t : mesh.triangles)
+    if (outside(mesh, t))
+      for (int k = 0; k < 3; ++k) blocked.insert(std::minmax(t[size_t(k)], t[size_t((k + 1) % 3)]));
   std::vector<float> fresh;
   measureMeshDeviation(mesh, *grid, nullptr, &fresh);
-  size_t leftOutside = 0, left = 0;
+  size_t left = 0, leftFree = 0;
   for (size_t t = 0; t < fresh.size(); ++t) {
     if (!(fresh[t] > bound)) continue;
     ++left;
-    bool touches = false;
-    for (uint32_t v : mesh.triangles[t]) touches |= insideAny(mesh.vertices[v], frozen);
-    leftOutside += !touches;
+    const auto& tri = mesh.triangles[t];
+    bool touches = outside(mesh, tri);
+    for (int k = 0; k < 3; ++k)
+      touches |= blocked.count(std::minmax(tri[size_t(k)], tri[size_t((k + 1) % 3)])) > 0;
+    leftFree += !touches;
   }
   EXPECT_GT(left, 0u);
   EXPECT_EQ(left, st.beyond);
-  EXPECT_EQ(leftOutside, 0u);
+  EXPECT_EQ(leftFree, 0u);
 }
 
 namespace {

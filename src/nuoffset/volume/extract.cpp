@@ -384,10 +384,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   };
   // Few triangles beyond the bound, none crossing: split them where they are
   // (kernel::splitBeyondBound) rather than mesh the whole grid again (the 1 in cube turned
-  // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). In a tile, no
-  // edge with an end in a seam strip (pinned) is split: an edge with both ends outside lies
-  // on one side of every strip, so its triangles and their pieces belong to one tile and the
-  // neighbour never writes them (see pinned's \pre; without strips, a tile does not split).
+  // 17 degrees at 0.002 in: 4 triangles, against a second meshing of 0.7 s). In a tile, only
+  // edges whose triangles lie wholly in its own columns, a voxel in from the seams, are split
+  // (kernel::SplitContext::within): the pieces stay the tile's, and no triangle the
+  // neighbour writes changes (without countedIn, a tile does not split).
   // Kept if nothing crosses as written and nothing is left beyond, or, when @a last (no
   // meshing follows), fewer are and the largest deviation is no larger; else \return false
   // and out and perTriangle are as they were.
@@ -410,7 +410,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       counted = 0;
       for (size_t t = 0; t < out.triangles.size(); ++t) counted += written(t);
     }
-    if (beyond.empty() || !noneCrossing || (options.unmerged && options.pinned.empty()) ||
+    if (beyond.empty() || !noneCrossing || (options.unmerged && !options.countedIn) ||
         beyond.size() > kMaxSplitShare * double(counted))
       return false;
     // The split appends vertices and replaces the triangle list: what undoes it.
@@ -424,7 +424,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     sc.normals = options.normals;
     sc.nearFeatures = nearFeatures.get();
     sc.kinks = kinks.get();
-    if (!options.pinned.empty()) sc.frozen = &options.pinned;
+    if (options.countedIn) {  // a voxel in from the seams (see SplitContext::within)
+      const double h = grid.voxelSize()[0];
+      sc.within = *options.countedIn;
+      sc.within->min = sc.within->min + Vec3{h, h, 0};
+      sc.within->max = sc.within->max - Vec3{h, h, 0};
+    }
     const kernel::SplitStats split = kernel::splitBeyondBound(out, perTriangle, beyond, sc);
     const float largest = writtenMax(perTriangle);
     const bool better =

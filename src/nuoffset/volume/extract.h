@@ -41,8 +41,7 @@ struct ExtractOptions {
   /// seams, where the neighbouring tile places the same vertices and both copies must stay
   /// bit-identical. A vertex whose mesher point lies in one gets no quadratic-error point
   /// (so untangling never needs to move it back), and untangling leaves every vertex that
-  /// lies in one before untangling where it is. The local split of triangles beyond
-  /// maxDeviation splits no edge with an end in one.
+  /// lies in one before untangling where it is.
   /// \pre each reaches farther from its seam than a triangle's vertices lie from its
   /// centroid, so that an edge with no end in one belongs to triangles of one tile only.
   /// Empty: none.
@@ -114,8 +113,8 @@ struct ExtractStats {
   /// bound or crossing another.
   size_t refinedCells = 0;
   /// Edges split at their midpoints to bring triangles within the bound without meshing
-  /// again (kMaxSplitShare; in a tile, ExtractOptions::countedIn's midpoints, none in the
-  /// seam strips).
+  /// again (kMaxSplitShare; in a tile, ExtractOptions::countedIn's midpoints, none within a
+  /// voxel of its seams).
   size_t splitEdges = 0;
   SimplifyReport simplification;
   /// Wall time of each phase, summed over the meshings (and over tiles, addPhases): "features",

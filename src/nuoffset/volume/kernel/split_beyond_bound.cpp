@@ -10,6 +10,7 @@
 #include <cmath>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "nuoffset/volume/kernel/feature_voxels.h"
 #include "nuoffset/volume/kernel/trilinear_field.h"
@@ -50,20 +51,37 @@ class SplitBeyondBound {
   }
 
  private:
-  /// Every edge of @a beyond with no end in a frozen box gets a midpoint slot (its vertex
-  /// index, in first-seen order).
+  /// Every edge of @a beyond that SplitContext::within allows gets a midpoint slot (its
+  /// vertex index, in first-seen order).
   void mark_edges(const std::vector<uint32_t>& beyond) {
     midpoints_.clear();
     order_.clear();
-    auto frozen = [&](uint32_t v) { return c_.frozen && insideAny(mesh_.vertices[v], *c_.frozen); };
-    for (uint32_t t : beyond)
+    // Outside within: a corner outside, and the edge between the two corners inside of a
+    // triangle with one outside (the only kind that shares an edge with a triangle inside).
+    std::vector<uint8_t> outside;
+    std::unordered_set<uint64_t> blocked;
+    if (c_.within) {
+      outside.resize(mesh_.vertices.size());
+      tbb::parallel_for(size_t(0), outside.size(), [&](size_t v) {
+        outside[v] = !c_.within->containsHalfOpen(mesh_.vertices[v]);
+      });
+      for (const auto& tri : mesh_.triangles) {
+        const int n = outside[tri[0]] + outside[tri[1]] + outside[tri[2]];
+        if (n != 1) continue;
+        const int k = outside[tri[0]] ? 1 : outside[tri[1]] ? 2 : 0;  // the inside edge's start
+        blocked.insert(edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]));
+      }
+    }
+    for (uint32_t t : beyond) {
+      const auto& tri = mesh_.triangles[t];
+      if (!outside.empty() && (outside[tri[0]] || outside[tri[1]] || outside[tri[2]])) continue;
       for (int k = 0; k < 3; ++k) {
-        const auto& tri = mesh_.triangles[t];
-        if (frozen(tri[size_t(k)]) || frozen(tri[size_t((k + 1) % 3)])) continue;
         const uint64_t key = edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]);
+        if (blocked.count(key)) continue;
         if (midpoints_.emplace(key, uint32_t(mesh_.vertices.size() + order_.size())).second)
           order_.push_back(key);
       }
+    }
   }
 
   /// The midpoints, moved onto the trilinear zero crossing, appended to the vertices.
@@ -79,7 +97,8 @@ class SplitBeyondBound {
       const openvdb::Vec3d p = projectOntoZero(
           field, xform.worldToIndex(openvdb::Vec3d(mid.x, mid.y, mid.z)), c_.projectionSteps);
       const openvdb::Vec3d w = xform.indexToWorld(p);
-      mesh_.vertices[first + i] = {w.x(), w.y(), w.z()};
+      const Vec3 moved{w.x(), w.y(), w.z()};
+      mesh_.vertices[first + i] = !c_.within || c_.within->containsHalfOpen(moved) ? moved : mid;
     });
   }
 

@@ -7,6 +7,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "nuoffset/mesh/triangle_mesh.h"
@@ -34,13 +35,16 @@ struct SplitContext {
   const openvdb::Vec3SGrid* normals = nullptr;
   const openvdb::BoolTree* nearFeatures = nullptr;
   const openvdb::BoolTree* kinks = nullptr;
-  /// World boxes: an edge with an end in one is never split (a tile's seam strips,
-  /// ExtractOptions::pinned, whose triangles the neighbouring tile meshes from the same bits).
-  const std::vector<Box3>* frozen = nullptr;
+  /// World box (half-open, as ExtractOptions::countedIn judges): only edges whose every
+  /// triangle has all its corners in it are split, and a midpoint that the projection would
+  /// move out of it stays at the edge's middle. So every piece lies in it, and no triangle
+  /// with a corner outside changes: a tile's own columns, a voxel in from its seams, whose
+  /// triangles no neighbouring tile writes. Unset: every edge of a triangle beyond.
+  std::optional<Box3> within;
 };
 
-/// Split the edges of the triangles @a beyond of @a mesh (sorted indices), but those with an
-/// end in SplitContext::frozen, at their midpoints,
+/// Split the edges of the triangles @a beyond of @a mesh (sorted indices), those
+/// SplitContext::within allows, at their midpoints,
 /// each moved onto the grid's zero crossing, every triangle on a split edge into 2, 3 or 4
 /// with its orientation (an edge's triangles all split it alike, so the mesh stays closed and
 /// manifold where it was); measure the new triangles and split those still beyond the bound,
