@@ -320,10 +320,11 @@ TEST(CompensateTiles, TilesSharedByThreeProcessesGiveTheOneProcessResult) {
 
 TEST(CompensateTiles, TilesSplitTrianglesBeyondTheBoundAwayFromTheirSeams) {
   // A faceted sphere: after a tile's second meshing some triangles are still beyond the
-  // bound, and the tile splits them where they are, but no edge with an end in a seam strip
-  // (the neighbour meshes those alike): the tiled mesh stays closed across the seams and
-  // within the bound. (Here the bound holds either way, 0.099987 voxel; fandisk at its size
-  // at 0.002 in, in 8 tiles, measured 0.162 voxel without the split and 0.0999 with it.)
+  // bound, and the tile splits them where they are, but only where every triangle on the
+  // edge lies in its own columns a voxel in from the seams (the neighbour writes the others):
+  // the tiled mesh stays closed across the seams and within the bound. (Here the bound holds
+  // either way, 0.099987 voxel; fandisk at its size at 0.002 in, in 8 tiles, measured 0.162
+  // voxel without the split and 0.0999 with it.)
   const double h = 0.004, bound = 0.1 * h;
   const TriangleMesh part = makeSphere({12.9, 10.3, 0.35}, 0.3, 3);
   const CompensateResult tiled = run(part, 0.5, 0, false, true, bound);
