@@ -35,11 +35,12 @@ class SplitBeyondBound {
 
   SplitStats run(std::vector<uint32_t> beyond) {
     SplitStats st;
+    if (!beyond.empty()) find_outside();
     for (; st.rounds < kSplitRounds && !beyond.empty(); ++st.rounds) {
       mark_edges(beyond);
-      if (order_.empty()) break;  // every edge left is frozen
+      if (order_.empty()) break;  // every edge left is kept whole (within)
       place_midpoints();
-      std::vector<uint32_t> whole;  // beyond, with every edge frozen: as they were
+      std::vector<uint32_t> whole;  // beyond, with no edge marked: as they were
       std::vector<uint32_t> pieces = split_triangles(beyond, whole);
       st.edges += midpoints_.size();
       beyond = still_beyond(measure_pieces(pieces));
@@ -51,33 +52,37 @@ class SplitBeyondBound {
   }
 
  private:
+  /// What SplitContext::within keeps as it is: the corners outside it, and the edge between
+  /// the two corners inside of each triangle with one outside (the only kind that shares an
+  /// edge with a triangle wholly inside). Found once: every piece of a split lies inside, so
+  /// the rounds change neither (a midpoint, appended after them, is inside).
+  void find_outside() {
+    if (!c_.within) return;
+    outside_.resize(mesh_.vertices.size());
+    tbb::parallel_for(size_t(0), outside_.size(), [&](size_t v) {
+      outside_[v] = !c_.within->containsHalfOpen(mesh_.vertices[v]);
+    });
+    for (const auto& tri : mesh_.triangles) {
+      const int n = outside_[tri[0]] + outside_[tri[1]] + outside_[tri[2]];
+      if (n != 1) continue;
+      const int k = outside_[tri[0]] ? 1 : outside_[tri[1]] ? 2 : 0;  // the inside edge's start
+      blocked_.insert(edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]));
+    }
+  }
+
+  bool isOutside(uint32_t v) const { return v < outside_.size() && outside_[v]; }
+
   /// Every edge of @a beyond that SplitContext::within allows gets a midpoint slot (its
   /// vertex index, in first-seen order).
   void mark_edges(const std::vector<uint32_t>& beyond) {
     midpoints_.clear();
     order_.clear();
-    // Outside within: a corner outside, and the edge between the two corners inside of a
-    // triangle with one outside (the only kind that shares an edge with a triangle inside).
-    std::vector<uint8_t> outside;
-    std::unordered_set<uint64_t> blocked;
-    if (c_.within) {
-      outside.resize(mesh_.vertices.size());
-      tbb::parallel_for(size_t(0), outside.size(), [&](size_t v) {
-        outside[v] = !c_.within->containsHalfOpen(mesh_.vertices[v]);
-      });
-      for (const auto& tri : mesh_.triangles) {
-        const int n = outside[tri[0]] + outside[tri[1]] + outside[tri[2]];
-        if (n != 1) continue;
-        const int k = outside[tri[0]] ? 1 : outside[tri[1]] ? 2 : 0;  // the inside edge's start
-        blocked.insert(edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]));
-      }
-    }
     for (uint32_t t : beyond) {
       const auto& tri = mesh_.triangles[t];
-      if (!outside.empty() && (outside[tri[0]] || outside[tri[1]] || outside[tri[2]])) continue;
+      if (isOutside(tri[0]) || isOutside(tri[1]) || isOutside(tri[2])) continue;
       for (int k = 0; k < 3; ++k) {
         const uint64_t key = edgeKey(tri[size_t(k)], tri[size_t((k + 1) % 3)]);
-        if (blocked.count(key)) continue;
+        if (blocked_.count(key)) continue;
         if (midpoints_.emplace(key, uint32_t(mesh_.vertices.size() + order_.size())).second)
           order_.push_back(key);
       }
@@ -197,6 +202,8 @@ class SplitBeyondBound {
   const SplitContext& c_;
   std::unordered_map<uint64_t, uint32_t> midpoints_;  ///< edge -> its midpoint's vertex
   std::vector<uint64_t> order_;                       ///< the marked edges, in order
+  std::vector<uint8_t> outside_;          ///< per vertex at the start (find_outside); empty: none
+  std::unordered_set<uint64_t> blocked_;  ///< edges kept whole (find_outside)
 };
 
 }  // namespace
