@@ -21,7 +21,8 @@ endfunction()
 
 nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp
   volume/test_voxelize.cpp volume/test_cover_balls.cpp volume/test_erode_brute.cpp
-  volume/test_probe.cpp volume/test_extract.cpp volume/test_split_beyond_bound.cpp)
+  volume/test_probe.cpp volume/test_extract.cpp volume/test_split_beyond_bound.cpp
+  volume/test_feature_voxels.cpp)
 nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table.cpp
   shape/test_sampled_profiles.cpp)
 nuoffset_test(test_machine machine/test_machine_profile.cpp)

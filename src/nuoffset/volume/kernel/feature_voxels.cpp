@@ -12,6 +12,93 @@
 #include "nuoffset/volume/kernel/hermite_cell.h"
 
 namespace nuoffset::kernel {
+namespace {
+
+/// An active tile of a normals grid (NormalRecorder's flat leaves): its voxels and their one
+/// normal.
+struct NormalTile {
+  openvdb::CoordBBox box;
+  openvdb::Vec3d normal;
+};
+
+/// The active tiles of @a normals, at every level.
+std::vector<NormalTile> normalTiles(const openvdb::Vec3SGrid& normals) {
+  std::vector<NormalTile> tiles;
+  auto it = normals.tree().cbeginValueOn();
+  it.setMaxDepth(openvdb::Vec3STree::ValueOnCIter::LEAF_DEPTH - 1);  // tiles, not voxels
+  for (; it; ++it) {
+    NormalTile t;
+    it.getBoundingBox(t.box);
+    t.normal = openvdb::Vec3d(*it);
+    tiles.push_back(t);
+  }
+  return tiles;
+}
+
+/// In @a out, both voxels of every pair (a, a + d) that differs by more than kFeatureCos,
+/// with a in @a tile, a + d outside it and active in @a acc, d in @a offsets or their
+/// negations. The leaf scans pair a voxel only with the neighbours ahead of it, so without
+/// this a tile pairs with nothing behind it: two flat leaves 19 degrees apart met without
+/// a feature voxel on spot at 0.002 in, and its measure read the cells between them, whose
+/// vertices sit at quadratic-error points, in the bevelled trilinear field (0.15 voxel).
+/// A leaf-sized tile whose 26 neighbouring nodes are tiles (or inactive) within
+/// kFeatureCos of it pairs with nothing: one comparison each, not one per voxel.
+void markKinksAcrossTile(const openvdb::Vec3SGrid::ConstAccessor& acc, const NormalTile& tile,
+                         const std::vector<openvdb::Coord>& offsets,
+                         openvdb::tree::ValueAccessor<openvdb::BoolTree>& out) {
+  using Leaf = openvdb::Vec3STree::LeafNodeType;
+  const openvdb::Coord dim = tile.box.dim();
+  if (dim == openvdb::Coord(int(Leaf::DIM))) {
+    bool alike = true;
+    for (int i = -1; i <= 1 && alike; ++i)
+      for (int j = -1; j <= 1 && alike; ++j)
+        for (int k = -1; k <= 1 && alike; ++k) {
+          const openvdb::Coord nb =
+              tile.box.min().offsetBy(i * int(Leaf::DIM), j * int(Leaf::DIM), k * int(Leaf::DIM));
+          openvdb::Vec3f m;
+          if (acc.probeConstLeaf(nb))
+            alike = false;
+          else if (acc.probeValue(nb, m))
+            alike = tile.normal.dot(openvdb::Vec3d(m)) >= kFeatureCos;
+        }
+    if (alike) return;
+  }
+  const openvdb::Coord &lo = tile.box.min(), &hi = tile.box.max();
+  auto onBoundary = [&](const openvdb::Coord& a) {
+    for (int axis = 0; axis < 3; ++axis)
+      if (a[axis] == lo[axis] || a[axis] == hi[axis]) return true;
+    return false;
+  };
+  for (auto a = tile.box.begin(); a; ++a) {
+    if (!onBoundary(*a)) continue;
+    for (const openvdb::Coord& d : offsets)
+      for (const openvdb::Coord& b : {*a + d, *a - d}) {
+        openvdb::Vec3f m;
+        if (tile.box.isInside(b) || !acc.probeValue(b, m)) continue;
+        if (tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos) {
+          out.setValueOn(*a);
+          out.setValueOn(b);
+        }
+      }
+  }
+}
+
+/// Every tile's kinks (markKinksAcrossTile) added to @a mask.
+void addKinksAcrossTiles(const openvdb::Vec3SGrid& normals,
+                         const std::vector<openvdb::Coord>& offsets, openvdb::BoolTree& mask) {
+  const std::vector<NormalTile> tiles = normalTiles(normals);
+  tbb::enumerable_thread_specific<openvdb::BoolTree> locals(openvdb::BoolTree(false));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size(), 64),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      openvdb::tree::ValueAccessor<openvdb::BoolTree> out(locals.local());
+                      openvdb::Vec3SGrid::ConstAccessor acc = normals.getConstAccessor();
+                      for (size_t i = r.begin(); i != r.end(); ++i)
+                        markKinksAcrossTile(acc, tiles[i], offsets, out);
+                    });
+  for (openvdb::BoolTree& local : locals) mask.topologyUnion(local);
+}
+
+}  // namespace
 
 openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
   openvdb::BoolTree::Ptr mask(new openvdb::BoolTree(false));
@@ -38,6 +125,7 @@ openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals) {
                         }
                     });
   for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
+  addKinksAcrossTiles(normals, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, *mask);
   return mask;
 }
 
@@ -70,6 +158,7 @@ openvdb::BoolTree::Ptr kinkedVoxels(const openvdb::Vec3SGrid& normals) {
           }
       });
   for (openvdb::BoolTree& local : locals) mask->topologyUnion(local);
+  addKinksAcrossTiles(normals, ahead, *mask);
   return mask;
 }
 

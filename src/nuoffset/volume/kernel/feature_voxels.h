@@ -27,8 +27,9 @@ inline bool anyCellCornerOn(openvdb::tree::ValueAccessor<const openvdb::BoolTree
 }
 
 /// The voxels whose Hermite normal differs from a face neighbour's by more than kFeatureCos
-/// (hermite_cell.h): sharp edges and corners (and tightly curved regions). Only the leaves
-/// of @a normals hold such voxels: a leaf-sized tile is one flat normal.
+/// (hermite_cell.h): sharp edges and corners (and tightly curved regions). A tile of
+/// @a normals (one flat normal) holds such voxels only on its boundary, where a neighbour
+/// differs from it (another tile's, or a leaf's).
 openvdb::BoolTree::Ptr featureVoxels(const openvdb::Vec3SGrid& normals);
 
 /// The voxels whose Hermite normal differs from one of its 26 neighbours' by more than
