@@ -7,6 +7,7 @@
 
 #include <openvdb/tools/Morphology.h>
 
+#include <array>
 #include <vector>
 
 #include "nuoffset/volume/kernel/hermite_cell.h"
@@ -41,29 +42,33 @@ std::vector<NormalTile> normalTiles(const openvdb::Vec3SGrid& normals) {
 /// this a tile pairs with nothing behind it: two flat leaves 19 degrees apart met without
 /// a feature voxel on spot at 0.002 in, and its measure read the cells between them, whose
 /// vertices sit at quadratic-error points, in the bevelled trilinear field (0.15 voxel).
-/// A leaf-sized tile whose 26 neighbouring nodes are tiles (or inactive) within
-/// kFeatureCos of it pairs with nothing: one comparison each, not one per voxel.
+/// Around a leaf-sized tile, a neighbouring node that is a tile (or inactive) within
+/// kFeatureCos of it pairs with nothing: one comparison, not one per voxel.
 void markKinksAcrossTile(const openvdb::Vec3SGrid::ConstAccessor& acc, const NormalTile& tile,
                          const std::vector<openvdb::Coord>& offsets,
                          openvdb::tree::ValueAccessor<openvdb::BoolTree>& out) {
-  using Leaf = openvdb::Vec3STree::LeafNodeType;
-  const openvdb::Coord dim = tile.box.dim();
-  if (dim == openvdb::Coord(int(Leaf::DIM))) {
-    bool alike = true;
-    for (int i = -1; i <= 1 && alike; ++i)
-      for (int j = -1; j <= 1 && alike; ++j)
-        for (int k = -1; k <= 1 && alike; ++k) {
-          const openvdb::Coord nb =
-              tile.box.min().offsetBy(i * int(Leaf::DIM), j * int(Leaf::DIM), k * int(Leaf::DIM));
-          openvdb::Vec3f m;
-          if (acc.probeConstLeaf(nb))
-            alike = false;
-          else if (acc.probeValue(nb, m))
-            alike = tile.normal.dot(openvdb::Vec3d(m)) >= kFeatureCos;
-        }
-    if (alike) return;
-  }
+  constexpr int kDim = int(openvdb::Vec3STree::LeafNodeType::DIM);
   const openvdb::Coord &lo = tile.box.min(), &hi = tile.box.max();
+  // Which of the 27 nodes around (-1, 0, 1 per axis; the tile itself in the middle) may
+  // hold a voxel that differs from the tile: all of them around a larger tile.
+  std::array<bool, 27> differs;
+  differs.fill(true);
+  if (tile.box.dim() == openvdb::Coord(kDim)) {
+    bool any = false;
+    for (int n = 0; n < 27; ++n) {
+      const openvdb::Coord nb =
+          lo.offsetBy((n / 9 - 1) * kDim, (n / 3 % 3 - 1) * kDim, (n % 3 - 1) * kDim);
+      openvdb::Vec3f m;
+      differs[size_t(n)] =
+          acc.probeConstLeaf(nb) ||
+          (acc.probeValue(nb, m) && tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos);
+      any = any || differs[size_t(n)];
+    }
+    if (!any) return;
+  }
+  auto side = [&](const openvdb::Coord& b, int axis) {
+    return b[axis] < lo[axis] ? 0 : b[axis] > hi[axis] ? 2 : 1;
+  };
   auto onBoundary = [&](const openvdb::Coord& a) {
     for (int axis = 0; axis < 3; ++axis)
       if (a[axis] == lo[axis] || a[axis] == hi[axis]) return true;
@@ -73,9 +78,10 @@ void markKinksAcrossTile(const openvdb::Vec3SGrid::ConstAccessor& acc, const Nor
     if (!onBoundary(*a)) continue;
     for (const openvdb::Coord& d : offsets)
       for (const openvdb::Coord& b : {*a + d, *a - d}) {
+        if (tile.box.isInside(b) || !differs[size_t(side(b, 0) * 9 + side(b, 1) * 3 + side(b, 2))])
+          continue;
         openvdb::Vec3f m;
-        if (tile.box.isInside(b) || !acc.probeValue(b, m)) continue;
-        if (tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos) {
+        if (acc.probeValue(b, m) && tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos) {
           out.setValueOn(*a);
           out.setValueOn(b);
         }
