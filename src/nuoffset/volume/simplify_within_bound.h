@@ -16,8 +16,12 @@ namespace nuoffset {
 
 struct ExtractOptions;
 
-/// How many times extractSurface simplifies, at most, before it keeps the mesher's mesh.
-constexpr int kMaxSimplifyAttempts = 3;
+/// How many times extractSurface simplifies, at most, before it keeps the mesher's mesh
+/// (each attempt frozen around where the last one failed). Keeping the mesher's mesh costs
+/// about ten times the triangles: the Menger sponge at 0.002 in failed its third attempt
+/// with 8 triangles beyond the bound (after 26, then 6, crossing) and was written with
+/// 5,933,248 triangles, against 633,130 when an attempt is kept.
+constexpr int kMaxSimplifyAttempts = 5;
 
 /// What ExtractOptions::simplify did.
 struct SimplifyReport {
