@@ -388,12 +388,9 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // edges whose triangles lie wholly in its own columns, a voxel in from the seams, are split
   // (kernel::SplitContext::within): the pieces stay the tile's, and no triangle the
   // neighbour writes changes (without countedIn, a tile does not split).
-  // Kept if no piece crosses a triangle as written and nothing is left beyond, or, when
-  // @a last (no meshing follows), fewer are and the largest deviation is no larger; else
-  // \return false and out and perTriangle are as they were. Tried with crossings only when
-  // @a crossingsStay: the last meshing's crossings, untangled in place after the split (on
-  // fertility at 0.004 in, 2 crossing triangles kept the split from chords sagging 0.14
-  // voxel across merged cells).
+  // Kept if nothing crosses as written and nothing is left beyond, or, when @a last (no
+  // meshing follows), fewer are and the largest deviation is no larger; else \return false
+  // and out and perTriangle are as they were.
   bool partlyMeasured = false;  // st.deviation holds only a maximum (after a split)
   // A split kept with triangles still beyond (after the last meshing), and what it replaced.
   // The simplification may then go as far as the unsplit mesh's maximum (st.deviation keeps
@@ -407,23 +404,13 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     std::optional<MeshDeviation> deviation;
   };
   std::optional<Unsplit> unsplit;
-  // Whether no triangle crossing another as written is a piece of a split (a piece has a
-  // midpoint, from @a firstMidpoint on, for a corner; the other triangles are as they were).
-  auto noPieceCrosses = [&](size_t firstMidpoint) {
-    for (uint32_t t : writtenCrossing())
-      for (uint32_t v : out.triangles[t])
-        if (v >= firstMidpoint) return false;
-    return true;
-  };
-  auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing, bool last,
-                          bool crossingsStay) {
+  auto splitLocally = [&](const std::vector<uint32_t>& beyond, bool noneCrossing, bool last) {
     size_t counted = out.triangles.size();
     if (options.countedIn) {
       counted = 0;
       for (size_t t = 0; t < out.triangles.size(); ++t) counted += written(t);
     }
-    if (beyond.empty() || (!noneCrossing && !crossingsStay) ||
-        (options.unmerged && !options.countedIn) ||
+    if (beyond.empty() || !noneCrossing || (options.unmerged && !options.countedIn) ||
         beyond.size() > kMaxSplitShare * double(counted))
       return false;
     // The split appends vertices and replaces the triangle list: what undoes it.
@@ -447,7 +434,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     const float largest = writtenMax(perTriangle);
     const bool better =
         !split.beyond || (last && split.beyond < beyond.size() && largest <= writtenMax(measured));
-    if (better && (!options.untangle || noPieceCrosses(vertices))) {
+    if (better && (!options.untangle || writtenCrossing().empty())) {
       st.splitEdges = split.edges;
       if (options.countedIn) {  // a tile's own: its midpoints in its columns
         st.splitEdges = 0;
@@ -542,21 +529,7 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
                 *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
           if (!allAtFeatures) beyond.push_back(uint32_t(t));
         }
-        // The crossings stay for the in-place untangling below when this is the last
-        // meshing for the bound and their cells are single already (no meshing follows).
-        bool remeshes = false;
-        if (!split.empty()) {
-          if (!keep) {
-            remeshes = true;
-          } else {
-            const openvdb::tree::ValueAccessor<const openvdb::BoolTree> single(*keep);
-            for (const openvdb::Coord& c : split) remeshes = remeshes || !single.isValueOn(c);
-          }
-        }
-        const bool crossingsStay = last && !crossing.empty() && !remeshes;
-        const bool kept = splitLocally(beyond, crossing.empty(), last, crossingsStay);
-        if (kept && !crossing.empty()) crossing = writtenCrossing();  // the pieces renumbered
-        if (!kept && !last)
+        if (!splitLocally(beyond, crossing.empty(), last) && !last)
           for (uint32_t t : beyond) splitCellsOf(t);
       }
     }
