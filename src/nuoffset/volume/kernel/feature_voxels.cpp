@@ -37,9 +37,10 @@ std::vector<NormalTile> normalTiles(const openvdb::Vec3SGrid& normals) {
 }
 
 /// In @a out, both voxels of every pair (a, a + d) that differs by more than kFeatureCos,
-/// with a in @a tile, a + d outside it and active in @a acc, d in @a offsets or their
-/// negations. The leaf scans pair a voxel only with the neighbours ahead of it, so without
-/// this a tile pairs with nothing behind it: two flat leaves 19 degrees apart met without
+/// with a in @a tile, a + d outside it and active in @a acc, d in @a offsets (the leaf
+/// scans' neighbours ahead: a pair with its first voxel in a leaf is the leaf scan's, one
+/// between two tiles the first tile's). The leaf scans visit leaves only, so without this a
+/// tile pairs with nothing ahead of it: two flat leaves 19 degrees apart met without
 /// a feature voxel on spot at 0.002 in, and its measure read the cells between them, whose
 /// vertices sit at quadratic-error points, in the bevelled trilinear field (0.15 voxel).
 /// Around a leaf-sized tile, a neighbouring node that is a tile (or inactive) within
@@ -76,16 +77,16 @@ void markKinksAcrossTile(const openvdb::Vec3SGrid::ConstAccessor& acc, const Nor
   };
   for (auto a = tile.box.begin(); a; ++a) {
     if (!onBoundary(*a)) continue;
-    for (const openvdb::Coord& d : offsets)
-      for (const openvdb::Coord& b : {*a + d, *a - d}) {
-        if (tile.box.isInside(b) || !differs[size_t(side(b, 0) * 9 + side(b, 1) * 3 + side(b, 2))])
-          continue;
-        openvdb::Vec3f m;
-        if (acc.probeValue(b, m) && tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos) {
-          out.setValueOn(*a);
-          out.setValueOn(b);
-        }
+    for (const openvdb::Coord& d : offsets) {
+      const openvdb::Coord b = *a + d;
+      if (tile.box.isInside(b) || !differs[size_t(side(b, 0) * 9 + side(b, 1) * 3 + side(b, 2))])
+        continue;
+      openvdb::Vec3f m;
+      if (acc.probeValue(b, m) && tile.normal.dot(openvdb::Vec3d(m)) < kFeatureCos) {
+        out.setValueOn(*a);
+        out.setValueOn(b);
       }
+    }
   }
 }
 
