@@ -7,5 +7,6 @@
 set_tests_properties(Cli.SharedRealPartsRunAndBadOnesAreRefused PROPERTIES COST 388)
 set_tests_properties(Cli.RealPartsAtTheirOwnSizeGiveValidToolpaths PROPERTIES COST 149)
 set_tests_properties(Compensate.PaperCheckCornerCubeBottom PROPERTIES COST 135)
+set_tests_properties(Cli.CrossingsUntangledInTheLastMeshingStillLetItSplitWhatIsBeyond PROPERTIES COST 90)
 set_tests_properties(CliSimulate.ToolpathOfACubePredictsTheCube PROPERTIES COST 84)
 set_tests_properties(CliJob.TwelvePartsMatchSinglePartRuns PROPERTIES COST 80)

@@ -278,6 +278,39 @@ TEST(Cli, TwoInchPartsTheBoundedMesherRefusedAreWritten) {
   }
 }
 
+TEST(Cli, CrossingsUntangledInTheLastMeshingStillLetItSplitWhatIsBeyond) {
+  // fertility at its own size, whole, at 0.004 in: its last meshing keeps 2 crossing
+  // triangles for the in-place untangling, and they kept the split from running, so chords of
+  // merged cells were written 0.1415 voxel from the zero set (2026-12-25). The split now runs
+  // after the untangling (0.1081, the rest at sharp features), and the simplification still
+  // keeps its result: 533,570 triangles before, 533,896 now.
+  const std::string models = checks::sharedModels();
+  if (models.empty()) GTEST_SKIP() << "../shared/models is absent; skipping real parts";
+  const std::string d = checks::scratchDir("cli_split_after_untangling");
+  const std::string out = d + "/tp.stl", rep = d + "/tp.json";
+  const CliRun r = run("-q compensate " + models +
+                       "/parts/fertility_genus4.stl --units mm --at -1,8.5 --voxel 0.004 -o " +
+                       out + " --report " + rep);
+  ASSERT_EQ(r.code, 0) << r.err;
+  size_t n = 0;
+  EXPECT_EQ(checks::stlSlicerDefects(out, &n), "");
+  std::ifstream is(rep);
+  const nlohmann::json j = nlohmann::json::parse(is);
+  const auto& mesh = j["output"]["mesh"];
+  EXPECT_GT(mesh["crossing_triangles_as_written"].get<size_t>(), 0u) << "the case it guards";
+  EXPECT_GT(mesh["edges_split_to_the_bound"].get<size_t>(), 0u);
+  EXPECT_TRUE(mesh["simplification"]["kept"].get<bool>());
+  const double deviation = j["output"]["deviation"]["max_voxels"].get<double>();
+  EXPECT_LT(deviation, 0.12);
+  EXPECT_LT(n, 600000u);
+  EXPECT_EQ(j["output"]["mesh_defects"]["written"]["self_intersections"].get<size_t>(), 0u);
+  std::printf(
+      "fertility, 0.004 in, whole: %zu triangles within %.4f voxel; %zu edges split, "
+      "%zu triangles crossed as written\n",
+      n, deviation, mesh["edges_split_to_the_bound"].get<size_t>(),
+      mesh["crossing_triangles_as_written"].get<size_t>());
+}
+
 /// Sets an environment variable for the CLI runs of a scope (each test is its own process).
 struct ScopedEnv {
   const char* name;

@@ -2,6 +2,7 @@
 // mesh of a sphere's level set, its triangles beyond the bound split in place, against the
 // analytic sphere and the measure run afresh.
 #include <gtest/gtest.h>
+#include <openvdb/math/Proximity.h>
 
 #include <algorithm>
 #include <array>
@@ -13,6 +14,7 @@
 #include "helpers/mesh_checks.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/volume/extract.h"
+#include "nuoffset/volume/kernel/mesh_crossings.h"
 #include "nuoffset/volume/kernel/split_beyond_bound.h"
 #include "nuoffset/volume/probe.h"
 #include "nuoffset/volume/voxelize.h"
@@ -162,6 +164,126 @@ TEST(SplitBeyondBound, NoTriangleWithACornerOutsideItsBoxChanges) {
   EXPECT_GT(left, 0u);
   EXPECT_EQ(left, st.beyond);
   EXPECT_EQ(leftFree, 0u);
+}
+
+TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
+  // The coarse sphere of the first test, and a small tetrahedron around the midpoint that the
+  // split moves farthest from the sphere's mesh: every piece at that midpoint runs into the
+  // tetrahedron, which lies wholly outside the mesh before the split. Checked for crossings
+  // as written, the split puts that midpoint back at its edge's middle, in the plane of the
+  // triangles it splits, and keeps every other midpoint where it was.
+  const double dx = 0.01, radius = 0.25;
+  const Vec3 c{0.013, -0.007, 0.004};
+  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
+  ExtractOptions xo;
+  xo.adaptivity = 0.05;
+  const TriangleMesh sphere = extractSurface(*grid, xo);
+  const double bound = 0.1 * dx;
+  kernel::SplitContext sc;
+  sc.grid = grid.get();
+  sc.maxDeviation = bound;
+  // The split with no check, on the sphere alone.
+  TriangleMesh plain = sphere;
+  std::vector<float> per;
+  measureMeshDeviation(plain, *grid, nullptr, &per);
+  std::vector<uint32_t> beyond;
+  for (uint32_t t = 0; t < per.size(); ++t)
+    if (per[t] > bound) beyond.push_back(t);
+  ASSERT_GT(beyond.size(), 10u);
+  kernel::splitBeyondBound(plain, per, beyond, sc);
+  const size_t first = sphere.vertices.size(), added = plain.vertices.size() - first;
+  ASSERT_GT(added, 0u);
+  // Distance (world) from p to the unsplit mesh: 0 on it.
+  auto toSphereMesh = [&](const Vec3& p) {
+    double best = HUGE_VAL;
+    for (const auto& t : sphere.triangles) {
+      const openvdb::Vec3d a(sphere.vertices[t[0]].x, sphere.vertices[t[0]].y,
+                             sphere.vertices[t[0]].z);
+      const openvdb::Vec3d b(sphere.vertices[t[1]].x, sphere.vertices[t[1]].y,
+                             sphere.vertices[t[1]].z);
+      const openvdb::Vec3d e(sphere.vertices[t[2]].x, sphere.vertices[t[2]].y,
+                             sphere.vertices[t[2]].z);
+      openvdb::Vec3d uvw;
+      const openvdb::Vec3d q(p.x, p.y, p.z);
+      best = std::min(best,
+                      (q - openvdb::math::closestPointOnTriangleToPoint(a, e, b, q, uvw)).length());
+    }
+    return best;
+  };
+  size_t far = 0;
+  double farthest = 0;
+  for (size_t i = 0; i < added; ++i) {
+    const double d = toSphereMesh(plain.vertices[first + i]);
+    if (d > farthest) farthest = d, far = i;
+  }
+  ASSERT_GT(farthest, 0.05 * dx);
+  // The tetrahedron: centred on that midpoint, its corners 0.4 of that distance away.
+  TriangleMesh mesh = sphere;
+  const Vec3 m = plain.vertices[first + far];
+  const double s = 0.4 * farthest / std::sqrt(3.0);
+  const uint32_t o = uint32_t(mesh.vertices.size());
+  for (const Vec3& d : {Vec3{1, 1, 1}, Vec3{1, -1, -1}, Vec3{-1, 1, -1}, Vec3{-1, -1, 1}})
+    mesh.vertices.push_back(m + d * s);
+  const std::vector<std::array<uint32_t, 3>> tetra{
+      {o, o + 1, o + 2}, {o, o + 3, o + 1}, {o, o + 2, o + 3}, {o + 1, o + 3, o + 2}};
+  mesh.triangles.insert(mesh.triangles.end(), tetra.begin(), tetra.end());
+  {
+    TriangleMesh alone;
+    alone.vertices.assign(mesh.vertices.begin() + o, mesh.vertices.end());
+    for (const auto& t : tetra) alone.triangles.push_back({t[0] - o, t[1] - o, t[2] - o});
+    ASSERT_GT(alone.signedVolume(), 0) << "the tetrahedron is outward";
+  }
+  ASSERT_TRUE(kernel::crossingTriangles(mesh, 1.0).empty()) << "nothing crosses before the split";
+  measureMeshDeviation(mesh, *grid, nullptr, &per);
+  {  // Without the check, the split crosses the tetrahedron.
+    TriangleMesh unchecked = mesh;
+    std::vector<float> p = per;
+    kernel::splitBeyondBound(unchecked, p, beyond, sc);
+    ASSERT_FALSE(kernel::crossingTriangles(unchecked, 1.0).empty());
+  }
+  sc.writtenScale = 1.0;
+  const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
+  std::printf(
+      "sphere and a tetrahedron at the midpoint %.3f voxel off the mesh: %zu edges split, "
+      "%zu midpoints put back, %zu pieces crossing, %zu left beyond\n",
+      farthest / dx, st.edges, st.unfolded, st.crossingPieces, st.beyond);
+  EXPECT_EQ(st.edges, added);
+  EXPECT_EQ(st.crossingPieces, 0u);
+  EXPECT_TRUE(kernel::crossingTriangles(mesh, 1.0).empty());
+  EXPECT_GE(st.unfolded, 1u);
+  EXPECT_LE(st.unfolded, 12u) << "only the midpoints around the tetrahedron";
+  // The midpoints put back lie on the unsplit mesh (their edges' middles); the others are
+  // where the split without the check put them. The sphere stays closed and outward, and the
+  // tetrahedron as it was (its triangles last: triangles keep their order).
+  size_t back = 0, same = 0;
+  for (size_t i = 0; i < added; ++i) {
+    const Vec3& v = mesh.vertices[o + 4 + i];
+    if (v.x == plain.vertices[first + i].x && v.y == plain.vertices[first + i].y &&
+        v.z == plain.vertices[first + i].z) {
+      ++same;
+    } else {
+      ++back;
+      EXPECT_LT(toSphereMesh(v), 1e-12) << "midpoint " << i;
+    }
+  }
+  EXPECT_EQ(back, st.unfolded);
+  EXPECT_EQ(same + back, added);
+  EXPECT_LT(toSphereMesh(mesh.vertices[o + 4 + far]), 1e-12) << "the farthest midpoint is back";
+  const std::vector<std::array<uint32_t, 3>> last(mesh.triangles.end() - 4, mesh.triangles.end());
+  EXPECT_EQ(last, tetra);
+  TriangleMesh split = mesh;
+  split.triangles.resize(split.triangles.size() - 4);
+  EXPECT_EQ(checks::watertightOutward(split), "");
+  // The measure is kept in step, and what is left beyond is what the split reports.
+  std::vector<float> fresh;
+  measureMeshDeviation(split, *grid, nullptr, &fresh);
+  size_t left = 0, changed = 0;
+  for (size_t t = 0; t < fresh.size(); ++t) {
+    left += fresh[t] > bound;
+    changed += std::fabs(fresh[t] - per[t]) > 1e-6f * float(dx);
+  }
+  EXPECT_EQ(changed, 0u);
+  EXPECT_EQ(left, st.beyond);
 }
 
 namespace {

@@ -388,9 +388,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
   // edges whose triangles lie wholly in its own columns, a voxel in from the seams, are split
   // (kernel::SplitContext::within): the pieces stay the tile's, and no triangle the
   // neighbour writes changes (without countedIn, a tile does not split).
-  // Kept if nothing crosses as written and nothing is left beyond, or, when @a last (no
-  // meshing follows), fewer are and the largest deviation is no larger; else \return false
-  // and out and perTriangle are as they were.
+  // With untangling, pieces that cross a triangle as written are unfolded
+  // (SplitContext::writtenScale). Kept if no piece crosses one and nothing is left beyond,
+  // or, when @a last (no meshing follows), fewer are and the largest deviation is no larger;
+  // else \return false and out and perTriangle are as they were. \pre @a noneCrossing, or
+  // the crossings were untangled in place already (the split renumbers the triangles, and
+  // kernel::flipCrossingQuads reads them as triangulate laid them out).
   bool partlyMeasured = false;  // st.deviation holds only a maximum (after a split)
   // A split kept with triangles still beyond (after the last meshing), and what it replaced.
   // The simplification may then go as far as the unsplit mesh's maximum (st.deviation keeps
@@ -430,11 +433,14 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       sc.within->min = sc.within->min + Vec3{h, h, 0};
       sc.within->max = sc.within->max - Vec3{h, h, 0};
     }
+    if (options.untangle) sc.writtenScale = options.writtenScale;
+    const float before = writtenMax(perTriangle);  // before the split renumbers the triangles
     const kernel::SplitStats split = kernel::splitBeyondBound(out, perTriangle, beyond, sc);
     const float largest = writtenMax(perTriangle);
     const bool better =
-        !split.beyond || (last && split.beyond < beyond.size() && largest <= writtenMax(measured));
-    if (better && (!options.untangle || writtenCrossing().empty())) {
+        !split.beyond || (last && split.beyond < beyond.size() && largest <= before);
+    // No piece crosses a triangle as written (the split left the others as they were).
+    if (better && split.crossingPieces == 0) {
       st.splitEdges = split.edges;
       if (options.countedIn) {  // a tile's own: its midpoints in its columns
         st.splitEdges = 0;
@@ -458,6 +464,25 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
     perTriangle = measured;
     clock.stop("split");
     return false;
+  };
+  // The written triangles beyond the bound (perTriangle), but for those whose corners all lie
+  // at a sharp feature or next to one: the measure reads the trilinear field, which is
+  // bevelled there, and meshing those cells again did not lower it (on the 4 x 4 x 1 in
+  // block at 0.004 in: 0.560 voxel either way, at twice the stage's cost). @a raw: the
+  // mesher's points, in out's vertex order.
+  auto beyondBound = [&](const RawMesh& raw) {
+    std::vector<uint32_t> beyond;
+    std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
+    if (nearFeatures) atFeature.emplace(*nearFeatures);
+    for (size_t t = 0; t < perTriangle.size(); ++t) {
+      if (perTriangle[t] <= options.maxDeviation || !written(t)) continue;
+      bool allAtFeatures = bool(atFeature);
+      for (int k = 0; k < 3 && allAtFeatures; ++k)
+        allAtFeatures = kernel::cellNearFeature(
+            *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
+      if (!allAtFeatures) beyond.push_back(uint32_t(t));
+    }
+    return beyond;
   };
   for (int round = 0;; ++round) {
     RawMesh raw = meshPolygons(grid, options.adaptivity, keep);
@@ -513,22 +538,10 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       st.deviation = measureMeshDeviation(out, grid, options.normals, &perTriangle,
                                           nearFeatures.get(), kinks.get());
       clock.stop("measure");
-      // The cells of every vertex of a triangle beyond the bound, unless all of them lie at a
-      // sharp feature or next to one: the measure reads the trilinear field, which is
-      // bevelled there, and meshing those cells again did not lower it (on the 4 x 4 x 1 in
-      // block at 0.004 in: 0.560 voxel either way, at twice the stage's cost).
+      // Split where they are, or mesh the cells of every vertex of a triangle beyond the
+      // bound again.
       if (bounded && st.deviation->max > options.maxDeviation) {
-        std::vector<uint32_t> beyond;
-        std::optional<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> atFeature;
-        if (nearFeatures) atFeature.emplace(*nearFeatures);
-        for (size_t t = 0; t < perTriangle.size(); ++t) {
-          if (perTriangle[t] <= options.maxDeviation || !written(t)) continue;
-          bool allAtFeatures = bool(atFeature);
-          for (int k = 0; k < 3 && allAtFeatures; ++k)
-            allAtFeatures = kernel::cellNearFeature(
-                *atFeature, cellOf(raw.points[out.triangles[t][k]], grid.transform()));
-          if (!allAtFeatures) beyond.push_back(uint32_t(t));
-        }
+        const std::vector<uint32_t> beyond = beyondBound(raw);
         if (!splitLocally(beyond, crossing.empty(), last) && !last)
           for (uint32_t t : beyond) splitCellsOf(t);
       }
@@ -559,6 +572,12 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
                                             nearFeatures.get(), kinks.get());
         clock.stop("measure");
       }
+      // The crossings kept the split from running above; untangled, they no longer read the
+      // layout it changes. On fertility at 0.004 in, whole, 2 crossing triangles had kept
+      // chords of merged cells sagging 0.14 voxel from being split.
+      if (bounded && st.deviation->max > options.maxDeviation && !partlyMeasured &&
+          splitLocally(beyondBound(raw), /*noneCrossing=*/true, /*last=*/true))
+        ++st.splitsAfterUntangling;
     }
     break;
   }

@@ -66,7 +66,11 @@ void simplifyMeasured(TriangleMesh& mesh, const std::vector<float>& perTriangle,
     if (bad.empty()) {
       const MeshDeviation d =
           measureMeshDeviation(simple, grid, options.normals, &beyond, nearFeatures, kinks);
-      if (d.max <= limit) {
+      // In float, as perTriangle holds it: a limit that is a split mesh's maximum
+      // (extractSurface) is a float, up to half a unit in the last place below the double
+      // maximum of the same samples, which the unchanged triangles measure again (on
+      // fertility at 0.004 in, every attempt failed on it).
+      if (float(d.max) <= float(limit)) {
         mesh = std::move(simple);
         deviation = d;
         r.verticesRemoved = ss.collapses;

@@ -1,6 +1,6 @@
 // The bounded mesher's local refinement (kernel/split_beyond_bound.h): mark the edges of the
 // triangles beyond the bound, place their midpoints, split every triangle on a marked edge,
-// measure the pieces, and go again on what is still beyond.
+// measure the pieces, and go again on what is still beyond; then unfold the pieces that cross.
 #include "nuoffset/volume/kernel/split_beyond_bound.h"
 
 #include <tbb/parallel_for.h>
@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "nuoffset/volume/kernel/feature_voxels.h"
+#include "nuoffset/volume/kernel/mesh_crossings.h"
 #include "nuoffset/volume/kernel/trilinear_field.h"
 #include "nuoffset/volume/probe.h"
 
@@ -35,6 +36,7 @@ class SplitBeyondBound {
 
   SplitStats run(std::vector<uint32_t> beyond) {
     SplitStats st;
+    firstMidpoint_ = mesh_.vertices.size();
     if (!beyond.empty()) find_outside();
     for (; st.rounds < kSplitRounds && !beyond.empty(); ++st.rounds) {
       mark_edges(beyond);
@@ -47,6 +49,7 @@ class SplitBeyondBound {
       beyond.insert(beyond.end(), whole.begin(), whole.end());
       std::sort(beyond.begin(), beyond.end());
     }
+    if (c_.writtenScale && st.edges) unfold_crossing_pieces(beyond, st);
     st.beyond = beyond.size();
     return st;
   }
@@ -96,15 +99,81 @@ class SplitBeyondBound {
     mesh_.vertices.resize(first + order_.size());
     tbb::parallel_for(size_t(0), order_.size(), [&](size_t i) {
       TrilinearField field{c_.grid->getConstAccessor()};
-      const Vec3 mid = (mesh_.vertices[uint32_t(order_[i] >> 32)] +
-                        mesh_.vertices[uint32_t(order_[i] & 0xffffffffu)]) *
-                       0.5;
+      const Vec3 mid = middle_of(order_[i]);
       const openvdb::Vec3d p = projectOntoZero(
           field, xform.worldToIndex(openvdb::Vec3d(mid.x, mid.y, mid.z)), c_.projectionSteps);
       const openvdb::Vec3d w = xform.indexToWorld(p);
       const Vec3 moved{w.x(), w.y(), w.z()};
       mesh_.vertices[first + i] = !c_.within || c_.within->containsHalfOpen(moved) ? moved : mid;
     });
+    edgeOf_.insert(edgeOf_.end(), order_.begin(), order_.end());
+  }
+
+  /// Put back at its edge's middle each midpoint of a piece that crosses another triangle as
+  /// written (or, where all of them are there, their edges' midpoints), recheck, and measure
+  /// the pieces around what moved; @a beyond becomes what is then beyond.
+  void unfold_crossing_pieces(std::vector<uint32_t>& beyond, SplitStats& st) {
+    std::vector<uint8_t> middle(edgeOf_.size(), 0);  // per midpoint: put back
+    std::vector<uint32_t> crossing;
+    for (int pass = 0; pass < kUnfoldPasses; ++pass) {
+      crossing = crossingTriangles(mesh_, *c_.writtenScale);
+      bool marked = false;
+      for (uint32_t t : crossing)
+        for (uint32_t v : mesh_.triangles[t]) marked = mark_back(v, middle) || marked;
+      if (!marked) break;
+      // In creation order: an edge's ends are placed before its midpoint.
+      for (size_t i = 0; i < edgeOf_.size(); ++i)
+        if (middle[i]) mesh_.vertices[firstMidpoint_ + i] = middle_of(edgeOf_[i]);
+      crossing.clear();
+    }
+    if (!crossing.empty() || std::find(middle.begin(), middle.end(), 1) != middle.end()) {
+      if (crossing.empty()) crossing = crossingTriangles(mesh_, *c_.writtenScale);
+      for (uint32_t t : crossing) st.crossingPieces += isPiece(t);
+    }
+    st.unfolded = size_t(std::count(middle.begin(), middle.end(), 1));
+    if (!st.unfolded) return;
+    std::vector<uint32_t> moved, pieces;
+    for (uint32_t t = 0; t < mesh_.triangles.size(); ++t) {
+      if (!isPiece(t)) continue;
+      pieces.push_back(t);
+      for (uint32_t v : mesh_.triangles[t])
+        if (v >= firstMidpoint_ && middle[v - firstMidpoint_]) {
+          moved.push_back(t);
+          break;
+        }
+    }
+    measure_pieces(moved);
+    // What is beyond now: the whole triangles as they were, and the pieces measured afresh.
+    std::vector<uint32_t> next;
+    for (uint32_t t : beyond)
+      if (!isPiece(t)) next.push_back(t);
+    const std::vector<uint32_t> piecesBeyond = still_beyond(pieces);
+    next.insert(next.end(), piecesBeyond.begin(), piecesBeyond.end());
+    std::sort(next.begin(), next.end());
+    beyond.swap(next);
+  }
+
+  /// Mark midpoint @a v to go back to its edge's middle, or, if it is marked already, its
+  /// edge's ends that are midpoints, up the rounds. \return whether one was newly marked.
+  bool mark_back(uint32_t v, std::vector<uint8_t>& middle) const {
+    if (v < firstMidpoint_) return false;
+    const size_t i = v - firstMidpoint_;
+    if (!middle[i]) {
+      middle[i] = 1;
+      return true;
+    }
+    const bool a = mark_back(uint32_t(edgeOf_[i] >> 32), middle);
+    return mark_back(uint32_t(edgeOf_[i] & 0xffffffffu), middle) || a;
+  }
+
+  Vec3 middle_of(uint64_t edge) const {
+    return (mesh_.vertices[uint32_t(edge >> 32)] + mesh_.vertices[uint32_t(edge & 0xffffffffu)]) *
+           0.5;
+  }
+
+  bool isPiece(uint32_t t) const {
+    const auto& tri = mesh_.triangles[t];
+    return std::max({tri[0], tri[1], tri[2]}) >= firstMidpoint_;
   }
 
   /// Every triangle with a marked edge replaced in place by its pieces (the corner triangles
@@ -204,6 +273,8 @@ class SplitBeyondBound {
   std::vector<uint64_t> order_;                       ///< the marked edges, in order
   std::vector<uint8_t> outside_;          ///< per vertex at the start (find_outside); empty: none
   std::unordered_set<uint64_t> blocked_;  ///< edges kept whole (find_outside)
+  size_t firstMidpoint_ = 0;              ///< the first new vertex
+  std::vector<uint64_t> edgeOf_;          ///< per new vertex, from firstMidpoint_: its edge
 };
 
 }  // namespace

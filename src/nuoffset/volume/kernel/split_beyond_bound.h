@@ -17,11 +17,18 @@ namespace nuoffset::kernel {
 /// Rounds of splitBeyondBound at most (each halves the edges of what is still beyond).
 constexpr int kSplitRounds = 3;
 
+/// Passes of splitBeyondBound's unfolding at most (SplitContext::writtenScale).
+constexpr int kUnfoldPasses = 4;
+
 /// What splitBeyondBound did.
 struct SplitStats {
   size_t edges = 0;   ///< edges split (vertices added)
   int rounds = 0;     ///< rounds run
   size_t beyond = 0;  ///< triangles left beyond the bound (off the sharp features)
+  /// With SplitContext::writtenScale: midpoints put back at their edges' middles because a
+  /// piece around them crossed another triangle, and the pieces that still cross one.
+  size_t unfolded = 0;
+  size_t crossingPieces = 0;
 };
 
 /// Where the bound is measured, and how a midpoint is placed.
@@ -41,6 +48,14 @@ struct SplitContext {
   /// with a corner outside changes: a tile's own columns, a voxel in from its seams, whose
   /// triangles no neighbouring tile writes. Unset: every edge of a triangle beyond.
   std::optional<Box3> within;
+  /// Set: the pieces are checked for crossings as the writer stores the mesh
+  /// (crossingTriangles with this scale). A midpoint of a piece that crosses another triangle
+  /// goes back to its edge's middle, where its pieces lie in the plane of the triangle they
+  /// split (one whose midpoint is there already: its edge's midpoints, up the rounds), and its
+  /// pieces are measured again, until none crosses or kUnfoldPasses passes. The mesh as
+  /// split from a mesh with no crossing had one on fertility at 0.002 in, in a tile, which
+  /// undid the whole split (26 triangles left at up to 0.166 voxel). Unset: no check.
+  std::optional<double> writtenScale;
 };
 
 /// Split the edges of the triangles @a beyond of @a mesh (sorted indices), those
@@ -49,9 +64,10 @@ struct SplitContext {
 /// with its orientation (an edge's triangles all split it alike, so the mesh stays closed and
 /// manifold where it was); measure the new triangles and split those still beyond the bound,
 /// unless every corner's cell lies at a sharp feature or next to one (cellNearFeature), up to
-/// kSplitRounds times. @a perTriangle (world units, one per triangle) is kept in step: the
-/// new triangles get their measured deviation. Triangles keep their order, each replaced in
-/// place by its pieces; new vertices are appended.
+/// kSplitRounds times; then unfold the pieces that cross (SplitContext::writtenScale).
+/// @a perTriangle (world units, one per triangle) is kept in step: the new triangles get
+/// their measured deviation. Triangles keep their order, each replaced in place by its
+/// pieces; new vertices are appended.
 SplitStats splitBeyondBound(TriangleMesh& mesh, std::vector<float>& perTriangle,
                             std::vector<uint32_t> beyond, const SplitContext& context);
 
