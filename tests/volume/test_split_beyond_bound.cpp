@@ -21,26 +21,70 @@
 
 using namespace nuoffset;
 
-TEST(SplitBeyondBound, ASphereMeshedCoarselyComesWithinTheBoundClosedAndOutward) {
-  const double dx = 0.01, radius = 0.25;  // 25 voxels
+namespace {
+
+/// A sphere of 25 voxels meshed coarsely (adaptivity 0.05: merged regions whose chords sag
+/// beyond 0.1 voxel), with its triangles' measured deviations and those beyond the bound.
+struct CoarseSphere {
+  const double dx = 0.01, radius = 0.25;
   const Vec3 c{0.013, -0.007, 0.004};
-  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
-  ExtractOptions xo;
-  xo.adaptivity = 0.05;  // merged regions whose chords sag beyond 0.1 voxel
-  TriangleMesh mesh = extractSurface(*grid, xo);
   const double bound = 0.1 * dx;
+  openvdb::FloatGrid::Ptr grid;
+  TriangleMesh mesh;
   std::vector<float> per;
-  const MeshDeviation before = measureMeshDeviation(mesh, *grid, nullptr, &per);
   std::vector<uint32_t> beyond;
-  for (uint32_t t = 0; t < per.size(); ++t)
-    if (per[t] > bound) beyond.push_back(t);
+  MeshDeviation before;
+
+  CoarseSphere() {
+    grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
+    ExtractOptions xo;
+    xo.adaptivity = 0.05;
+    mesh = extractSurface(*grid, xo);
+    before = measureMeshDeviation(mesh, *grid, nullptr, &per);
+    for (uint32_t t = 0; t < per.size(); ++t)
+      if (per[t] > bound) beyond.push_back(t);
+  }
+  kernel::SplitContext context() const {
+    kernel::SplitContext sc;
+    sc.grid = grid.get();
+    sc.maxDeviation = bound;
+    return sc;
+  }
+};
+
+/// A fresh measure of @a mesh gives @a per's figures (to 1e-6 voxel) for its triangles, and
+/// @a beyond of them lie beyond @a bound. \return the fresh measure.
+MeshDeviation expectMeasureInStep(const TriangleMesh& mesh, const CoarseSphere& sphere,
+                                  const std::vector<float>& per, size_t beyond) {
+  std::vector<float> fresh;
+  const MeshDeviation after = measureMeshDeviation(mesh, *sphere.grid, nullptr, &fresh);
+  EXPECT_LE(fresh.size(), per.size());
+  size_t left = 0, changed = 0;
+  for (size_t t = 0; t < fresh.size() && t < per.size(); ++t) {
+    left += fresh[t] > sphere.bound;
+    changed += std::fabs(fresh[t] - per[t]) > 1e-6f * float(sphere.dx);
+  }
+  EXPECT_EQ(changed, 0u);
+  EXPECT_EQ(left, beyond);
+  return after;
+}
+
+}  // namespace
+
+TEST(SplitBeyondBound, ASphereMeshedCoarselyComesWithinTheBoundClosedAndOutward) {
+  CoarseSphere sphere;
+  const double dx = sphere.dx, radius = sphere.radius, bound = sphere.bound;
+  const Vec3 c = sphere.c;
+  openvdb::FloatGrid::Ptr grid = sphere.grid;
+  TriangleMesh& mesh = sphere.mesh;
+  std::vector<float>& per = sphere.per;
+  const std::vector<uint32_t>& beyond = sphere.beyond;
+  const MeshDeviation before = sphere.before;
   ASSERT_GT(beyond.size(), 10u) << "the coarse mesh should have triangles beyond the bound";
   const size_t vertices = mesh.vertices.size(), triangles = mesh.triangles.size();
   const double volume = mesh.signedVolume();
 
-  kernel::SplitContext sc;
-  sc.grid = grid.get();
-  sc.maxDeviation = bound;
+  const kernel::SplitContext sc = sphere.context();
   const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
   std::printf(
       "sphere of 25 voxels at adaptivity 0.05: %zu triangles, %zu beyond %.1f voxel (max %.3f "
@@ -59,16 +103,8 @@ TEST(SplitBeyondBound, ASphereMeshedCoarselyComesWithinTheBoundClosedAndOutward)
   EXPECT_GT(mesh.triangles.size(), triangles);
   // The triangles' deviations are kept in step: a fresh measure gives the same figures, and
   // what is left beyond is what the split reports.
-  std::vector<float> fresh;
-  const MeshDeviation after = measureMeshDeviation(mesh, *grid, nullptr, &fresh);
-  ASSERT_EQ(fresh.size(), per.size());
-  size_t left = 0, changed = 0;
-  for (size_t t = 0; t < fresh.size(); ++t) {
-    left += fresh[t] > bound;
-    changed += std::fabs(fresh[t] - per[t]) > 1e-6f * float(dx);
-  }
-  EXPECT_EQ(changed, 0u);
-  EXPECT_EQ(left, st.beyond);
+  ASSERT_EQ(mesh.triangles.size(), per.size());
+  const MeshDeviation after = expectMeasureInStep(mesh, sphere, per, st.beyond);
   EXPECT_LT(after.max, before.max);
   EXPECT_EQ(st.beyond, 0u) << "a sphere of 25 voxels comes within 0.1 voxel (one round)";
   // Every new vertex lies on the sphere: the trilinear zero crossing of its level set, within
@@ -101,18 +137,13 @@ TEST(SplitBeyondBound, NoTriangleWithACornerOutsideItsBoxChanges) {
   // A tile's own columns: the neighbouring tile writes the triangles with a corner outside,
   // so they must stay as they are, and every piece must stay inside; the rest of the sphere
   // is split as without the box.
-  const double dx = 0.01, radius = 0.25;
-  const Vec3 c{0.013, -0.007, 0.004};
-  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
-  ExtractOptions xo;
-  xo.adaptivity = 0.05;
-  TriangleMesh mesh = extractSurface(*grid, xo);
-  const double bound = 0.1 * dx;
-  std::vector<float> per;
-  measureMeshDeviation(mesh, *grid, nullptr, &per);
-  std::vector<uint32_t> beyond;
-  for (uint32_t t = 0; t < per.size(); ++t)
-    if (per[t] > bound) beyond.push_back(t);
+  CoarseSphere sphere;
+  const double bound = sphere.bound;
+  const Vec3 c = sphere.c;
+  openvdb::FloatGrid::Ptr grid = sphere.grid;
+  TriangleMesh& mesh = sphere.mesh;
+  std::vector<float>& per = sphere.per;
+  const std::vector<uint32_t>& beyond = sphere.beyond;
   Box3 within;  // x below the sphere's centre, unbounded in y and z
   within.min = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
   within.max = {c.x, HUGE_VAL, HUGE_VAL};
@@ -127,9 +158,7 @@ TEST(SplitBeyondBound, NoTriangleWithACornerOutsideItsBoxChanges) {
       kept.insert(mesh.triangles[t]), keptBeyond += per[t] > bound;
   ASSERT_GT(keptBeyond, 0u) << "the other half should hold triangles beyond the bound";
   const size_t vertices = mesh.vertices.size();
-  kernel::SplitContext sc;
-  sc.grid = grid.get();
-  sc.maxDeviation = bound;
+  kernel::SplitContext sc = sphere.context();
   sc.within = within;
   const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
   std::printf("half a sphere: %zu of %zu beyond have a corner outside; %zu edges split, %zu left\n",
@@ -172,23 +201,15 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
   // tetrahedron, which lies wholly outside the mesh before the split. Checked for crossings
   // as written, the split puts that midpoint back at its edge's middle, in the plane of the
   // triangles it splits, and keeps every other midpoint where it was.
-  const double dx = 0.01, radius = 0.25;
-  const Vec3 c{0.013, -0.007, 0.004};
-  openvdb::FloatGrid::Ptr grid = voxelizeMesh(makeSphere(c, radius, 7), dx, BandWidths{});
-  ExtractOptions xo;
-  xo.adaptivity = 0.05;
-  const TriangleMesh sphere = extractSurface(*grid, xo);
-  const double bound = 0.1 * dx;
-  kernel::SplitContext sc;
-  sc.grid = grid.get();
-  sc.maxDeviation = bound;
+  CoarseSphere coarse;
+  const double dx = coarse.dx;
+  openvdb::FloatGrid::Ptr grid = coarse.grid;
+  const TriangleMesh& sphere = coarse.mesh;
+  std::vector<float> per = coarse.per;
+  const std::vector<uint32_t>& beyond = coarse.beyond;
+  kernel::SplitContext sc = coarse.context();
   // The split with no check, on the sphere alone.
   TriangleMesh plain = sphere;
-  std::vector<float> per;
-  measureMeshDeviation(plain, *grid, nullptr, &per);
-  std::vector<uint32_t> beyond;
-  for (uint32_t t = 0; t < per.size(); ++t)
-    if (per[t] > bound) beyond.push_back(t);
   ASSERT_GT(beyond.size(), 10u);
   kernel::splitBeyondBound(plain, per, beyond, sc);
   const size_t first = sphere.vertices.size(), added = plain.vertices.size() - first;
@@ -274,16 +295,10 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
   TriangleMesh split = mesh;
   split.triangles.resize(split.triangles.size() - 4);
   EXPECT_EQ(checks::watertightOutward(split), "");
-  // The measure is kept in step, and what is left beyond is what the split reports.
-  std::vector<float> fresh;
-  measureMeshDeviation(split, *grid, nullptr, &fresh);
-  size_t left = 0, changed = 0;
-  for (size_t t = 0; t < fresh.size(); ++t) {
-    left += fresh[t] > bound;
-    changed += std::fabs(fresh[t] - per[t]) > 1e-6f * float(dx);
-  }
-  EXPECT_EQ(changed, 0u);
-  EXPECT_EQ(left, st.beyond);
+  // The measure is kept in step (the sphere's triangles come first), and what is left
+  // beyond is what the split reports.
+  ASSERT_EQ(mesh.triangles.size(), per.size());
+  expectMeasureInStep(split, coarse, per, st.beyond);
 }
 
 namespace {
