@@ -575,9 +575,8 @@ TriangleMesh extractSurface(const openvdb::FloatGrid& grid, const ExtractOptions
       // The crossings kept the split from running above; untangled, they no longer read the
       // layout it changes. On fertility at 0.004 in, whole, 2 crossing triangles had kept
       // chords of merged cells sagging 0.14 voxel from being split.
-      if (bounded && st.deviation->max > options.maxDeviation && !partlyMeasured &&
-          splitLocally(beyondBound(raw), /*noneCrossing=*/true, /*last=*/true))
-        ++st.splitsAfterUntangling;
+      if (bounded && st.deviation->max > options.maxDeviation && !partlyMeasured)
+        splitLocally(beyondBound(raw), /*noneCrossing=*/true, /*last=*/true);
     }
     break;
   }

@@ -116,9 +116,6 @@ struct ExtractStats {
   /// again (kMaxSplitShare; in a tile, ExtractOptions::countedIn's midpoints, none within a
   /// voxel of its seams).
   size_t splitEdges = 0;
-  /// Whether that split came after crossings the last meshing left were untangled in place
-  /// (0 or 1): before that, they kept it from running. Not in the report.
-  size_t splitsAfterUntangling = 0;
   SimplifyReport simplification;
   /// Wall time of each phase, summed over the meshings (and over tiles, addPhases): "features",
   /// "volume_to_mesh", "place", "untangle", "crossings", "measure", "split", "simplify" (its own
