@@ -46,6 +46,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/dilate.cpp
   nuoffset/volume/compensation_field.cpp
   nuoffset/volume/renormalize.cpp
+  nuoffset/volume/samples_off_zero.cpp
   nuoffset/volume/extract.cpp
   nuoffset/volume/simplify_within_bound.cpp
   nuoffset/volume/kernel/feature_voxels.cpp

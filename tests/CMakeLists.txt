@@ -22,7 +22,7 @@ endfunction()
 nuoffset_test(test_volume volume/test_erode_oracle.cpp volume/test_dilate_oracle.cpp
   volume/test_voxelize.cpp volume/test_cover_balls.cpp volume/test_erode_brute.cpp
   volume/test_probe.cpp volume/test_extract.cpp volume/test_split_beyond_bound.cpp
-  volume/test_feature_voxels.cpp)
+  volume/test_feature_voxels.cpp volume/test_samples_off_zero.cpp)
 nuoffset_test(test_shape shape/test_galvo_shape.cpp shape/test_calibration_table.cpp
   shape/test_sampled_profiles.cpp)
 nuoffset_test(test_machine machine/test_machine_profile.cpp)
@@ -73,6 +73,15 @@ if(TARGET bench_mesh_validity)
             --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
   set_tests_properties(pipeline.mesh_validity_bounded_fandisk_xyz PROPERTIES TIMEOUT 600
     SKIP_RETURN_CODE 77 COST 80)
+  # The tray bottom, a wall thinner than the voxels at 0.006 in, all 8 placements with its
+  # predicted parts: at the -x edge, 0 degrees, the predicted part was refused (sheets a float
+  # apart on the wall's middle plane: zero-area needles and crossing pairs the repair could
+  # not remove) until the mesher's samples were kept off the zero (SamplesOffZero).
+  add_test(NAME pipeline.mesh_validity_thin_tray
+    COMMAND bench_mesh_validity --parts tray_bottom_1002 --voxels 0.006
+            --models ${PROJECT_SOURCE_DIR}/../shared/models/parts)
+  set_tests_properties(pipeline.mesh_validity_thin_tray PROPERTIES TIMEOUT 600
+    SKIP_RETURN_CODE 77 COST 45)
 endif()
 
 # The house check (tools/scripts/check_architecture.py) on the tree and on planted violations.

@@ -9,6 +9,7 @@
 #include "nuoffset/volume/dilate.h"
 #include "nuoffset/volume/extract.h"
 #include "nuoffset/volume/renormalize.h"
+#include "nuoffset/volume/samples_off_zero.h"
 #include "nuoffset/volume/voxelize.h"
 
 namespace nuoffset {
@@ -50,7 +51,12 @@ void dilateAndMesh(SimulateResult& r, const CureShape& shape, const SimulateOpti
     xo.writtenScale = o.writtenScale;
     xo.projectionSteps = o.projectionSteps;
     xo.progress = o.progress;
-    r.predicted = extractSurface(*r.predictedGrid, xo);
+    {
+      // Thinner-than-voxel walls and slits would mesh as sheets a float apart (see
+      // SamplesOffZero); the grid returned keeps the dilation's values.
+      const SamplesOffZero offZero(*r.predictedGrid, kSampleFloorVoxels * r.voxelSize);
+      r.predicted = extractSurface(*r.predictedGrid, xo);
+    }
     clock.stop("mesh");
     if (r.predicted.triangles.empty())
       throw BadInput("the simulated part is empty: the toolpath cures nothing");
