@@ -52,6 +52,7 @@ add_library(nuoffset STATIC
   nuoffset/volume/kernel/feature_voxels.cpp
   nuoffset/volume/kernel/split_beyond_bound.cpp
   nuoffset/volume/kernel/mesh_crossings.cpp
+  nuoffset/volume/kernel/place_vertices.cpp
   nuoffset/volume/probe.cpp
   # layers, io
   nuoffset/layers/contour.cpp
