@@ -195,12 +195,15 @@ TEST(SplitBeyondBound, NoTriangleWithACornerOutsideItsBoxChanges) {
   EXPECT_EQ(leftFree, 0u);
 }
 
-TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
-  // The coarse sphere of the first test, and a small tetrahedron around the midpoint that the
-  // split moves farthest from the sphere's mesh: every piece at that midpoint runs into the
-  // tetrahedron, which lies wholly outside the mesh before the split. Checked for crossings
-  // as written, the split puts that midpoint back at its edge's middle, in the plane of the
-  // triangles it splits, and keeps every other midpoint where it was.
+namespace {
+
+/// The coarse sphere split beside a small tetrahedron centred on the midpoint that the split
+/// moves farthest from the sphere's mesh, its corners @a reach of that distance away (so
+/// that every piece at that midpoint runs into it). Checked for crossings as written, the
+/// midpoints whose pieces cross it move back toward their edges' middles, halfway first;
+/// every other midpoint stays where the split with no check put it. \return the midpoints
+/// left halfway back; @a farthestHalfway: whether that midpoint is one of them.
+size_t splitBesideATetrahedron(double reach, bool& farthestHalfway) {
   CoarseSphere coarse;
   const double dx = coarse.dx;
   openvdb::FloatGrid::Ptr grid = coarse.grid;
@@ -210,10 +213,13 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
   kernel::SplitContext sc = coarse.context();
   // The split with no check, on the sphere alone.
   TriangleMesh plain = sphere;
-  ASSERT_GT(beyond.size(), 10u);
+  EXPECT_GT(beyond.size(), 10u);
   kernel::splitBeyondBound(plain, per, beyond, sc);
   const size_t first = sphere.vertices.size(), added = plain.vertices.size() - first;
-  ASSERT_GT(added, 0u);
+  if (added == 0) {
+    ADD_FAILURE() << "the split added no midpoint";
+    return 0;
+  }
   // Distance (world) from p to the unsplit mesh: 0 on it.
   auto toSphereMesh = [&](const Vec3& p) {
     double best = HUGE_VAL;
@@ -237,11 +243,11 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
     const double d = toSphereMesh(plain.vertices[first + i]);
     if (d > farthest) farthest = d, far = i;
   }
-  ASSERT_GT(farthest, 0.05 * dx);
-  // The tetrahedron: centred on that midpoint, its corners 0.4 of that distance away.
+  EXPECT_GT(farthest, 0.05 * dx);
+  // The tetrahedron: centred on that midpoint, its corners @a reach of that distance away.
   TriangleMesh mesh = sphere;
   const Vec3 m = plain.vertices[first + far];
-  const double s = 0.4 * farthest / std::sqrt(3.0);
+  const double s = reach * farthest / std::sqrt(3.0);
   const uint32_t o = uint32_t(mesh.vertices.size());
   for (const Vec3& d : {Vec3{1, 1, 1}, Vec3{1, -1, -1}, Vec3{-1, 1, -1}, Vec3{-1, -1, 1}})
     mesh.vertices.push_back(m + d * s);
@@ -252,44 +258,52 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
     TriangleMesh alone;
     alone.vertices.assign(mesh.vertices.begin() + o, mesh.vertices.end());
     for (const auto& t : tetra) alone.triangles.push_back({t[0] - o, t[1] - o, t[2] - o});
-    ASSERT_GT(alone.signedVolume(), 0) << "the tetrahedron is outward";
+    EXPECT_GT(alone.signedVolume(), 0) << "the tetrahedron is outward";
   }
-  ASSERT_TRUE(kernel::crossingTriangles(mesh, 1.0).empty()) << "nothing crosses before the split";
+  EXPECT_TRUE(kernel::crossingTriangles(mesh, 1.0).empty()) << "nothing crosses before the split";
   measureMeshDeviation(mesh, *grid, nullptr, &per);
   {  // Without the check, the split crosses the tetrahedron.
     TriangleMesh unchecked = mesh;
     std::vector<float> p = per;
     kernel::splitBeyondBound(unchecked, p, beyond, sc);
-    ASSERT_FALSE(kernel::crossingTriangles(unchecked, 1.0).empty());
+    EXPECT_FALSE(kernel::crossingTriangles(unchecked, 1.0).empty());
   }
   sc.writtenScale = 1.0;
   const kernel::SplitStats st = kernel::splitBeyondBound(mesh, per, beyond, sc);
   std::printf(
-      "sphere and a tetrahedron at the midpoint %.3f voxel off the mesh: %zu edges split, "
-      "%zu midpoints put back, %zu pieces crossing, %zu left beyond\n",
-      farthest / dx, st.edges, st.unfolded, st.crossingPieces, st.beyond);
+      "sphere and a tetrahedron reaching %.2f of the way to the midpoint %.3f voxel off the "
+      "mesh: %zu edges split, %zu midpoints moved back (%zu halfway), %zu pieces crossing, %zu "
+      "left beyond\n",
+      reach, farthest / dx, st.edges, st.unfolded, st.halfway, st.crossingPieces, st.beyond);
   EXPECT_EQ(st.edges, added);
   EXPECT_EQ(st.crossingPieces, 0u);
   EXPECT_TRUE(kernel::crossingTriangles(mesh, 1.0).empty());
   EXPECT_GE(st.unfolded, 1u);
   EXPECT_LE(st.unfolded, 12u) << "only the midpoints around the tetrahedron";
-  // The midpoints put back lie on the unsplit mesh (their edges' middles); the others are
-  // where the split without the check put them. The sphere stays closed and outward, and the
-  // tetrahedron as it was (its triangles last: triangles keep their order).
-  size_t back = 0, same = 0;
+  // A midpoint moved all the way back lies on the unsplit mesh (its edge's middle); one moved
+  // halfway, midway between where the unchecked split put it and such a point. The others
+  // are where the split without the check put them. The sphere stays closed and outward, and
+  // the tetrahedron as it was (its triangles last: triangles keep their order).
+  size_t middle = 0, halfway = 0, same = 0;
+  farthestHalfway = false;
   for (size_t i = 0; i < added; ++i) {
     const Vec3& v = mesh.vertices[o + 4 + i];
-    if (v.x == plain.vertices[first + i].x && v.y == plain.vertices[first + i].y &&
-        v.z == plain.vertices[first + i].z) {
+    const Vec3& placed = plain.vertices[first + i];
+    if (v.x == placed.x && v.y == placed.y && v.z == placed.z) {
       ++same;
+    } else if (toSphereMesh(v) < 1e-12) {
+      ++middle;
     } else {
-      ++back;
-      EXPECT_LT(toSphereMesh(v), 1e-12) << "midpoint " << i;
+      ++halfway;
+      EXPECT_LT(toSphereMesh(v * 2.0 - placed), 1e-12) << "midpoint " << i;
+      farthestHalfway |= i == far;
     }
   }
-  EXPECT_EQ(back, st.unfolded);
-  EXPECT_EQ(same + back, added);
-  EXPECT_LT(toSphereMesh(mesh.vertices[o + 4 + far]), 1e-12) << "the farthest midpoint is back";
+  EXPECT_EQ(middle + halfway, st.unfolded);
+  EXPECT_EQ(halfway, st.halfway);
+  EXPECT_EQ(same + middle + halfway, added);
+  EXPECT_GT(length(mesh.vertices[o + 4 + far] - plain.vertices[first + far]), 0.0)
+      << "the farthest midpoint moved";
   const std::vector<std::array<uint32_t, 3>> last(mesh.triangles.end() - 4, mesh.triangles.end());
   EXPECT_EQ(last, tetra);
   TriangleMesh split = mesh;
@@ -297,8 +311,22 @@ TEST(SplitBeyondBound, AMidpointWhosePiecesWouldCrossStaysAtItsEdgesMiddle) {
   EXPECT_EQ(checks::watertightOutward(split), "");
   // The measure is kept in step (the sphere's triangles come first), and what is left
   // beyond is what the split reports.
-  ASSERT_EQ(mesh.triangles.size(), per.size());
+  EXPECT_EQ(mesh.triangles.size(), per.size());
   expectMeasureInStep(split, coarse, per, st.beyond);
+  return halfway;
+}
+
+}  // namespace
+
+TEST(SplitBeyondBound, AMidpointWhosePiecesCrossMovesHalfwayBackAndThenToItsEdgesMiddle) {
+  // A tetrahedron reaching 0.8 of the way: halfway back, the pieces still run into it, and
+  // the midpoint goes on to its edge's middle, in the plane of the triangles it splits.
+  bool farthestHalfway = true;
+  EXPECT_EQ(splitBesideATetrahedron(0.8, farthestHalfway), 0u);
+  EXPECT_FALSE(farthestHalfway);
+  // Reaching 0.4 of the way: halfway back clears it, and half the sag is kept.
+  EXPECT_GE(splitBesideATetrahedron(0.4, farthestHalfway), 1u);
+  EXPECT_TRUE(farthestHalfway);
 }
 
 namespace {

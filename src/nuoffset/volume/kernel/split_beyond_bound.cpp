@@ -107,42 +107,55 @@ class SplitBeyondBound {
       mesh_.vertices[first + i] = !c_.within || c_.within->containsHalfOpen(moved) ? moved : mid;
     });
     edgeOf_.insert(edgeOf_.end(), order_.begin(), order_.end());
+    placedAt_.insert(placedAt_.end(), mesh_.vertices.begin() + long(first), mesh_.vertices.end());
   }
 
-  /// Put back at its edge's middle each midpoint of a piece that crosses another triangle as
-  /// written (or, where all of them are there, their edges' midpoints), recheck, and measure
-  /// the pieces around what moved; @a beyond becomes what is then beyond.
+  /// Move each midpoint of a piece that crosses another triangle as written back toward its
+  /// edge's middle: halfway first, then all the way (where all of them are there, their
+  /// edges' midpoints instead, up the rounds); recheck, and measure the pieces around what
+  /// moved; @a beyond becomes what is then beyond.
   void unfold_crossing_pieces(std::vector<uint32_t>& beyond, SplitStats& st) {
-    std::vector<uint8_t> middle(edgeOf_.size(), 0);  // per midpoint: put back
+    // Per midpoint: where it was placed (0), halfway back (kHalfway) or at its edge's middle.
+    std::vector<uint8_t> back(edgeOf_.size(), 0);
     std::vector<uint32_t> crossing;
     for (int pass = 0; pass < kUnfoldPasses; ++pass) {
       crossing = crossingTriangles(mesh_, *c_.writtenScale);
-      bool marked = false;
+      // Each corner of a crossing triangle one step back per pass, however many it is in.
+      std::vector<uint32_t> corners;
       for (uint32_t t : crossing)
-        for (uint32_t v : mesh_.triangles[t]) marked = mark_back(v, middle) || marked;
+        corners.insert(corners.end(), mesh_.triangles[t].begin(), mesh_.triangles[t].end());
+      std::sort(corners.begin(), corners.end());
+      corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+      bool marked = false;
+      for (uint32_t v : corners) marked = mark_back(v, back) || marked;
       if (!marked) break;
       // In creation order: an edge's ends are placed before its midpoint.
       for (size_t i = 0; i < edgeOf_.size(); ++i)
-        if (middle[i]) mesh_.vertices[firstMidpoint_ + i] = middle_of(edgeOf_[i]);
+        if (back[i])
+          mesh_.vertices[firstMidpoint_ + i] = back[i] == kHalfway
+                                                   ? (placedAt_[i] + middle_of(edgeOf_[i])) * 0.5
+                                                   : middle_of(edgeOf_[i]);
       crossing.clear();
     }
-    if (!crossing.empty() || std::find(middle.begin(), middle.end(), 1) != middle.end()) {
+    const size_t moved = size_t(back.size() - size_t(std::count(back.begin(), back.end(), 0)));
+    if (!crossing.empty() || moved) {
       if (crossing.empty()) crossing = crossingTriangles(mesh_, *c_.writtenScale);
       for (uint32_t t : crossing) st.crossingPieces += isPiece(t);
     }
-    st.unfolded = size_t(std::count(middle.begin(), middle.end(), 1));
+    st.unfolded = moved;
+    st.halfway = size_t(std::count(back.begin(), back.end(), kHalfway));
     if (!st.unfolded) return;
-    std::vector<uint32_t> moved, pieces;
+    std::vector<uint32_t> around, pieces;
     for (uint32_t t = 0; t < mesh_.triangles.size(); ++t) {
       if (!isPiece(t)) continue;
       pieces.push_back(t);
       for (uint32_t v : mesh_.triangles[t])
-        if (v >= firstMidpoint_ && middle[v - firstMidpoint_]) {
-          moved.push_back(t);
+        if (v >= firstMidpoint_ && back[v - firstMidpoint_]) {
+          around.push_back(t);
           break;
         }
     }
-    measure_pieces(moved);
+    measure_pieces(around);
     // What is beyond now: the whole triangles as they were, and the pieces measured afresh.
     std::vector<uint32_t> next;
     for (uint32_t t : beyond)
@@ -153,18 +166,20 @@ class SplitBeyondBound {
     beyond.swap(next);
   }
 
-  /// Mark midpoint @a v to go back to its edge's middle, or, if it is marked already, its
-  /// edge's ends that are midpoints, up the rounds. \return whether one was newly marked.
-  bool mark_back(uint32_t v, std::vector<uint8_t>& middle) const {
+  /// Midpoint @a v one step further back (halfway, then to its edge's middle), or, if it is
+  /// there already, its edge's ends that are midpoints, up the rounds. \return whether one
+  /// moved.
+  bool mark_back(uint32_t v, std::vector<uint8_t>& back) const {
     if (v < firstMidpoint_) return false;
     const size_t i = v - firstMidpoint_;
-    if (!middle[i]) {
-      middle[i] = 1;
+    if (back[i] < kAtMiddle) {
+      ++back[i];
       return true;
     }
-    const bool a = mark_back(uint32_t(edgeOf_[i] >> 32), middle);
-    return mark_back(uint32_t(edgeOf_[i] & 0xffffffffu), middle) || a;
+    const bool a = mark_back(uint32_t(edgeOf_[i] >> 32), back);
+    return mark_back(uint32_t(edgeOf_[i] & 0xffffffffu), back) || a;
   }
+  static constexpr uint8_t kHalfway = 1, kAtMiddle = 2;
 
   Vec3 middle_of(uint64_t edge) const {
     return (mesh_.vertices[uint32_t(edge >> 32)] + mesh_.vertices[uint32_t(edge & 0xffffffffu)]) *
@@ -275,6 +290,7 @@ class SplitBeyondBound {
   std::unordered_set<uint64_t> blocked_;  ///< edges kept whole (find_outside)
   size_t firstMidpoint_ = 0;              ///< the first new vertex
   std::vector<uint64_t> edgeOf_;          ///< per new vertex, from firstMidpoint_: its edge
+  std::vector<Vec3> placedAt_;            ///< per new vertex: where place_midpoints put it
 };
 
 }  // namespace

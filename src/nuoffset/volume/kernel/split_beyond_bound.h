@@ -17,17 +17,20 @@ namespace nuoffset::kernel {
 /// Rounds of splitBeyondBound at most (each halves the edges of what is still beyond).
 constexpr int kSplitRounds = 3;
 
-/// Passes of splitBeyondBound's unfolding at most (SplitContext::writtenScale).
-constexpr int kUnfoldPasses = 4;
+/// Passes of splitBeyondBound's unfolding at most (SplitContext::writtenScale): a midpoint
+/// takes two to reach its edge's middle.
+constexpr int kUnfoldPasses = 8;
 
 /// What splitBeyondBound did.
 struct SplitStats {
   size_t edges = 0;   ///< edges split (vertices added)
   int rounds = 0;     ///< rounds run
   size_t beyond = 0;  ///< triangles left beyond the bound (off the sharp features)
-  /// With SplitContext::writtenScale: midpoints put back at their edges' middles because a
-  /// piece around them crossed another triangle, and the pieces that still cross one.
+  /// With SplitContext::writtenScale: midpoints moved back toward their edges' middles
+  /// because a piece around them crossed another triangle (of them, those left halfway), and
+  /// the pieces that still cross one.
   size_t unfolded = 0;
+  size_t halfway = 0;
   size_t crossingPieces = 0;
 };
 
@@ -50,9 +53,10 @@ struct SplitContext {
   std::optional<Box3> within;
   /// Set: the pieces are checked for crossings as the writer stores the mesh
   /// (crossingTriangles with this scale). A midpoint of a piece that crosses another triangle
-  /// goes back to its edge's middle, where its pieces lie in the plane of the triangle they
-  /// split (one whose midpoint is there already: its edge's midpoints, up the rounds), and its
-  /// pieces are measured again, until none crosses or kUnfoldPasses passes. The mesh as
+  /// moves halfway back to its edge's middle, where half its sag is left, then all the way,
+  /// where its pieces lie in the plane of the triangle they split (one whose midpoint is there
+  /// already: its edge's midpoints, up the rounds), and its pieces are measured again, until
+  /// none crosses or kUnfoldPasses passes. The mesh as
   /// split from a mesh with no crossing had one on fertility at 0.002 in, in a tile, which
   /// undid the whole split (26 triangles left at up to 0.166 voxel). Unset: no check.
   std::optional<double> writtenScale;
