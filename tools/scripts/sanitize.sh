@@ -18,7 +18,7 @@ cd build-asan/tests
 ./test_machine
 ./test_mesh
 ./test_layers --gtest_filter='CliFile*:Layers.Frame*:TiledSlicer.*'
-./test_volume --gtest_filter='MeshDeviation.*:*DilateOracle*corner:DilateLayered*:CoverBalls*:VoxelizeMesh.EqualsMeshToVolumeForABoxWithATrimmedBand:ErodeBruteForce.*:Extract.AdaptivityOverride*:Extract.PredictedBox*:SplitBeyondBound.*:FeatureVoxels.*'
+./test_volume --gtest_filter='MeshDeviation.*:*DilateOracle*corner:DilateLayered*:CoverBalls*:VoxelizeMesh.EqualsMeshToVolumeForABoxWithATrimmedBand:ErodeBruteForce.*:Extract.AdaptivityOverride*:Extract.PredictedBox*:SplitBeyondBound.*:FeatureVoxels.*:SamplesOffZero.*'
 ./test_pipeline --gtest_filter='Evaluate.UniformErrorAtCornerIsSupportDifference:CompensateTiles.TilesGive*:CompensateTiles.TilesShared*:CompensateTiles.Refuses*:CompensateTiles.TilesWithSharp*:CompensateTiles.TilesSplit*'
 ./test_volume --gtest_filter='VoxelizeRegion.ACut*'
 ./test_cli --gtest_filter='Cli.BadInputs*:CliEvaluate.Bad*:Cli.HelpVersionAndUsage:CliJob.BadJob*:CliJob.APart*:Cli.BoundedAdaptive*'
