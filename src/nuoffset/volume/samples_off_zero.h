@@ -15,9 +15,10 @@ namespace nuoffset {
 /// writers part touching sheets (kSheetSeparationVoxels), far below its accuracy.
 constexpr double kSampleFloorVoxels = 0.01;
 
-/// While it lives, every active sample v of a level set with |v| < floor (world units) is
-/// replaced by +floor or -floor by its sign (0 counts as outside, as the mesher counts it);
-/// the destructor puts the old values back, bit for bit.
+/// While it lives, every active voxel v of a level set's leaves (its band: the mesher's
+/// samples) with |v| < floor (world units) is replaced by +floor or -floor by its sign (0
+/// counts as outside, as the mesher counts it); the destructor puts the old values back, bit
+/// for bit.
 ///
 /// Why: a feature thinner than the voxels (a wall or slit the samples straddle) leaves
 /// samples within rounding of zero between samples of the other sign. The mesher then makes
