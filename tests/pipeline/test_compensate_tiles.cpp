@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "helpers/grid_checks.h"
 #include "helpers/layer_checks.h"
 #include "helpers/mesh_checks.h"
 #include "helpers/oracle.h"
@@ -78,22 +79,6 @@ std::vector<std::array<double, 9>> canonicalTriangles(const TriangleMesh& m) {
   return out;
 }
 
-/// Voxels (of either grid's leaves) whose value or state differ.
-size_t differingVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
-  size_t n = 0;
-  auto check = [&](const openvdb::FloatGrid& x, const openvdb::FloatGrid& y) {
-    auto acc = y.getConstAccessor();
-    for (auto leaf = x.tree().cbeginLeaf(); leaf; ++leaf)
-      for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
-        const openvdb::Coord c = leaf->offsetToGlobalCoord(i);
-        if (leaf->getValue(i) != acc.getValue(c) || leaf->isValueOn(i) != acc.isValueOn(c)) ++n;
-      }
-  };
-  check(a, b);
-  check(b, a);
-  return n;
-}
-
 }  // namespace
 
 TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
@@ -111,7 +96,7 @@ TEST(CompensateTiles, TilesGiveTheOneTileTrianglesAndField) {
   EXPECT_EQ(tiled.partActiveVoxels, one.partActiveVoxels);
   EXPECT_EQ(tiled.toolpathActiveVoxels, one.toolpathActiveVoxels);
   ASSERT_TRUE(tiled.toolpathField && one.toolpathField);
-  EXPECT_EQ(differingVoxels(*tiled.toolpathField, *one.toolpathField), 0u);
+  EXPECT_EQ(checks::differingVoxels(*tiled.toolpathField, *one.toolpathField), 0u);
   std::printf("%zu tiles of %d voxels (halo %d): %zu triangles, the same as one tile's\n",
               tiled.tiles, tiled.tileVoxels, tiled.tileHaloVoxels, tiled.toolpath.triangles.size());
 }
@@ -314,7 +299,7 @@ TEST(CompensateTiles, TilesSharedByThreeProcessesGiveTheOneProcessResult) {
     ASSERT_TRUE(a && b);
     EXPECT_EQ(a->getName(), b->getName());
     EXPECT_EQ(a->tree().leafCount(), b->tree().leafCount()) << a->getName();
-    EXPECT_EQ(differingVoxels(*a, *b), 0u) << a->getName();
+    EXPECT_EQ(checks::differingVoxels(*a, *b), 0u) << a->getName();
   }
 }
 

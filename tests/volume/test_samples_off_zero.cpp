@@ -5,35 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
+#include "helpers/grid_checks.h"
 #include "nuoffset/mesh/repair_mesh.h"
 #include "nuoffset/volume/extract.h"
 
 using namespace nuoffset;
-
-namespace {
-
-uint32_t bitsOf(float v) {
-  uint32_t b;
-  std::memcpy(&b, &v, 4);
-  return b;
-}
-
-/// Every value of @a a's tree equals @a b's bit for bit, active states included.
-void expectSameBits(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
-  ASSERT_EQ(a.tree().leafCount(), b.tree().leafCount());
-  auto bb = b.getConstAccessor();
-  size_t n = 0;
-  for (auto it = a.tree().cbeginValueAll(); it; ++it, ++n) {
-    if (!it.isVoxelValue()) continue;
-    ASSERT_EQ(bitsOf(*it), bitsOf(bb.getValue(it.getCoord()))) << it.getCoord();
-    ASSERT_EQ(it.isValueOn(), bb.isValueOn(it.getCoord())) << it.getCoord();
-  }
-  EXPECT_GT(n, 0u);
-}
-
-}  // namespace
 
 TEST(SamplesOffZero, PushesSamplesNearerThanTheFloorOutBySignAndPutsThemBack) {
   initializeOpenVdb();
@@ -53,17 +30,21 @@ TEST(SamplesOffZero, PushesSamplesNearerThanTheFloorOutBySignAndPutsThemBack) {
     const SamplesOffZero offZero(*grid, floor);
     EXPECT_EQ(offZero.count(), 6u);
     for (int i = 0; i < 9; ++i)
-      EXPECT_EQ(bitsOf(acc.getValue(openvdb::Coord(i, 0, 0))), bitsOf(during[i])) << i;
-    EXPECT_EQ(bitsOf(acc.getValue(openvdb::Coord(0, 1, 0))), bitsOf(0.0f));
+      EXPECT_EQ(checks::floatBits(acc.getValue(openvdb::Coord(i, 0, 0))),
+                checks::floatBits(during[i]))
+          << i;
+    EXPECT_EQ(checks::floatBits(acc.getValue(openvdb::Coord(0, 1, 0))), checks::floatBits(0.0f));
     EXPECT_FALSE(acc.isValueOn(openvdb::Coord(0, 1, 0)));
   }
   acc.clear();
-  expectSameBits(*grid, *copy);
+  EXPECT_EQ(grid->tree().leafCount(), copy->tree().leafCount());
+  EXPECT_EQ(checks::differingVoxels(*grid, *copy), 0u);
   {
     const SamplesOffZero none(*grid, 0.0);
     EXPECT_EQ(none.count(), 0u);
   }
-  expectSameBits(*grid, *copy);
+  EXPECT_EQ(grid->tree().leafCount(), copy->tree().leafCount());
+  EXPECT_EQ(checks::differingVoxels(*grid, *copy), 0u);
 }
 
 TEST(SamplesOffZero, AThinnerThanVoxelPlateMeshesAsSheetsAFloatFileKeepsApart) {
@@ -98,7 +79,8 @@ TEST(SamplesOffZero, AThinnerThanVoxelPlateMeshesAsSheetsAFloatFileKeepsApart) {
     EXPECT_EQ(offZero.count(), 11u * 11u);  // the plate's samples on y = 0, no other
     mesh = extractSurface(*grid);
   }
-  expectSameBits(*grid, *copy);
+  EXPECT_EQ(grid->tree().leafCount(), copy->tree().leafCount());
+  EXPECT_EQ(checks::differingVoxels(*grid, *copy), 0u);
   const MeshDefects d = findDefects(roundedAsWritten(mesh, 1.0), true);
   EXPECT_FALSE(d.any()) << d.describe();
   // Each face moved out to the floor, no farther: about 0.01 voxel from y = 0.
