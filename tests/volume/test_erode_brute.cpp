@@ -2,7 +2,8 @@
 // platform corner: phi_F has kinks everywhere (facet creases, edges, the medial axis of a
 // plate thinner than the cure depth), so the field over E_v has several local maxima and the
 // kernel's seeds and its propagation of neighbours' optima decide whether it finds the global
-// one. Only voxels the kernel computed exactly are compared, not the ones it settled.
+// one. The faceted parts compare only voxels the kernel computed exactly; the gap under a
+// plate compares every voxel above it, settled ones included.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -130,6 +131,70 @@ TEST(ErodeBruteForce, TiltedPlateThinnerThanTheCureDepth) {
   EXPECT_GE(s.lowest, -0.5);
   EXPECT_LE(double(s.missed), 0.005 * double(s.voxels));
   EXPECT_LE(s.deficit, 0.001);
+}
+
+TEST(ErodeBruteForce, AGapThinnerThanTheCureDepthUnderAPlateKeepsTheVoxelsAboveItOut) {
+  // Two plates 3 voxels apart: the bullet of a voxel just above the gap reaches through it
+  // into the lower plate, so along its gradient (down, to the gap's ceiling) the field falls
+  // to the lower plate's inside, below the voxel's own value; the maximum lies on the gap's
+  // medial plane (+1.5 voxels) in another direction, and the voxel is outside the toolpath.
+  // The maximiser used to stop at v itself there (on the old code: 392 of these 1,960 voxels
+  // more than 0.05 voxel low, by up to 2.98 voxels, the toolpath reaching into the gap; on
+  // thingi10k_908460 at 0.002 in, -3.2 voxels against +0.4), so every voxel is compared here,
+  // settled ones included.
+  initializeOpenVdb();
+  const MachineProfile machine = loadMachineProfile("viper-pro-like");
+  auto shape = makeCureShape(machine, false);
+  const Vec3 centre{14.3, 11.8, 0.2};
+  const double gapLow = 0.2 - 0.003, gapHigh = 0.2 + 0.003;  // inches: 3 voxels
+  TriangleMesh part = makeBox({centre.x, centre.y, (0.1 + gapLow) / 2}, {0.2, 0.2, gapLow - 0.1});
+  const TriangleMesh upper =
+      makeBox({centre.x, centre.y, (gapHigh + 0.3) / 2}, {0.2, 0.2, 0.3 - gapHigh});
+  const uint32_t base = uint32_t(part.vertices.size());
+  part.vertices.insert(part.vertices.end(), upper.vertices.begin(), upper.vertices.end());
+  for (const auto& t : upper.triangles)
+    part.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  const double hw = erosionHalfWidth(CompensateOptions{}.halfWidth);
+  const BandWidths band = partBandFor(*shape, part, kVoxel, hw);
+  const openvdb::FloatGrid::Ptr grid = voxelizeMesh(part, kVoxel, band);
+  MorphologyOptions eo;
+  eo.halfWidth = hw;
+  eo.interiorBand = band.interior;
+  const openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*grid, *shape, eo);
+  const auto acc = grid->getConstAccessor();
+  const auto out = eroded->getConstAccessor();
+  // Columns over the middle of the plates (30 voxels in from their edges), from the gap's
+  // ceiling up through the cure depth.
+  const openvdb::Coord lo =
+      grid->transform().worldToIndexCellCentered({centre.x - 0.04, centre.y - 0.04, gapHigh});
+  size_t voxels = 0, missed = 0, outside = 0;
+  double worst = 0;
+  for (int x = lo.x(); x < lo.x() + 40; x += 3)
+    for (int y = lo.y(); y < lo.y() + 40; y += 3)
+      for (int z = lo.z(); z < lo.z() + 10; ++z) {
+        const openvdb::Coord c(x, y, z);
+        const openvdb::Vec3d w = grid->transform().indexToWorld(c);
+        const LocalShape E = shape->at({w.x(), w.y(), w.z()}).scaled(1 / kVoxel);
+        const Vec3 v(x, y, z);
+        double brute = -HUGE_VAL;
+        for (const Vec3& u : E.boundarySamples(32, 128))
+          brute =
+              std::max({brute, trilinear(acc, v + u, kVoxel), trilinear(acc, v + u * 0.5, kVoxel)});
+        brute = std::clamp(brute, -hw, hw);  // the result's band
+        const double ours = double(out.getValue(c)) / kVoxel;
+        ++voxels;
+        missed += ours < brute - 0.05;
+        worst = std::min(worst, ours - brute);
+        outside += brute > 0.1 && ours > 0;
+      }
+  std::printf(
+      "above the gap: %zu voxels, %zu more than 0.05 voxel below the brute force "
+      "(worst %.3f voxel); %zu outside the toolpath as they should be\n",
+      voxels, missed, worst, outside);
+  EXPECT_GT(voxels, 1000u);
+  EXPECT_GT(outside, voxels / 4);  // the gap's reach is most of the 10 voxels above it
+  EXPECT_EQ(missed, 0u);
+  EXPECT_GE(worst, -0.05);
 }
 
 }  // namespace

@@ -301,16 +301,24 @@ class CureKernel {
       return true;
     }
 
+    /// How far below v's own value (voxels) the gradient's support point must lie to count as
+    /// lower (seed): more than rounding.
+    static constexpr double kRidgeDrop = 1e-4;
+
     /// The maximiser of voxel @a c started at v itself, the support point of the gradient
-    /// @a g and, in leaves with convex kinks, the column's fixed seeds.
+    /// @a g and, in leaves with convex kinks or where the field at that support point lies
+    /// below v's own value, the column's fixed seeds. The field falls from v to the support
+    /// point of its gradient only across a ridge between them (a concave kink, such as the
+    /// medial plane of a gap between two plates), and the iteration from v then stalls at
+    /// once, while the maximum lies on the ridge in another direction.
     SupportMaximizer<LocalShape> seed(const openvdb::Coord& c, double f0, const Vec3& g, int col) {
       const LocalShape& E = columnShape_[col];
       SupportMaximizer<LocalShape> m{B, E, Vec3(c.x(), c.y(), c.z())};
       m.facetShortcuts = M == Morphology::Erode;
       m.best = f0;
       m.bestDir = g;  // where the searches start if no seed beats v itself
-      m.consider(g);
-      if (m.best < k.halfWidth && !convexFree_) {
+      const double along = m.consider(g);
+      if (m.best < k.halfWidth && (!convexFree_ || along < f0 - kRidgeDrop)) {
         if (!haveSeeds_[col]) {
           columnSeeds()[col].build(E);
           haveSeeds_[col] = true;

@@ -119,7 +119,7 @@ struct SupportMaximizer {
   bool concaveKink = false;
 
   /// Evaluate the support point of @a dir.
-  void consider(const Vec3& dir) { considerPoint(E.supportPoint(dir), dir); }
+  double consider(const Vec3& dir) { return considerPoint(E.supportPoint(dir), dir); }
 
   /// The fixed seeds of the voxel's column, in order; @a g is the gradient at v.
   void considerSeeds(const ColumnSeeds& s, const Vec3& g) {
@@ -129,8 +129,8 @@ struct SupportMaximizer {
   }
 
   /// Evaluate point @a u of the shape; @a dir is a direction whose support point it is (or
-  /// nearly), where the refinement starts its direction search.
-  void considerPoint(const Vec3& u, const Vec3& dir) {
+  /// nearly), where the refinement starts its direction search. \return the value there.
+  double considerPoint(const Vec3& u, const Vec3& dir) {
     const double val = block.value(v + u);
     ++samples;
     if (val > best) {
@@ -138,6 +138,7 @@ struct SupportMaximizer {
       bestU = u;
       bestDir = dir;
     }
+    return val;
   }
 
   /// The support-point iteration u <- u*(grad f(v + u)) from the best seed; then, when it
