@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
@@ -55,34 +56,52 @@ struct BruteStats {
   double deficit = 0;  ///< mean of max(0, brute force - kernel), voxel units
 };
 
-/// Erode @a part as compensate does and compare every @a stride-th exact voxel's value with
-/// the largest field value over dense samples of its E_v (boundary and a half-size copy).
-BruteStats compareWithBruteForce(const TriangleMesh& part, size_t stride) {
+/// A part's level set and its erosion, as compensate makes them (viper-pro-like, kVoxel).
+struct Erosion {
+  std::unique_ptr<CureShape> shape;
+  double halfWidth = 0;  ///< voxels
+  openvdb::FloatGrid::Ptr part, eroded;
+};
+
+Erosion erodeAsCompensateDoes(const TriangleMesh& mesh) {
   initializeOpenVdb();
-  const MachineProfile machine = loadMachineProfile("viper-pro-like");
-  auto shape = makeCureShape(machine, false);
-  const double hw = erosionHalfWidth(CompensateOptions{}.halfWidth);
-  const BandWidths band = partBandFor(*shape, part, kVoxel, hw);
-  const openvdb::FloatGrid::Ptr grid = voxelizeMesh(part, kVoxel, band);
+  Erosion e;
+  e.shape = makeCureShape(loadMachineProfile("viper-pro-like"), false);
+  e.halfWidth = erosionHalfWidth(CompensateOptions{}.halfWidth);
+  const BandWidths band = partBandFor(*e.shape, mesh, kVoxel, e.halfWidth);
+  e.part = voxelizeMesh(mesh, kVoxel, band);
   MorphologyOptions eo;
-  eo.halfWidth = hw;
+  eo.halfWidth = e.halfWidth;
   eo.interiorBand = band.interior;
-  const openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*grid, *shape, eo);
-  const auto acc = grid->getConstAccessor();
+  e.eroded = erodeByCureShape(*e.part, *e.shape, eo);
+  return e;
+}
+
+/// The largest value (voxel units) of @a e's part field over dense samples of voxel @a c's
+/// E_v: its boundary and a half-size copy.
+double bruteForceMaximum(const Erosion& e, const openvdb::FloatGrid::ConstAccessor& acc,
+                         const openvdb::Coord& c) {
+  const openvdb::Vec3d w = e.part->transform().indexToWorld(c);
+  const LocalShape E = e.shape->at({w.x(), w.y(), w.z()}).scaled(1 / kVoxel);
+  const Vec3 v(c.x(), c.y(), c.z());
+  double brute = -HUGE_VAL;
+  for (const Vec3& u : E.boundarySamples(32, 128))
+    brute = std::max({brute, trilinear(acc, v + u, kVoxel), trilinear(acc, v + u * 0.5, kVoxel)});
+  return brute;
+}
+
+/// Erode @a part as compensate does and compare every @a stride-th exact voxel's value with
+/// the brute-force maximum over its E_v.
+BruteStats compareWithBruteForce(const TriangleMesh& part, size_t stride) {
+  const Erosion e = erodeAsCompensateDoes(part);
+  const auto acc = e.part->getConstAccessor();
   BruteStats s;
   s.lowest = HUGE_VAL;
   s.highest = -HUGE_VAL;
   size_t n = 0;
-  for (auto it = eroded->cbeginValueOn(); it; ++it) {
+  for (auto it = e.eroded->cbeginValueOn(); it; ++it) {
     if (n++ % stride) continue;
-    const openvdb::Coord c = it.getCoord();
-    const openvdb::Vec3d w = grid->transform().indexToWorld(c);
-    const LocalShape E = shape->at({w.x(), w.y(), w.z()}).scaled(1 / kVoxel);
-    const std::vector<Vec3> boundary = E.boundarySamples(32, 128);
-    const Vec3 v(c.x(), c.y(), c.z());
-    double brute = -HUGE_VAL;
-    for (const Vec3& u : boundary)
-      brute = std::max({brute, trilinear(acc, v + u, kVoxel), trilinear(acc, v + u * 0.5, kVoxel)});
+    const double brute = bruteForceMaximum(e, acc, it.getCoord());
     const double ours = double(*it) / kVoxel;
     s.missed += ours - brute < -0.05;
     s.deficit += std::max(0.0, brute - ours);
@@ -142,9 +161,6 @@ TEST(ErodeBruteForce, AGapThinnerThanTheCureDepthUnderAPlateKeepsTheVoxelsAboveI
   // more than 0.05 voxel low, by up to 2.98 voxels, the toolpath reaching into the gap; on
   // thingi10k_908460 at 0.002 in, -3.2 voxels against +0.4), so every voxel is compared here,
   // settled ones included.
-  initializeOpenVdb();
-  const MachineProfile machine = loadMachineProfile("viper-pro-like");
-  auto shape = makeCureShape(machine, false);
   const Vec3 centre{14.3, 11.8, 0.2};
   const double gapLow = 0.2 - 0.003, gapHigh = 0.2 + 0.003;  // inches: 3 voxels
   TriangleMesh part = makeBox({centre.x, centre.y, (0.1 + gapLow) / 2}, {0.2, 0.2, gapLow - 0.1});
@@ -154,33 +170,22 @@ TEST(ErodeBruteForce, AGapThinnerThanTheCureDepthUnderAPlateKeepsTheVoxelsAboveI
   part.vertices.insert(part.vertices.end(), upper.vertices.begin(), upper.vertices.end());
   for (const auto& t : upper.triangles)
     part.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
-  const double hw = erosionHalfWidth(CompensateOptions{}.halfWidth);
-  const BandWidths band = partBandFor(*shape, part, kVoxel, hw);
-  const openvdb::FloatGrid::Ptr grid = voxelizeMesh(part, kVoxel, band);
-  MorphologyOptions eo;
-  eo.halfWidth = hw;
-  eo.interiorBand = band.interior;
-  const openvdb::FloatGrid::Ptr eroded = erodeByCureShape(*grid, *shape, eo);
-  const auto acc = grid->getConstAccessor();
-  const auto out = eroded->getConstAccessor();
+  const Erosion e = erodeAsCompensateDoes(part);
+  const double hw = e.halfWidth;
+  const auto acc = e.part->getConstAccessor();
+  const auto out = e.eroded->getConstAccessor();
   // Columns over the middle of the plates (30 voxels in from their edges), from the gap's
   // ceiling up through the cure depth.
   const openvdb::Coord lo =
-      grid->transform().worldToIndexCellCentered({centre.x - 0.04, centre.y - 0.04, gapHigh});
+      e.part->transform().worldToIndexCellCentered({centre.x - 0.04, centre.y - 0.04, gapHigh});
   size_t voxels = 0, missed = 0, outside = 0;
   double worst = 0;
   for (int x = lo.x(); x < lo.x() + 40; x += 3)
     for (int y = lo.y(); y < lo.y() + 40; y += 3)
       for (int z = lo.z(); z < lo.z() + 10; ++z) {
         const openvdb::Coord c(x, y, z);
-        const openvdb::Vec3d w = grid->transform().indexToWorld(c);
-        const LocalShape E = shape->at({w.x(), w.y(), w.z()}).scaled(1 / kVoxel);
-        const Vec3 v(x, y, z);
-        double brute = -HUGE_VAL;
-        for (const Vec3& u : E.boundarySamples(32, 128))
-          brute =
-              std::max({brute, trilinear(acc, v + u, kVoxel), trilinear(acc, v + u * 0.5, kVoxel)});
-        brute = std::clamp(brute, -hw, hw);  // the result's band
+        // Clamped to the result's band.
+        const double brute = std::clamp(bruteForceMaximum(e, acc, c), -hw, hw);
         const double ours = double(out.getValue(c)) / kVoxel;
         ++voxels;
         missed += ours < brute - 0.05;
