@@ -118,7 +118,7 @@ struct SupportMaximizer {
   int normalCount = 0;
   bool concaveKink = false;
 
-  /// Evaluate the support point of @a dir.
+  /// Evaluate the support point of @a dir. \return the value there.
   double consider(const Vec3& dir) { return considerPoint(E.supportPoint(dir), dir); }
 
   /// The fixed seeds of the voxel's column, in order; @a g is the gradient at v.
