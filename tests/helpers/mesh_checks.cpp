@@ -130,6 +130,13 @@ std::string stlSlicerDefects(const std::string& path, size_t* triangleCount, boo
   return os.str();
 }
 
+void appendMesh(nuoffset::TriangleMesh& mesh, const nuoffset::TriangleMesh& piece) {
+  const uint32_t base = uint32_t(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), piece.vertices.begin(), piece.vertices.end());
+  for (const auto& t : piece.triangles)
+    mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
 std::string scratchDir(const std::string& name) {
   namespace fs = std::filesystem;
   const fs::path p = fs::path(NUOFFSET_TEST_SCRATCH) / name;

@@ -26,6 +26,10 @@ std::string watertightOutward(const nuoffset::TriangleMesh& mesh, size_t shells 
 std::string stlSlicerDefects(const std::string& path, size_t* triangles = nullptr,
                              bool zeroArea = true);
 
+/// Append @a piece's vertices and triangles to @a mesh (its triangles renumbered after
+/// @a mesh's vertices; nothing welded): several shells as one mesh.
+void appendMesh(nuoffset::TriangleMesh& mesh, const nuoffset::TriangleMesh& piece);
+
 /// A fresh build folder for one test's files (removed and recreated).
 std::string scratchDir(const std::string& name);
 

@@ -237,9 +237,7 @@ TEST(ValidateMesh, WindingDefectsAreAcceptedWithWarnings) {
 TEST(ValidateMesh, SelfIntersectionsAreCounted) {
   TriangleMesh two = makeBox({0, 0, 0}, {1, 1, 1}, 0);
   const TriangleMesh b = makeBox({0.5, 0.5, 0.5}, {1, 1, 1}, 10);
-  const uint32_t off = uint32_t(two.vertices.size());
-  two.vertices.insert(two.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (auto t : b.triangles) two.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  checks::appendMesh(two, b);
   const auto r = validateMesh(two, "two");
   EXPECT_GT(r.selfIntersections, 0u);
   EXPECT_EQ(countSelfIntersections(makeSphere({0, 0, 0}, 1, 3)), 0u);
@@ -249,9 +247,7 @@ TEST(ValidateMesh, SelfIntersectionsAreCounted) {
 namespace {
 /// @a a with @a b appended (one soup).
 TriangleMesh joined(TriangleMesh a, const TriangleMesh& b) {
-  const uint32_t off = uint32_t(a.vertices.size());
-  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (auto t : b.triangles) a.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  checks::appendMesh(a, b);
   return a;
 }
 }  // namespace

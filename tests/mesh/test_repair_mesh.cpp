@@ -20,9 +20,7 @@ namespace fs = std::filesystem;
 /// Two meshes as one, vertices with equal coordinates welded (as an STL reader would).
 TriangleMesh joined(const TriangleMesh& a, const TriangleMesh& b) {
   TriangleMesh m = a;
-  const uint32_t n = uint32_t(m.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (auto t : b.triangles) m.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  checks::appendMesh(m, b);
   weldExactDuplicates(m);
   return m;
 }

@@ -176,9 +176,7 @@ TEST(SimplifyMesh, APinchedVertexIsLeftForTheRepair) {
   // splits it); the rest simplifies.
   TriangleMesh m = griddedCube(8);
   const TriangleMesh other = griddedCube(8, {1, 1, 1});
-  const uint32_t n = uint32_t(m.vertices.size());
-  m.vertices.insert(m.vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (auto t : other.triangles) m.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
+  checks::appendMesh(m, other);
   weldExactDuplicates(m);
   ASSERT_EQ(findDefects(m, false).nonManifoldVertices, 1u);
   SimplifyOptions o;

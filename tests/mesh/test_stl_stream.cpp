@@ -152,10 +152,7 @@ TEST(ValidStlStream, PinchesOnTheSeamsAreFoundOnceAndRepairedAsTheWholeWriterDoe
     for (int j = 0; j < 4; ++j) {
       if ((i + j) % 2) continue;
       const TriangleMesh cube = makeBox({i + 0.5, j + 0.5, 0.5}, {1, 1, 1});
-      const uint32_t base = uint32_t(board.vertices.size());
-      board.vertices.insert(board.vertices.end(), cube.vertices.begin(), cube.vertices.end());
-      for (const auto& t : cube.triangles)
-        board.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+      checks::appendMesh(board, cube);
     }
   weldExactDuplicates(board);
   const MeshDefects whole = findDefects(board);
@@ -225,9 +222,7 @@ TEST(ValidStlStream, SpheresCrossingOnTheSeamsAreNotWrittenUnlessTheCheckIsOff) 
   // stream counts what findDefects counts and refuses the file as writeValidStl does.
   TriangleMesh m = makeSphere({0, 0, 0}, 1.0, 4);
   const TriangleMesh b = makeSphere({0.4, 0.3, 0.2}, 0.8, 4);
-  const uint32_t n0 = uint32_t(m.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (auto t : b.triangles) m.triangles.push_back({t[0] + n0, t[1] + n0, t[2] + n0});
+  checks::appendMesh(m, b);
   const MeshDefects d = findDefects(m);
   ASSERT_FALSE(d.repairable()) << d.describe();
   ASSERT_GT(d.selfIntersections, 0u);

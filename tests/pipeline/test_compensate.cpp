@@ -149,9 +149,7 @@ TEST(Compensate, WallThinnerThanTheBeamDisappearsCleanly) {
   const TriangleMesh fin = makeBox({0, 0, 0.2}, {0.008, 0.3, 0.2});
   // Join the two into one closed solid by voxel union: compensate each is not the point; the
   // union level set is built by meshing both shells (meshToVolume unions shells).
-  const uint32_t off = uint32_t(part.vertices.size());
-  part.vertices.insert(part.vertices.end(), fin.vertices.begin(), fin.vertices.end());
-  for (auto t : fin.triangles) part.triangles.push_back({t[0] + off, t[1] + off, t[2] + off});
+  checks::appendMesh(part, fin);
   const CompensateResult r = run(part, false, dx);
   EXPECT_EQ(checks::watertightOutward(r.toolpath), "");
   const Box3 b = r.toolpath.bounds();

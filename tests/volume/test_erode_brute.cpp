@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "helpers/mesh_checks.h"
 #include "nuoffset/machine/machine_profile.h"
 #include "nuoffset/mesh/primitives.h"
 #include "nuoffset/pipeline/compensate.h"
@@ -166,10 +167,7 @@ TEST(ErodeBruteForce, AGapThinnerThanTheCureDepthUnderAPlateKeepsTheVoxelsAboveI
   TriangleMesh part = makeBox({centre.x, centre.y, (0.1 + gapLow) / 2}, {0.2, 0.2, gapLow - 0.1});
   const TriangleMesh upper =
       makeBox({centre.x, centre.y, (gapHigh + 0.3) / 2}, {0.2, 0.2, 0.3 - gapHigh});
-  const uint32_t base = uint32_t(part.vertices.size());
-  part.vertices.insert(part.vertices.end(), upper.vertices.begin(), upper.vertices.end());
-  for (const auto& t : upper.triangles)
-    part.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  checks::appendMesh(part, upper);
   const Erosion e = erodeAsCompensateDoes(part);
   const double hw = e.halfWidth;
   const auto acc = e.part->getConstAccessor();

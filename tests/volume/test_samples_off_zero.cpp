@@ -26,6 +26,7 @@ TEST(SamplesOffZero, PushesSamplesNearerThanTheFloorOutBySignAndPutsThemBack) {
   for (int i = 0; i < 9; ++i) acc.setValue(openvdb::Coord(i, 0, 0), before[i]);
   acc.setValueOff(openvdb::Coord(0, 1, 0), 0.0f);  // inactive: untouched
   const openvdb::FloatGrid::Ptr copy = grid->deepCopy();
+  ASSERT_GT(copy->tree().leafCount(), 0u);  // the comparisons below are not vacuous
   {
     const SamplesOffZero offZero(*grid, floor);
     EXPECT_EQ(offZero.count(), 6u);
@@ -67,6 +68,7 @@ TEST(SamplesOffZero, AThinnerThanVoxelPlateMeshesAsSheetsAFloatFileKeepsApart) {
         if (std::fabs(d) < 3 * voxel) acc.setValue(openvdb::Coord(i, j, k), float(d));
       }
   const openvdb::FloatGrid::Ptr copy = grid->deepCopy();
+  ASSERT_GT(copy->tree().leafCount(), 0u);  // the comparisons below are not vacuous
 
   // Without the floor, the two faces of the plate are a float apart: as written they cross.
   const TriangleMesh plain = extractSurface(*grid);

@@ -368,9 +368,7 @@ TEST(SplitBeyondBound, OnlyTheTrianglesCountedSteerTheRefinement) {
   for (int k = 0; k < 12; ++k) {
     const TriangleMesh small =
         makeSphere(c + Vec3{radius + 0.3 + 0.1 * (k % 2), 0.1 * (k / 2) - 0.25, 0}, 0.04, 3);
-    const uint32_t n = uint32_t(both.vertices.size());
-    for (const auto& t : small.triangles) both.triangles.push_back({t[0] + n, t[1] + n, t[2] + n});
-    both.vertices.insert(both.vertices.end(), small.vertices.begin(), small.vertices.end());
+    checks::appendMesh(both, small);
   }
   openvdb::FloatGrid::Ptr alone = voxelizeMesh(large, dx, BandWidths{});
   openvdb::FloatGrid::Ptr withJunk = voxelizeMesh(both, dx, BandWidths{});
